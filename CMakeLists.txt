@@ -1,0 +1,42 @@
+# parex: executes PDDL temporal plans on robot fleets over DDS.
+cmake_minimum_required(VERSION 3.20)
+project(parex VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(PAREX_BUILD_TESTS "Build the tests" ON)
+option(PAREX_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" ON)
+
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(tinyxml2 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings as errors on our own code only: generated and third-party code is compiled
+# without them (see parex_warnings below, applied per target).
+add_library(parex_warnings INTERFACE)
+target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror)
+
+add_subdirectory(idl)
+# add_subdirectory(core)
+add_subdirectory(executor)
+
+if(PAREX_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

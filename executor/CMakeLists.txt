@@ -1,0 +1,2 @@
+# executor/: the bus (DDS backends), and the executor, dispatcher and spy programs built on it.
+add_subdirectory(bus)

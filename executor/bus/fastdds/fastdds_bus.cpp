@@ -1,0 +1,384 @@
+// The Fast DDS 2.9 backend of the bus. The only file that includes Fast DDS headers.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <mutex>
+
+#include "../src/backends.hpp"
+#include "../src/writer_loss.hpp"
+#include "parex.h"
+#include "parexPubSubTypes.h"
+
+namespace parex::bus {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::Duration_t;
+using eprosima::fastrtps::fixed_string;
+using RC = eprosima::fastrtps::types::ReturnCode_t;
+
+static_assert(static_cast<int>(ActionState::running) == parex::ACTION_RUNNING);
+static_assert(static_cast<int>(ActionState::cancelled) == parex::ACTION_CANCELLED);
+static_assert(static_cast<int>(CallKind::cancel) == parex::CALL_CANCEL);
+static_assert(static_cast<int>(AgentState::offline) == parex::AGENT_OFFLINE);
+static_assert(static_cast<int>(PlanState::cancelled) == parex::PLAN_CANCELLED);
+
+Duration_t to_duration(std::chrono::nanoseconds d) {
+  const auto secs = std::chrono::duration_cast<std::chrono::seconds>(d);
+  return Duration_t(static_cast<int32_t>(secs.count()),
+                    static_cast<uint32_t>((d - secs).count()));
+}
+
+std::string handle_bytes(const dds::InstanceHandle_t& h) {
+  std::string bytes(16, '\0');
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(h.value[i]);
+  return bytes;
+}
+
+// --- conversions between the neutral types and fastddsgen's classes -----------------------
+
+fixed_string<64> fixed(const std::string& s) { return fixed_string<64>(s); }
+
+void to_wire(const Call& s, parex::Call& w) {
+  w.run_id(fixed(s.run_id));
+  w.step_id(s.step_id);
+  w.call_id(fixed(s.call_id));
+  w.kind(static_cast<int32_t>(s.kind));
+  w.action(fixed(s.action));
+  w.args(s.args);
+  w.expected_duration(s.expected_duration);
+  w.target_agent(fixed(s.target_agent));
+}
+void from_wire(const parex::Call& w, Call& s) {
+  s.run_id = w.run_id().to_string();
+  s.step_id = w.step_id();
+  s.call_id = w.call_id().to_string();
+  s.kind = static_cast<CallKind>(w.kind());
+  s.action = w.action().to_string();
+  s.args = w.args();
+  s.expected_duration = w.expected_duration();
+  s.target_agent = w.target_agent().to_string();
+}
+
+void to_wire(const Bid& s, parex::Bid& w) {
+  w.run_id(fixed(s.run_id));
+  w.step_id(s.step_id);
+  w.call_id(fixed(s.call_id));
+  w.agent_id(fixed(s.agent_id));
+  w.cost(s.cost);
+}
+void from_wire(const parex::Bid& w, Bid& s) {
+  s.run_id = w.run_id().to_string();
+  s.step_id = w.step_id();
+  s.call_id = w.call_id().to_string();
+  s.agent_id = w.agent_id().to_string();
+  s.cost = w.cost();
+}
+
+void to_wire(const ActionStatus& s, parex::ActionStatus& w) {
+  w.run_id(fixed(s.run_id));
+  w.step_id(s.step_id);
+  w.call_id(fixed(s.call_id));
+  w.state(static_cast<int32_t>(s.state));
+  w.agent_id(fixed(s.agent_id));
+  w.progress(s.progress);
+  w.start_time(s.start_time);
+  w.end_time(s.end_time);
+  w.message(s.message);
+}
+void from_wire(const parex::ActionStatus& w, ActionStatus& s) {
+  s.run_id = w.run_id().to_string();
+  s.step_id = w.step_id();
+  s.call_id = w.call_id().to_string();
+  s.state = static_cast<ActionState>(w.state());
+  s.agent_id = w.agent_id().to_string();
+  s.progress = w.progress();
+  s.start_time = w.start_time();
+  s.end_time = w.end_time();
+  s.message = w.message();
+}
+
+void to_wire(const AgentInfo& s, parex::AgentInfo& w) {
+  w.agent_id(fixed(s.agent_id));
+  std::vector<parex::Capability> caps;
+  for (const auto& c : s.capabilities) {
+    parex::Capability wc;
+    wc.action(fixed(c.action));
+    wc.arg_patterns(c.arg_patterns);
+    caps.push_back(std::move(wc));
+  }
+  w.capabilities(std::move(caps));
+  w.state(static_cast<int32_t>(s.state));
+  w.run_id(fixed(s.run_id));
+  w.current_step(s.current_step);
+}
+void from_wire(const parex::AgentInfo& w, AgentInfo& s) {
+  s.agent_id = w.agent_id().to_string();
+  s.capabilities.clear();
+  for (const auto& wc : w.capabilities()) {
+    s.capabilities.push_back(Capability{wc.action().to_string(), wc.arg_patterns()});
+  }
+  s.state = static_cast<AgentState>(w.state());
+  s.run_id = w.run_id().to_string();
+  s.current_step = w.current_step();
+}
+
+void to_wire(const PlanStatus& s, parex::PlanStatus& w) {
+  w.run_id(fixed(s.run_id));
+  w.state(static_cast<int32_t>(s.state));
+  w.steps_total(s.steps_total);
+  w.steps_running(s.steps_running);
+  w.steps_succeeded(s.steps_succeeded);
+  w.steps_failed(s.steps_failed);
+  w.start_time(s.start_time);
+  w.end_time(s.end_time);
+  w.message(s.message);
+}
+void from_wire(const parex::PlanStatus& w, PlanStatus& s) {
+  s.run_id = w.run_id().to_string();
+  s.state = static_cast<PlanState>(w.state());
+  s.steps_total = w.steps_total();
+  s.steps_running = w.steps_running();
+  s.steps_succeeded = w.steps_succeeded();
+  s.steps_failed = w.steps_failed();
+  s.start_time = w.start_time();
+  s.end_time = w.end_time();
+  s.message = w.message();
+}
+
+template <class T> struct Wire;
+template <> struct Wire<Call> { using type = parex::Call; using pubsub = parex::CallPubSubType; };
+template <> struct Wire<Bid> { using type = parex::Bid; using pubsub = parex::BidPubSubType; };
+template <> struct Wire<ActionStatus> { using type = parex::ActionStatus; using pubsub = parex::ActionStatusPubSubType; };
+template <> struct Wire<AgentInfo> { using type = parex::AgentInfo; using pubsub = parex::AgentInfoPubSubType; };
+template <> struct Wire<PlanStatus> { using type = parex::PlanStatus; using pubsub = parex::PlanStatusPubSubType; };
+
+// --- QoS presets ---------------------------------------------------------------------------
+
+template <class Qos>
+void apply_common(Qos& q, const TopicSpec& spec, std::chrono::milliseconds lease) {
+  q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = spec.durability == Durability::transient_local
+                            ? dds::TRANSIENT_LOCAL_DURABILITY_QOS
+                            : dds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = spec.history_depth;
+  // Fast DDS's defaults allow only 10 instances; status topics hold one per plan step.
+  q.resource_limits().max_instances = 100000;
+  q.resource_limits().max_samples_per_instance = spec.history_depth;
+  q.resource_limits().max_samples = 100000 * spec.history_depth;
+  q.resource_limits().allocated_samples = 16;
+  // Data sharing (shared memory, picked automatically for bounded types such as Bid) bypasses
+  // the loopback UDP profile and lost samples between processes here: UDP only, like Cyclone.
+  q.data_sharing().off();
+  if (spec.liveliness_lease) {
+    q.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = to_duration(lease);
+    q.liveliness().announcement_period = to_duration(lease / 3);
+  }
+}
+
+// --- writer and reader --------------------------------------------------------------------
+
+template <class T>
+class FastWriter final : public Writer<T> {
+ public:
+  FastWriter(dds::Publisher* publisher, dds::Topic* topic, std::chrono::milliseconds lease)
+      : publisher_(publisher) {
+    dds::DataWriterQos q;
+    publisher->get_default_datawriter_qos(q);
+    apply_common(q, Topic<T>::spec, lease);
+    // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
+    q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
+    // DDS-NOTES fix 4: XCDR1 only; fastcdr 1.0 cannot encode XCDR2.
+    q.representation().m_value.clear();
+    q.representation().m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
+    writer_ = publisher->create_datawriter(topic, q);
+    if (!writer_) throw BusError(std::string("Fast DDS: cannot create a writer on ") + Topic<T>::spec.name);
+  }
+  ~FastWriter() override { publisher_->delete_datawriter(writer_); }
+
+  void write(const T& sample) override {
+    validate(sample);
+    typename Wire<T>::type wire;
+    to_wire(sample, wire);
+    std::lock_guard lock(mutex_);
+    if (!writer_->write(&wire)) throw BusError(std::string("Fast DDS: write failed on ") + Topic<T>::spec.name);
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    return writer_->wait_for_acknowledgments(to_duration(timeout)) == RC::RETCODE_OK;
+  }
+  int matched_readers() const override {
+    dds::PublicationMatchedStatus st;
+    writer_->get_publication_matched_status(st);
+    return st.current_count;
+  }
+
+ private:
+  dds::Publisher* publisher_;
+  dds::DataWriter* writer_ = nullptr;
+  std::mutex mutex_;
+};
+
+template <class T>
+class FastReader final : public Reader<T>, private dds::DataReaderListener {
+ public:
+  FastReader(dds::Subscriber* subscriber, dds::Topic* topic, ReaderHandlers<T> handlers,
+             std::chrono::milliseconds lease)
+      : subscriber_(subscriber), handlers_(std::move(handlers)) {
+    dds::DataReaderQos q;
+    subscriber->get_default_datareader_qos(q);
+    apply_common(q, Topic<T>::spec, lease);
+    if (Topic<T>::spec.liveliness_lease) {
+      q.liveliness().lease_duration = to_duration(lease);  // requested lease: the writer's must not be longer
+    }
+    q.type_consistency().representation.m_value.clear();
+    q.type_consistency().representation.m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
+    dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed() <<
+                           dds::StatusMask::subscription_matched();
+    reader_ = subscriber->create_datareader(topic, q, this, mask);
+    if (!reader_) throw BusError(std::string("Fast DDS: cannot create a reader on ") + Topic<T>::spec.name);
+  }
+  ~FastReader() override {
+    reader_->set_listener(nullptr);
+    subscriber_->delete_datareader(reader_);
+  }
+
+  int matched_writers() const override {
+    dds::SubscriptionMatchedStatus st;
+    reader_->get_subscription_matched_status(st);
+    return st.current_count;
+  }
+
+ private:
+  void on_data_available(dds::DataReader* reader) override {
+    typename Wire<T>::type wire;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&wire, &info) == RC::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      T sample;
+      from_wire(wire, sample);
+      losses_.record(handle_bytes(info.publication_handle), sample);
+      if (handlers_.on_sample) handlers_.on_sample(sample);
+    }
+  }
+  void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& st) override {
+    const bool lost = st.not_alive_count_change > 0 || (st.alive_count_change < 0 && st.not_alive_count_change == 0);
+    if (!lost) return;
+    for (const auto& sample : losses_.lose(handle_bytes(st.last_publication_handle))) {
+      if (handlers_.on_writer_lost) handlers_.on_writer_lost(sample);
+    }
+  }
+
+  dds::Subscriber* subscriber_;
+  ReaderHandlers<T> handlers_;
+  dds::DataReader* reader_ = nullptr;
+  WriterLossTracker<T> losses_;
+};
+
+// --- participant ----------------------------------------------------------------------------
+
+class FastBus final : public Bus {
+ public:
+  explicit FastBus(const BusOptions& options) : options_(options) {
+    auto* factory = dds::DomainParticipantFactory::get_instance();
+    // DDS-NOTES trap: the XML default profile applies only through get_default_*_qos().
+    factory->load_profiles();
+    dds::DomainParticipantQos pq;
+    factory->get_default_participant_qos(pq);
+    pq.name("parex");
+    participant_ = factory->create_participant(options.domain_id, pq);
+    if (!participant_) throw BusError("Fast DDS: cannot create a participant on domain " + std::to_string(options.domain_id));
+
+    dds::PublisherQos pubq;
+    participant_->get_default_publisher_qos(pubq);
+    dds::SubscriberQos subq;
+    participant_->get_default_subscriber_qos(subq);
+    if (!options.partition.empty()) {
+      pubq.partition().push_back(options.partition.c_str());
+      subq.partition().push_back(options.partition.c_str());
+    }
+    publisher_ = participant_->create_publisher(pubq);
+    subscriber_ = participant_->create_subscriber(subq);
+    if (!publisher_ || !subscriber_) throw BusError("Fast DDS: cannot create publisher/subscriber");
+
+    topic_for<Call>();
+    topic_for<Bid>();
+    topic_for<ActionStatus>();
+    topic_for<AgentInfo>();
+    topic_for<PlanStatus>();
+  }
+
+  ~FastBus() override {
+    participant_->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+
+  Vendor vendor() const override { return Vendor::fastdds; }
+  const BusOptions& options() const override { return options_; }
+
+ protected:
+  std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) override { return writer<Call>(); }
+  std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) override { return writer<Bid>(); }
+  std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) override { return writer<ActionStatus>(); }
+  std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) override { return writer<AgentInfo>(); }
+  std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) override { return writer<PlanStatus>(); }
+
+  std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(std::move(h)); }
+  std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
+  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override {
+    return reader<ActionStatus>(std::move(h));
+  }
+  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override {
+    return reader<AgentInfo>(std::move(h));
+  }
+  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override {
+    return reader<PlanStatus>(std::move(h));
+  }
+
+ private:
+  template <class T>
+  dds::Topic* topic_for() {
+    const char* name = Topic<T>::spec.name;
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    dds::TypeSupport type(new typename Wire<T>::pubsub());
+    type.register_type(participant_);
+    dds::Topic* topic = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!topic) throw BusError(std::string("Fast DDS: cannot create topic ") + name);
+    topics_.emplace(name, topic);
+    return topic;
+  }
+  template <class T>
+  std::unique_ptr<Writer<T>> writer() {
+    return std::make_unique<FastWriter<T>>(publisher_, topic_for<T>(), options_.lease);
+  }
+  template <class T>
+  std::unique_ptr<Reader<T>> reader(ReaderHandlers<T> handlers) {
+    return std::make_unique<FastReader<T>>(subscriber_, topic_for<T>(), std::move(handlers), options_.lease);
+  }
+
+  BusOptions options_;
+  dds::DomainParticipant* participant_ = nullptr;
+  dds::Publisher* publisher_ = nullptr;
+  dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, dds::Topic*> topics_;
+};
+
+}  // namespace
+
+std::unique_ptr<Bus> make_fastdds_bus(const BusOptions& options) { return std::make_unique<FastBus>(options); }
+
+}  // namespace parex::bus

@@ -1,0 +1,115 @@
+// The vendor-neutral DDS bus: one participant on a domain id and partition, typed writers
+// and readers for the five parex topics. Backends: Fast DDS and Cyclone DDS, chosen at run
+// time by name. Nothing outside the two backends includes a vendor header.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "parex/bus/messages.hpp"
+#include "parex/bus/topics.hpp"
+
+namespace parex::bus {
+
+enum class Vendor { fastdds, cyclonedds };
+
+// Parses "fastdds" / "cyclonedds"; throws BusError naming the accepted values otherwise.
+Vendor parse_vendor(std::string_view name);
+const char* to_string(Vendor vendor);
+
+// A bus operation that failed: bad options, a sample that breaks a bound, a vendor error.
+class BusError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct BusOptions {
+  int domain_id = 0;                          // 0..232 on both vendors
+  std::string partition;                      // the fleet's namespace; empty = default partition
+  std::chrono::milliseconds lease{1000};      // liveliness lease of agent-info writers
+};
+
+template <class T>
+class Writer {
+ public:
+  virtual ~Writer() = default;
+  // Validates the bounds of idl/parex.idl (BusError) and publishes the sample.
+  virtual void write(const T& sample) = 0;
+  // Blocks until every matched reader acknowledged what was written, or the timeout passes.
+  virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;
+  virtual int matched_readers() const = 0;
+};
+
+// Called on a vendor thread: handlers must only hand the sample over (enqueue), never block.
+template <class T>
+struct ReaderHandlers {
+  std::function<void(const T&)> on_sample;
+  // The writer that last published this instance lost liveliness (crashed, link cut, or
+  // closed): the argument is the last sample it wrote for each of its keys.
+  std::function<void(const T&)> on_writer_lost;
+};
+
+template <class T>
+class Reader {
+ public:
+  virtual ~Reader() = default;
+  virtual int matched_writers() const = 0;
+};
+
+template <class T>
+struct Tag {};
+
+class Bus {
+ public:
+  virtual ~Bus() = default;
+  virtual Vendor vendor() const = 0;
+  virtual const BusOptions& options() const = 0;
+
+  template <class T>
+  std::unique_ptr<Writer<T>> writer() {
+    return make_writer(Tag<T>{});
+  }
+  template <class T>
+  std::unique_ptr<Reader<T>> reader(ReaderHandlers<T> handlers) {
+    return make_reader(Tag<T>{}, std::move(handlers));
+  }
+
+ protected:
+  virtual std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) = 0;
+  virtual std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) = 0;
+  virtual std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) = 0;
+  virtual std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) = 0;
+  virtual std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) = 0;
+
+  virtual std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call>) = 0;
+  virtual std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid>) = 0;
+  virtual std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>,
+                                                            ReaderHandlers<ActionStatus>) = 0;
+  virtual std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo>) = 0;
+  virtual std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus>) = 0;
+};
+
+// Creates a participant of the given vendor. Readers and writers must be destroyed before
+// the bus. Vendor configuration (loopback-only profiles) comes from the vendors' usual
+// environment variables: CYCLONEDDS_URI and FASTRTPS_DEFAULT_PROFILES_FILE.
+std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options);
+
+// Throws BusError when a sample breaks a bound of the IDL (id strings over kIdMax bytes).
+void validate(const Call& sample);
+void validate(const Bid& sample);
+void validate(const ActionStatus& sample);
+void validate(const AgentInfo& sample);
+void validate(const PlanStatus& sample);
+
+// A key that identifies an instance of a keyed topic (for the backends' bookkeeping).
+std::string instance_key(const ActionStatus& sample);
+std::string instance_key(const AgentInfo& sample);
+std::string instance_key(const PlanStatus& sample);
+std::string instance_key(const Call& sample);
+std::string instance_key(const Bid& sample);
+
+}  // namespace parex::bus

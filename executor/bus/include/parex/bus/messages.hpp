@@ -1,0 +1,113 @@
+// Vendor-neutral value types of the parex wire contract (idl/parex.idl), one per topic.
+// The backends convert these to and from the generated Fast DDS and Cyclone DDS types.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace parex::bus {
+
+// Every id field (run, call, agent, action names) is bounded on the wire: string<64>.
+inline constexpr std::size_t kIdMax = 64;
+
+enum class CallKind : std::int32_t { call_for_bids = 0, assign = 1, cancel = 2 };
+
+enum class ActionState : std::int32_t {
+  pending = 0,
+  bidding = 1,
+  assigned = 2,
+  running = 3,
+  succeeded = 4,
+  failed = 5,
+  cancelled = 6,
+};
+
+enum class AgentState : std::int32_t { idle = 0, busy = 1, offline = 2 };
+
+enum class PlanState : std::int32_t { pending = 0, running = 1, succeeded = 2, failed = 3, cancelled = 4 };
+
+// parex/call: executor -> agents. Call for bids, assignment to one agent, or cancel.
+struct Call {
+  std::string run_id;
+  std::int32_t step_id = 0;
+  std::string call_id;
+  CallKind kind = CallKind::call_for_bids;
+  std::string action;
+  std::vector<std::string> args;
+  double expected_duration = 0.0;
+  std::string target_agent;  // assign / cancel: the agent addressed; empty for a call for bids
+
+  bool operator==(const Call&) const = default;
+};
+
+// parex/bid: agent -> executor. The cost is the agent's ETA for the call.
+struct Bid {
+  std::string run_id;
+  std::int32_t step_id = 0;
+  std::string call_id;
+  std::string agent_id;
+  double cost = 0.0;
+
+  bool operator==(const Bid&) const = default;
+};
+
+// parex/status, keyed by (run_id, step_id): the state of one plan step.
+struct ActionStatus {
+  std::string run_id;
+  std::int32_t step_id = 0;
+  std::string call_id;
+  ActionState state = ActionState::pending;
+  std::string agent_id;
+  double progress = 0.0;
+  double start_time = 0.0;  // wall seconds since the epoch; 0 when unknown
+  double end_time = 0.0;
+  std::string message;
+
+  bool operator==(const ActionStatus&) const = default;
+};
+
+// One thing an agent can do: an action name and one pattern per argument ("*" = any).
+struct Capability {
+  std::string action;
+  std::vector<std::string> arg_patterns;
+
+  bool operator==(const Capability&) const = default;
+};
+
+// parex/agent, keyed by agent_id, with a liveliness lease.
+struct AgentInfo {
+  std::string agent_id;
+  std::vector<Capability> capabilities;
+  AgentState state = AgentState::idle;
+  std::string run_id;  // current work, empty when idle
+  std::int32_t current_step = -1;
+
+  bool operator==(const AgentInfo&) const = default;
+};
+
+// parex/plan, keyed by run_id: a plan run's state and progress.
+struct PlanStatus {
+  std::string run_id;
+  PlanState state = PlanState::pending;
+  std::int32_t steps_total = 0;
+  std::int32_t steps_running = 0;
+  std::int32_t steps_succeeded = 0;
+  std::int32_t steps_failed = 0;
+  double start_time = 0.0;
+  double end_time = 0.0;
+  std::string message;
+
+  bool operator==(const PlanStatus&) const = default;
+};
+
+const char* to_string(CallKind kind);
+const char* to_string(ActionState state);
+const char* to_string(AgentState state);
+const char* to_string(PlanState state);
+
+// True when `next` may replace `current` for one step: action states only move forward.
+bool is_forward(ActionState current, ActionState next);
+bool is_terminal(ActionState state);
+
+}  // namespace parex::bus

@@ -1,0 +1,41 @@
+// Topic names and QoS presets of DESIGN.md ("The wire"), one trait per message type.
+#pragma once
+
+#include "parex/bus/messages.hpp"
+
+namespace parex::bus {
+
+enum class Durability { volatile_, transient_local };
+
+struct TopicSpec {
+  const char* name;
+  Durability durability;
+  int history_depth;     // keep-last depth (per key on keyed topics)
+  bool liveliness_lease; // writers announce themselves with the bus's liveliness lease
+};
+
+template <class T>
+struct Topic;
+
+template <>
+struct Topic<Call> {
+  static constexpr TopicSpec spec{"parex/call", Durability::volatile_, 1000, false};
+};
+template <>
+struct Topic<Bid> {
+  static constexpr TopicSpec spec{"parex/bid", Durability::volatile_, 1000, false};
+};
+template <>
+struct Topic<ActionStatus> {
+  static constexpr TopicSpec spec{"parex/status", Durability::transient_local, 1, false};
+};
+template <>
+struct Topic<AgentInfo> {
+  static constexpr TopicSpec spec{"parex/agent", Durability::transient_local, 1, true};
+};
+template <>
+struct Topic<PlanStatus> {
+  static constexpr TopicSpec spec{"parex/plan", Durability::transient_local, 1, false};
+};
+
+}  // namespace parex::bus

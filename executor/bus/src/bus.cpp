@@ -1,0 +1,75 @@
+// Vendor selection and the bounds every writer checks before publishing.
+#include "parex/bus/bus.hpp"
+
+#include <string>
+
+#include "backends.hpp"
+
+namespace parex::bus {
+
+Vendor parse_vendor(std::string_view name) {
+  if (name == "fastdds") return Vendor::fastdds;
+  if (name == "cyclonedds") return Vendor::cyclonedds;
+  throw BusError("unknown DDS vendor '" + std::string(name) + "': expected fastdds or cyclonedds");
+}
+
+const char* to_string(Vendor vendor) {
+  return vendor == Vendor::fastdds ? "fastdds" : "cyclonedds";
+}
+
+std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options) {
+  if (options.domain_id < 0 || options.domain_id > 232) {
+    throw BusError("DDS domain id " + std::to_string(options.domain_id) + " is out of range 0..232");
+  }
+  if (options.partition.size() > kIdMax) {
+    throw BusError("partition name is longer than " + std::to_string(kIdMax) + " bytes");
+  }
+  if (options.lease.count() <= 0) throw BusError("liveliness lease must be positive");
+  return vendor == Vendor::fastdds ? make_fastdds_bus(options) : make_cyclonedds_bus(options);
+}
+
+namespace {
+
+void check_id(const char* field, const std::string& value) {
+  if (value.size() > kIdMax) {
+    throw BusError(std::string(field) + " is " + std::to_string(value.size()) +
+                   " bytes, over the wire bound of " + std::to_string(kIdMax));
+  }
+}
+
+}  // namespace
+
+void validate(const Call& s) {
+  check_id("call.run_id", s.run_id);
+  check_id("call.call_id", s.call_id);
+  check_id("call.action", s.action);
+  check_id("call.target_agent", s.target_agent);
+}
+
+void validate(const Bid& s) {
+  check_id("bid.run_id", s.run_id);
+  check_id("bid.call_id", s.call_id);
+  check_id("bid.agent_id", s.agent_id);
+}
+
+void validate(const ActionStatus& s) {
+  check_id("status.run_id", s.run_id);
+  check_id("status.call_id", s.call_id);
+  check_id("status.agent_id", s.agent_id);
+}
+
+void validate(const AgentInfo& s) {
+  check_id("agent.agent_id", s.agent_id);
+  check_id("agent.run_id", s.run_id);
+  for (const auto& c : s.capabilities) check_id("agent.capability.action", c.action);
+}
+
+void validate(const PlanStatus& s) { check_id("plan.run_id", s.run_id); }
+
+std::string instance_key(const ActionStatus& s) { return s.run_id + "#" + std::to_string(s.step_id); }
+std::string instance_key(const AgentInfo& s) { return s.agent_id; }
+std::string instance_key(const PlanStatus& s) { return s.run_id; }
+std::string instance_key(const Call&) { return {}; }
+std::string instance_key(const Bid&) { return {}; }
+
+}  // namespace parex::bus

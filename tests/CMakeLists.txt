@@ -1,0 +1,26 @@
+# Tests mirror the source tree; DDS tests use dds_env.cpp as main (loopback profiles).
+include(GoogleTest)
+
+add_library(parex_test_support STATIC support/child_process.cpp)
+target_include_directories(parex_test_support PUBLIC support)
+target_link_libraries(parex_test_support PUBLIC parex_bus GTest::gtest parex_warnings)
+
+add_executable(bus_probe executor/bus/bus_probe.cpp)
+target_link_libraries(bus_probe PRIVATE parex_bus parex_test_support)
+set_target_properties(bus_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+
+add_executable(bus_tests
+  support/dds_env.cpp
+  executor/bus/roundtrip_test.cpp
+  executor/bus/late_joiner_test.cpp
+  executor/bus/cross_vendor_test.cpp
+  executor/bus/liveliness_test.cpp
+  executor/bus/validation_test.cpp
+  executor/bus/partition_test.cpp)
+target_link_libraries(bus_tests PRIVATE parex_bus parex_test_support)
+target_compile_definitions(bus_tests PRIVATE
+  PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PAREX_BUS_PROBE="$<TARGET_FILE:bus_probe>")
+add_dependencies(bus_tests bus_probe)
+set_target_properties(bus_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+gtest_discover_tests(bus_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
