@@ -1,2 +1,3 @@
 # executor/: the bus (DDS backends), and the executor, dispatcher and spy programs built on it.
 add_subdirectory(bus)
+add_subdirectory(bench)

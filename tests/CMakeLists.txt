@@ -24,3 +24,11 @@ target_compile_definitions(bus_tests PRIVATE
 add_dependencies(bus_tests bus_probe)
 set_target_properties(bus_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(bus_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
+
+# The benchmark itself runs in the suite on a few round trips: the real path, no figures asserted.
+add_test(NAME bench.dds_rtt_runs_all_four_pairs
+         COMMAND parex-bench dds-rtt --round-trips 20 --warmup 5 --domain-id 60)
+set_tests_properties(bench.dds_rtt_runs_all_four_pairs PROPERTIES
+  TIMEOUT 120 LABELS dds
+  PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ +[0-9.]+"
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")

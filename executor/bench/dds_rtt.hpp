@@ -1,0 +1,31 @@
+// parex-bench dds-rtt: ping-pong of a status sample between two processes, per vendor pair.
+#pragma once
+
+#include <string>
+
+#include "parex/bus/bus.hpp"
+
+namespace parex::bench {
+
+struct RttOptions {
+  int domain_id = 77;
+  int round_trips = 1000;
+  int warmup = 100;
+  std::string self_exe;  // this program, started again as the echo process
+};
+
+struct RttResult {
+  bus::Vendor ping;
+  bus::Vendor echo;
+  double median_us = 0;
+  double p99_us = 0;
+  int samples = 0;
+};
+
+// Runs one pair: this process pings with `ping`, a child process echoes with `echo`.
+RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options);
+
+// The child's side: echoes every ping until stdin closes. Returns an exit code.
+int run_echo(bus::Vendor vendor, int domain_id);
+
+}  // namespace parex::bench

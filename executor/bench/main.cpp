@@ -1,0 +1,67 @@
+// parex-bench: the project's benchmarks as subcommands.
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <iostream>
+
+#include "dds_rtt.hpp"
+
+namespace {
+
+std::string self_exe() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "parex-bench";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace parex;
+  CLI::App app{"parex-bench: benchmarks of parex (DDS round trips; more scenarios as they land)"};
+  app.require_subcommand(1);
+
+  bench::RttOptions rtt;
+  auto* rtt_cmd = app.add_subcommand("dds-rtt", "ping-pong of a status sample between two processes, all vendor pairs");
+  rtt_cmd->add_option("--domain-id", rtt.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
+  rtt_cmd->add_option("--round-trips", rtt.round_trips, "timed round trips per pair")->check(CLI::Range(1, 1000000));
+  rtt_cmd->add_option("--warmup", rtt.warmup, "untimed round trips first")->check(CLI::Range(0, 1000000));
+
+  std::string echo_vendor = "fastdds";
+  int echo_domain = 77;
+  auto* echo_cmd = app.add_subcommand("dds-echo", "(internal) the echo side of dds-rtt; exits when stdin closes");
+  echo_cmd->group("");
+  echo_cmd->add_option("--dds", echo_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  echo_cmd->add_option("--domain-id", echo_domain)->check(CLI::Range(0, 232));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  try {
+    if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
+    if (*rtt_cmd) {
+      rtt.self_exe = self_exe();
+      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
+      fmt::print("dds-rtt: status sample ping-pong, {} round trips after {} warm-up, domain {}\n", rtt.round_trips,
+                 rtt.warmup, rtt.domain_id);
+      fmt::print("{:<26} {:>12} {:>12}\n", "pinger -> echo", "median us", "p99 us");
+      for (auto [ping, echo] : pairs) {
+        fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ping), bus::to_string(echo));
+        const auto r = bench::measure_rtt(ping, echo, rtt);
+        fmt::print("{:<26} {:>12.1f} {:>12.1f}\n",
+                   fmt::format("{} -> {}", bus::to_string(ping), bus::to_string(echo)), r.median_us, r.p99_us);
+        std::fflush(stdout);
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "parex-bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
