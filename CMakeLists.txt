@@ -29,10 +29,11 @@ find_package(Threads REQUIRED)
 # Warnings as errors on our own code only: generated and third-party code is compiled
 # without them (see parex_warnings below, applied per target).
 add_library(parex_warnings INTERFACE)
-target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror)
+# -Wno-restrict: GCC 12 reports false positives on std::string concatenation at -O3 (GCC bug 105329).
+target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror -Wno-restrict)
 
 add_subdirectory(idl)
-# add_subdirectory(core)
+add_subdirectory(core)
 add_subdirectory(executor)
 
 if(PAREX_BUILD_TESTS)

@@ -1,0 +1,3 @@
+# core/: pure C++, no DDS. Each module has public headers under include/parex/<module>/.
+add_subdirectory(pddl)
+add_subdirectory(tools)

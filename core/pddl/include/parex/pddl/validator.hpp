@@ -1,0 +1,50 @@
+// Plan checking as VAL does it: the plan's happenings replayed in time order through the
+// knowledge base — at-start conditions at the start, over-all conditions on the open
+// interval, at-end conditions at the end, effects at their happenings, TILs at their times,
+// the goal at the end.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "parex/pddl/grounded_plan.hpp"
+#include "parex/pddl/task.hpp"
+
+namespace parex::pddl {
+
+struct CheckOptions {
+  // Happenings closer than this are related by the plan's order (default mode), and
+  // durations may differ from the domain's by this much (both modes).
+  double tolerance = 0.001;
+  // As VAL -t <tolerance>: happenings at the same time are simultaneous (conditions see the
+  // state before all of them; interfering simultaneous happenings are invalid), no rescue of
+  // rounded times.
+  bool strict = false;
+  // Off for traces: realised durations differ from the domain's by design.
+  bool check_durations = true;
+};
+
+struct Violation {
+  enum class Kind { at_start, over_all, at_end, goal, duration, mutex };
+  Kind kind = Kind::at_start;
+  int step = -1;   // plan step index, -1 for the goal
+  int line = 0;    // the step's plan line
+  double time = 0.0;
+  std::string action;     // "(move r a b)"
+  std::string condition;  // the first sub-condition that failed
+  std::string message;    // one sentence a user can act on
+};
+
+struct CheckResult {
+  bool valid = true;
+  std::optional<Violation> violation;
+  std::vector<std::string> warnings;
+  double makespan = 0.0;
+};
+
+CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOptions& options = {});
+
+const char* to_string(Violation::Kind kind);
+
+}  // namespace parex::pddl

@@ -1,0 +1,282 @@
+// Conditions, effects and numeric expressions of PDDL 2.1 (and ADL), read from s-expressions.
+#include "formulas.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+namespace parex::pddl::detail {
+
+void fail(const SExpr& at, const std::string& message) { throw ParseError(at.loc, message); }
+
+const SExpr& expect_list(const SExpr& e, const std::string& what) {
+  if (!e.is_list) fail(e, "expected " + what + " in parentheses, found '" + e.atom + "'");
+  return e;
+}
+
+const std::string& expect_symbol(const SExpr& e, const std::string& what) {
+  if (e.is_list) fail(e, "expected " + what + ", found a list " + to_string(e));
+  return e.atom;
+}
+
+double parse_number(const SExpr& e, const std::string& what) {
+  if (!e.is_number()) fail(e, "expected " + what + " (a number), found '" + to_string(e) + "'");
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(e.atom.c_str(), &end);
+  if (errno == ERANGE || !std::isfinite(v)) fail(e, "number '" + e.atom + "' is out of range");
+  return v;
+}
+
+TypeRef parse_type(const SExpr& e) {
+  TypeRef t;
+  if (e.is_list) {
+    if (e.head() != "either" || e.items.size() < 2) fail(e, "expected a type name or (either type...)");
+    for (std::size_t i = 1; i < e.items.size(); ++i) t.alternatives.push_back(expect_symbol(e.items[i], "a type name"));
+  } else {
+    if (e.atom == "-" || e.is_variable()) fail(e, "expected a type name after '-'");
+    t.alternatives.push_back(e.atom);
+  }
+  return t;
+}
+
+std::vector<TypedName> parse_typed_list(const SExpr& list, std::size_t first, bool variables) {
+  std::vector<TypedName> out;
+  std::size_t pending = 0;  // names at the end of `out` still waiting for their type
+  for (std::size_t i = first; i < list.items.size(); ++i) {
+    const SExpr& item = list.items[i];
+    if (item.is("-")) {
+      if (pending == 0) fail(item, "'-' must follow at least one name");
+      if (i + 1 >= list.items.size()) fail(item, "expected a type after '-'");
+      const TypeRef type = parse_type(list.items[++i]);
+      for (std::size_t k = out.size() - pending; k < out.size(); ++k) out[k].type = type;
+      pending = 0;
+      continue;
+    }
+    const std::string& name = expect_symbol(item, variables ? "a variable (?name)" : "a name");
+    if (variables && !item.is_variable()) fail(item, "expected a variable (?name), found '" + name + "'");
+    if (!variables && item.is_variable()) fail(item, "expected a name, found the variable '" + name + "'");
+    if (item.is_number()) fail(item, "expected a name, found the number '" + name + "'");
+    out.push_back(TypedName{name, TypeRef{{"object"}}, item.loc});
+    ++pending;
+  }
+  return out;
+}
+
+Term parse_term(const SExpr& e) {
+  if (e.is_list) fail(e, "expected a variable or an object name, found " + to_string(e));
+  return Term{e.atom, e.loc};
+}
+
+namespace {
+
+std::vector<Term> parse_terms(const SExpr& e, std::size_t first) {
+  std::vector<Term> out;
+  for (std::size_t i = first; i < e.items.size(); ++i) out.push_back(parse_term(e.items[i]));
+  return out;
+}
+
+bool is_comparison(const std::string& h) { return h == "<" || h == "<=" || h == "=" || h == ">=" || h == ">"; }
+
+Comparison comparison(const std::string& h) {
+  if (h == "<") return Comparison::lt;
+  if (h == "<=") return Comparison::le;
+  if (h == ">=") return Comparison::ge;
+  if (h == ">") return Comparison::gt;
+  return Comparison::eq;
+}
+
+// Which timed wrapper a list is, if any: (at start X), (at end X), (over all X).
+TimeSpec timed_spec(const SExpr& e) {
+  if (!e.is_list || e.items.size() != 3 || e.items[0].is_list || e.items[1].is_list) return TimeSpec::none;
+  if (e.items[0].atom == "at" && e.items[1].atom == "start") return TimeSpec::at_start;
+  if (e.items[0].atom == "at" && e.items[1].atom == "end") return TimeSpec::at_end;
+  if (e.items[0].atom == "over" && e.items[1].atom == "all") return TimeSpec::over_all;
+  return TimeSpec::none;
+}
+
+void expect_arity(const SExpr& e, std::size_t n, const std::string& form) {
+  if (e.items.size() != n) fail(e, "'" + e.head() + "' takes " + std::to_string(n - 1) + " argument(s): " + form);
+}
+
+}  // namespace
+
+Expr parse_expr(const SExpr& e) {
+  Expr x;
+  x.loc = e.loc;
+  if (!e.is_list) {
+    if (e.is_number()) {
+      x.kind = Expr::Kind::number;
+      x.value = parse_number(e, "a number");
+    } else if (e.atom == "?duration") {
+      x.kind = Expr::Kind::duration;
+    } else if (e.atom == "#t") {
+      fail(e, "continuous effects (#t) are not supported: parex executes discrete durative actions");
+    } else if (e.is_variable()) {
+      fail(e, "a variable cannot stand alone in a numeric expression: '" + e.atom + "'");
+    } else if (e.atom == "total-time") {
+      x.kind = Expr::Kind::total_time;
+    } else {
+      x.kind = Expr::Kind::fluent;  // a 0-ary function written without parentheses
+      x.function = e.atom;
+    }
+    return x;
+  }
+  if (e.items.empty()) fail(e, "expected a numeric expression, found ()");
+  const std::string& h = expect_symbol(e.items[0], "an operator or a function name");
+  if (h == "+" || h == "*") {
+    if (e.items.size() < 3) fail(e, "'" + h + "' takes at least two operands");
+    x.kind = h == "+" ? Expr::Kind::add : Expr::Kind::mul;
+    for (std::size_t i = 1; i < e.items.size(); ++i) x.children.push_back(parse_expr(e.items[i]));
+  } else if (h == "-") {
+    if (e.items.size() == 2) {
+      x.kind = Expr::Kind::neg;
+      x.children.push_back(parse_expr(e.items[1]));
+    } else {
+      expect_arity(e, 3, "(- a b) or (- a)");
+      x.kind = Expr::Kind::sub;
+      x.children.push_back(parse_expr(e.items[1]));
+      x.children.push_back(parse_expr(e.items[2]));
+    }
+  } else if (h == "/") {
+    expect_arity(e, 3, "(/ a b)");
+    x.kind = Expr::Kind::div;
+    x.children.push_back(parse_expr(e.items[1]));
+    x.children.push_back(parse_expr(e.items[2]));
+  } else if (h == "total-time" && e.items.size() == 1) {
+    x.kind = Expr::Kind::total_time;
+  } else {
+    if (e.items[0].is_number() || e.items[0].is_variable()) fail(e.items[0], "expected a function name, found '" + h + "'");
+    x.kind = Expr::Kind::fluent;
+    x.function = h;
+    x.args = parse_terms(e, 1);
+  }
+  return x;
+}
+
+Condition parse_condition(const SExpr& e, bool allow_timed) {
+  Condition c;
+  c.loc = e.loc;
+  if (!e.is_list) fail(e, "expected a condition in parentheses, found '" + e.atom + "'");
+  if (e.items.empty()) {
+    c.kind = Condition::Kind::truth;
+    return c;
+  }
+  if (const TimeSpec t = timed_spec(e); t != TimeSpec::none) {
+    if (!allow_timed) fail(e, "'" + to_string(e.items[0]) + " " + e.items[1].atom + "' is allowed only in a durative action's condition");
+    c.kind = Condition::Kind::timed;
+    c.time = t;
+    c.children.push_back(parse_condition(e.items[2], false));
+    return c;
+  }
+  const std::string& h = expect_symbol(e.items[0], "a predicate or a connective");
+  if (h == "and") {
+    c.kind = Condition::Kind::and_;
+    for (std::size_t i = 1; i < e.items.size(); ++i) c.children.push_back(parse_condition(e.items[i], allow_timed));
+  } else if (h == "or") {
+    c.kind = Condition::Kind::or_;
+    for (std::size_t i = 1; i < e.items.size(); ++i) c.children.push_back(parse_condition(e.items[i], allow_timed));
+  } else if (h == "not") {
+    expect_arity(e, 2, "(not condition)");
+    c.kind = Condition::Kind::not_;
+    c.children.push_back(parse_condition(e.items[1], allow_timed));
+  } else if (h == "imply") {
+    expect_arity(e, 3, "(imply condition condition)");
+    c.kind = Condition::Kind::imply;
+    c.children.push_back(parse_condition(e.items[1], allow_timed));
+    c.children.push_back(parse_condition(e.items[2], allow_timed));
+  } else if (h == "exists" || h == "forall") {
+    expect_arity(e, 3, "(" + h + " (?v - type ...) condition)");
+    c.kind = h == "exists" ? Condition::Kind::exists : Condition::Kind::forall;
+    c.variables = parse_typed_list(expect_list(e.items[1], "the quantified variables"), 0, true);
+    c.children.push_back(parse_condition(e.items[2], allow_timed));
+  } else if (is_comparison(h)) {
+    expect_arity(e, 3, "(" + h + " a b)");
+    const bool terms = h == "=" && !e.items[1].is_list && !e.items[2].is_list && !e.items[1].is_number() &&
+                       !e.items[2].is_number() && e.items[1].atom != "?duration" && e.items[2].atom != "?duration";
+    if (terms) {
+      c.kind = Condition::Kind::equals;
+      c.args = parse_terms(e, 1);
+    } else {
+      c.kind = Condition::Kind::compare;
+      c.op = comparison(h);
+      c.operands.push_back(parse_expr(e.items[1]));
+      c.operands.push_back(parse_expr(e.items[2]));
+    }
+  } else if (h == "preference") {
+    fail(e, "preferences (PDDL 3) are not supported");
+  } else {
+    if (e.items[0].is_number() || e.items[0].is_variable()) fail(e.items[0], "expected a predicate name, found '" + h + "'");
+    c.kind = Condition::Kind::atom;
+    c.predicate = h;
+    c.args = parse_terms(e, 1);
+  }
+  return c;
+}
+
+Effect parse_effect(const SExpr& e, bool allow_timed) {
+  Effect f;
+  f.loc = e.loc;
+  if (!e.is_list) fail(e, "expected an effect in parentheses, found '" + e.atom + "'");
+  if (e.items.empty()) {
+    f.kind = Effect::Kind::and_;
+    return f;
+  }
+  if (const TimeSpec t = timed_spec(e); t != TimeSpec::none) {
+    if (!allow_timed) fail(e, "a timed effect is allowed only in a durative action's effect");
+    if (t == TimeSpec::over_all) fail(e, "effects happen 'at start' or 'at end', not 'over all'");
+    f.kind = Effect::Kind::timed;
+    f.time = t;
+    f.children.push_back(parse_effect(e.items[2], false));
+    return f;
+  }
+  const std::string& h = expect_symbol(e.items[0], "a predicate or an effect keyword");
+  if (h == "and") {
+    f.kind = Effect::Kind::and_;
+    for (std::size_t i = 1; i < e.items.size(); ++i) f.children.push_back(parse_effect(e.items[i], allow_timed));
+  } else if (h == "not") {
+    expect_arity(e, 2, "(not (predicate ...))");
+    const SExpr& a = expect_list(e.items[1], "the deleted atom");
+    if (a.items.empty() || a.items[0].is_list) fail(a, "expected an atom to delete");
+    f.kind = Effect::Kind::del;
+    f.predicate = a.items[0].atom;
+    f.args = parse_terms(a, 1);
+    f.loc = a.loc;
+  } else if (h == "forall") {
+    expect_arity(e, 3, "(forall (?v - type ...) effect)");
+    f.kind = Effect::Kind::forall;
+    f.variables = parse_typed_list(expect_list(e.items[1], "the quantified variables"), 0, true);
+    f.children.push_back(parse_effect(e.items[2], allow_timed));
+  } else if (h == "when") {
+    expect_arity(e, 3, "(when condition effect)");
+    f.kind = Effect::Kind::when;
+    f.condition = parse_condition(e.items[1], allow_timed);
+    f.children.push_back(parse_effect(e.items[2], allow_timed));
+  } else if (h == "assign" || h == "increase" || h == "decrease" || h == "scale-up" || h == "scale-down") {
+    expect_arity(e, 3, "(" + h + " (function ...) expression)");
+    f.kind = Effect::Kind::numeric;
+    f.op = h == "assign"     ? AssignOp::assign
+           : h == "increase" ? AssignOp::increase
+           : h == "decrease" ? AssignOp::decrease
+           : h == "scale-up" ? AssignOp::scale_up
+                             : AssignOp::scale_down;
+    const SExpr& target = e.items[1];
+    if (target.is_list) {
+      if (target.items.empty() || target.items[0].is_list) fail(target, "expected (function args...)");
+      f.predicate = target.items[0].atom;
+      f.args = parse_terms(target, 1);
+    } else {
+      if (target.is_number() || target.is_variable()) fail(target, "expected a function to " + h);
+      f.predicate = target.atom;
+    }
+    f.value = parse_expr(e.items[2]);
+  } else {
+    if (e.items[0].is_number() || e.items[0].is_variable()) fail(e.items[0], "expected a predicate name, found '" + h + "'");
+    f.kind = Effect::Kind::add;
+    f.predicate = h;
+    f.args = parse_terms(e, 1);
+  }
+  return f;
+}
+
+}  // namespace parex::pddl::detail

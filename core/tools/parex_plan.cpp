@@ -1,0 +1,76 @@
+// parex-plan: offline tools on a domain, a problem and a plan. `check` replays the plan as
+// VAL does. Exit codes: 0 valid, 1 invalid, 2 bad input or usage.
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <cstdio>
+
+#include "parex/pddl/loader.hpp"
+#include "parex/pddl/validator.hpp"
+
+namespace {
+
+int run_check(const std::string& domain, const std::string& problem, const std::string& plan,
+              const parex::pddl::CheckOptions& options, bool quiet) {
+  using namespace parex::pddl;
+  LoadedPlan loaded = load_plan_files(domain, problem, plan);
+  for (const auto& w : loaded.warnings) fmt::print(stderr, "{}\n", w.formatted());
+  const CheckResult r = check_plan(loaded.task, loaded.ground, options);
+  for (const auto& w : r.warnings) fmt::print(stderr, "{}: warning: {}\n", plan, w);
+  if (r.valid) {
+    fmt::print("VALID{}\n", quiet ? "" : fmt::format(" ({} steps, makespan {:.3f}, format {})", loaded.ground.steps.size(),
+                                                      r.makespan, to_string(loaded.plan.format)));
+    return 0;
+  }
+  const Violation& v = *r.violation;
+  if (v.kind == Violation::Kind::goal) {
+    fmt::print("INVALID: goal not reached at {:.3f}: {} is false\n", v.time, v.condition);
+  } else {
+    fmt::print("INVALID: {}:{}: step {} {} at {:.3f}: {}{}\n", plan, v.line, v.step, v.action, v.time, to_string(v.kind),
+               v.condition.empty() ? "" : " " + v.condition + " fails");
+  }
+  if (!quiet) fmt::print("  {}\n", v.message);
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check)"};
+  app.require_subcommand(1);
+
+  std::string domain, problem, plan;
+  parex::pddl::CheckOptions options;
+  bool quiet = false;
+  auto* check = app.add_subcommand("check", "replay a plan as VAL does; prints VALID or INVALID and the first violation");
+  check->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  check->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  check->add_option("PLAN", plan, "plan file (POPF/OPTIC/TFD/LPG, Fast Downward or PlanSys2 format)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  check->add_option("--tolerance", options.tolerance,
+                    "plan seconds: happenings closer than this are related by the plan's order, and durations may "
+                    "differ from the domain's by this much")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  check->add_flag("--strict", options.strict,
+                  "judge as VAL -t TOLERANCE does: happenings at one time are simultaneous, no allowance for rounding");
+  check->add_flag("-q,--quiet", quiet, "print only the verdict line");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    if (*check) return run_check(domain, problem, plan, options, quiet);
+  } catch (const parex::pddl::ParseError& e) {
+    fmt::print(stderr, "{}\n", e.formatted());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "parex-plan: error: {}\n", e.what());
+    return 2;
+  }
+  return 2;
+}
