@@ -145,18 +145,25 @@ Plan parse_plan(const std::shared_ptr<const SourceFile>& file) {
       if (raw[r.i] == '(') r.fail("unexpected '(' inside an action: arguments are plain names");
       step.args.push_back(r.symbol());
     }
+    std::size_t duration_at = 0;
     if (f == PlanFormat::timed) {
       r.skip_space();
       if (r.i < raw.size() && raw[r.i] == '[') {
         ++r.i;
+        r.skip_space();
+        duration_at = r.i;
         step.duration = r.number("the step's duration");
         r.expect(']', "']' after the duration");
       }
     } else if (f == PlanFormat::plansys2) {
       r.skip_space();
+      duration_at = r.i;
       if (r.peek_number()) step.duration = r.number("the step's duration");
     }
-    if (step.duration && *step.duration < 0) r.fail("a duration cannot be negative");
+    if (step.duration && *step.duration < 0) {
+      r.i = duration_at;
+      r.fail("a duration cannot be negative");
+    }
     if (!r.at_end()) r.fail("unexpected text after the step");
     plan.steps.push_back(std::move(step));
   }

@@ -27,8 +27,8 @@ bool has_timed(const Condition& c) {
 
 Task::Task(Domain domain, Problem problem) : domain_(std::move(domain)), problem_(std::move(problem)) {
   check_types();
+  check_schemas();  // the domain on its own first, so its errors are reported before the problem's
   build_objects();
-  check_schemas();
   build_init();
 }
 
