@@ -41,3 +41,32 @@ target_link_libraries(pddl_tests PRIVATE parex_pddl GTest::gtest_main parex_warn
 target_compile_definitions(pddl_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(pddl_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(pddl_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS unit)
+
+# libFuzzer targets for the PDDL, problem and plan readers, built with clang in a project of
+# their own and run for a bounded time each (PAREX_FUZZ_SECONDS, default 30).
+find_program(CLANGXX clang++)
+if(PAREX_BUILD_FUZZERS AND CLANGXX)
+  include(ExternalProject)
+  find_program(CLANGC clang)
+  ExternalProject_Add(parex_fuzzers
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fuzz
+    BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${CLANGXX} -DCMAKE_C_COMPILER=${CLANGC} -DPAREX_ROOT=${PROJECT_SOURCE_DIR}
+               -DCMAKE_BUILD_TYPE=RelWithDebInfo -G Ninja
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND ""
+    DOWNLOAD_COMMAND "")
+  if(NOT DEFINED ENV{PAREX_FUZZ_SECONDS})
+    set(fuzz_seconds 30)
+  else()
+    set(fuzz_seconds $ENV{PAREX_FUZZ_SECONDS})
+  endif()
+  foreach(target domain problem plan)
+    add_test(NAME fuzz.${target}_reader_is_crash_free
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzzer.sh ${CMAKE_BINARY_DIR}/fuzz/fuzz_${target} ${target}
+                     ${fuzz_seconds} ${CMAKE_BINARY_DIR}/fuzz-work/${target})
+    set_tests_properties(fuzz.${target}_reader_is_crash_free PROPERTIES TIMEOUT 300 LABELS fuzz)
+  endforeach()
+else()
+  message(STATUS "clang++ not found: the fuzz targets are not built")
+endif()
