@@ -91,3 +91,17 @@ TEST(Corpus, StrictGivesValsVerdictAndDefaultAcceptsAll) {
   }
   EXPECT_EQ(invalid, 3);
 }
+
+TEST(SciRoc, EveryScenarioPlanIsValidStrictly) {
+  const fs::path dir = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+  for (int robots = 1; robots <= 4; ++robots) {
+    const std::string n = std::to_string(robots);
+    LoadedPlan l = load_plan_files((dir / "domain.pddl").string(), (dir / ("problem-" + n + ".pddl")).string(),
+                                   (dir / ("plan-" + n + ".plan")).string());
+    CheckOptions strict;
+    strict.strict = true;
+    const CheckResult r = check_plan(l.task, l.ground, strict);
+    EXPECT_TRUE(r.valid) << robots << " robots: " << (r.violation ? r.violation->message : "");
+    EXPECT_TRUE(l.warnings.empty());
+  }
+}

@@ -1,0 +1,9 @@
+; SciRoc restaurant with 1 robot(s) and three tables.
+(define (problem sciroc-1)
+  (:domain sciroc)
+  (:objects robot1 - robot
+            table_a table_b table_c - table)
+  (:init
+    (kitchen_free)
+    (robot_at robot1 kitchen) (robot_idle robot1))
+  (:goal (and (paid table_a) (paid table_b) (paid table_c))))

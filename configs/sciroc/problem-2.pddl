@@ -1,0 +1,10 @@
+; SciRoc restaurant with 2 robot(s) and three tables.
+(define (problem sciroc-2)
+  (:domain sciroc)
+  (:objects robot1 robot2 - robot
+            table_a table_b table_c - table)
+  (:init
+    (kitchen_free)
+    (robot_at robot1 kitchen) (robot_idle robot1)
+    (robot_at robot2 kitchen) (robot_idle robot2))
+  (:goal (and (paid table_a) (paid table_b) (paid table_c))))
