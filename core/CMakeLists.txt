@@ -1,3 +1,4 @@
 # core/: pure C++, no DDS. Each module has public headers under include/parex/<module>/.
 add_subdirectory(pddl)
+add_subdirectory(graph)
 add_subdirectory(tools)

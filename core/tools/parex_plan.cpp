@@ -5,6 +5,7 @@
 
 #include <cstdio>
 
+#include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/pddl/validator.hpp"
 
@@ -33,10 +34,29 @@ int run_check(const std::string& domain, const std::string& problem, const std::
   return 1;
 }
 
+int run_graph(const std::string& domain, const std::string& problem, const std::string& plan, const std::string& format,
+              bool no_reduce) {
+  using namespace parex;
+  pddl::LoadedPlan loaded = pddl::load_plan_files(domain, problem, plan);
+  for (const auto& w : loaded.warnings) fmt::print(stderr, "{}\n", w.formatted());
+  graph::GraphOptions options;
+  options.reduce = !no_reduce;
+  const graph::PlanGraph g = graph::PlanGraph::build(loaded.task, loaded.ground, options);
+  if (format == "json") {
+    fmt::print("{}", graph::to_json(g));
+  } else if (format == "dot") {
+    fmt::print("{}", graph::to_dot(g));
+  } else {
+    fmt::print("{}", graph::to_text(g));
+  }
+  fmt::print(stderr, "{} steps, {} edges{}\n", g.step_count(), g.edges().size(), no_reduce ? " (not reduced)" : " after transitive reduction");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check)"};
+  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check, graph, tree)"};
   app.require_subcommand(1);
 
   std::string domain, problem, plan;
@@ -57,6 +77,15 @@ int main(int argc, char** argv) {
                   "judge as VAL -t TOLERANCE does: happenings at one time are simultaneous, no allowance for rounding");
   check->add_flag("-q,--quiet", quiet, "print only the verdict line");
 
+  std::string format = "text";
+  bool no_reduce = false;
+  auto* graph_cmd = app.add_subcommand("graph", "the happening-level causal graph (causal and threat edges, transitively reduced)");
+  graph_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  graph_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  graph_cmd->add_option("PLAN", plan, "plan file")->required()->check(CLI::ExistingFile);
+  graph_cmd->add_option("--format", format, "json, dot or text")->check(CLI::IsMember({"json", "dot", "text"}))->capture_default_str();
+  graph_cmd->add_flag("--no-reduce", no_reduce, "keep every edge (no transitive reduction)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -65,9 +94,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (*check) return run_check(domain, problem, plan, options, quiet);
+    if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;
+  } catch (const parex::graph::PlanGraphError& e) {
+    fmt::print(stderr, "{}: error: {}\n", plan, e.what());
+    return 1;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-plan: error: {}\n", e.what());
     return 2;

@@ -240,6 +240,14 @@ class Checker {
       running_ = running_before;
       return v;
     }
+    AppliedHappening a;
+    a.kind = h.kind == Happening::Kind::til     ? AppliedHappening::Kind::til
+             : h.kind == Happening::Kind::start ? AppliedHappening::Kind::start
+                                                : AppliedHappening::Kind::end;
+    a.step = h.step;
+    a.til = h.til;
+    a.time = h.time;
+    result_.order.push_back(a);
     return std::nullopt;
   }
 
@@ -261,6 +269,7 @@ class Checker {
       // Rescue: ENDs printed within the tolerance after h may have been rounded past it.
       const KnowledgeBase saved = kb_;
       const auto saved_running = running_;
+      const std::size_t saved_order = result_.order.size();
       std::vector<std::size_t> moved;
       bool rescued = false;
       for (std::size_t j = next + 1; j < pending.size() && pending[j].time - h.time <= opt_.tolerance + 1e-9; ++j) {
@@ -275,6 +284,7 @@ class Checker {
       if (!rescued) {
         kb_ = saved;
         running_ = saved_running;
+        result_.order.resize(saved_order);
         fail(*v);
         return false;
       }

@@ -36,8 +36,19 @@ struct Violation {
   std::string message;    // one sentence a user can act on
 };
 
+// One happening as the checker applied it: the order a valid plan's happenings really take
+// (ends before starts at equal times, and rounded ENDs moved before the START they enable).
+struct AppliedHappening {
+  enum class Kind { start, end, til };
+  Kind kind = Kind::start;
+  int step = -1;  // index into GroundPlan::steps (start / end)
+  int til = -1;   // index into Task::timed_facts() (til)
+  double time = 0.0;
+};
+
 struct CheckResult {
   bool valid = true;
+  std::vector<AppliedHappening> order;  // default mode: every happening, in the order applied
   std::optional<Violation> violation;
   std::vector<std::string> warnings;
   double makespan = 0.0;

@@ -1,0 +1,222 @@
+// Building the graph: the plan's happenings replayed in the order the checker applied them,
+// linking every condition to the happening that last made it true (causal), and every change
+// of a fact or fluent to the readers and writers it must follow (threats).
+#include <algorithm>
+#include <map>
+#include <set>
+
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/knowledge_base.hpp"
+
+namespace parex::graph {
+
+const char* to_string(At at) { return at == At::start ? "start" : "end"; }
+
+const char* to_string(EdgeKind kind) {
+  switch (kind) {
+    case EdgeKind::duration: return "duration";
+    case EdgeKind::causal: return "causal";
+    case EdgeKind::threat: return "threat";
+  }
+  return "?";
+}
+
+namespace {
+
+using pddl::FactId;
+using pddl::FluentId;
+
+constexpr int kInitial = -1;  // the initial state: no node
+constexpr int kTimedLiteral = -2;
+
+// One fact's history during the replay, in eras of equal value.
+struct FactTrack {
+  struct Era {
+    bool value = false;
+    std::vector<int> writers;  // nodes that set this value in this era
+    std::vector<int> readers;  // nodes that read this value in this era (threat nodes)
+    int last_writer = kInitial;
+    double til_time = 0.0;     // when last_writer is a timed literal
+  };
+  Era cur;
+  Era prev;
+  bool has_prev = false;
+};
+
+struct FluentTrack {
+  int last_writer = kInitial;
+  std::vector<int> readers;
+};
+
+class Builder {
+ public:
+  Builder(const pddl::Task& task, const pddl::GroundPlan& plan) : task_(task), plan_(plan) {
+    release_.assign(2 * plan.steps.size(), 0.0);
+    for (FactId f : task.initial_facts()) fact(f).cur.value = true;
+  }
+
+  void replay(const std::vector<pddl::AppliedHappening>& order) {
+    for (std::size_t s = 0; s < plan_.steps.size(); ++s) {
+      edges_.push_back({node_of(static_cast<int>(s), At::start), node_of(static_cast<int>(s), At::end), EdgeKind::duration, ""});
+    }
+    for (const auto& h : order) {
+      if (h.kind == pddl::AppliedHappening::Kind::til) {
+        const auto& t = task_.timed_facts()[static_cast<std::size_t>(h.til)];
+        write_fact(t.fact, t.positive, kTimedLiteral, t.time);
+        continue;
+      }
+      const auto& step = plan_.steps[static_cast<std::size_t>(h.step)];
+      const auto& a = step.action;
+      if (h.kind == pddl::AppliedHappening::Kind::start) {
+        const int n = node_of(h.step, At::start);
+        read_condition(a.at_start, n, n);
+        for (const auto& d : a.duration) read_expr(d.value, n, n);
+        read_effects(a.start_effects, n);
+        write_effects(a.start_effects, n);
+        // Over all: must hold from just after the START (which may provide it) until the END,
+        // so later changes wait for the END.
+        read_condition(a.over_all, n, node_of(h.step, At::end));
+      } else {
+        const int n = node_of(h.step, At::end);
+        read_condition(a.at_end, n, n);
+        read_effects(a.end_effects, n);
+        write_effects(a.end_effects, n);
+      }
+    }
+  }
+
+  std::vector<Edge> edges() && { return std::move(edges_); }
+  std::vector<double> release() && { return std::move(release_); }
+
+ private:
+  FactTrack& fact(FactId f) { return facts_[f]; }
+
+  void add_edge(int from, int to, EdgeKind kind, const std::string& what) {
+    if (from < 0 || to < 0 || from == to) return;
+    edges_.push_back({from, to, kind, what});
+  }
+
+  // `support_node` is where the condition must hold; `threat_node` is the node every later
+  // change of the fact must follow.
+  void read_condition(const pddl::GroundCondition& c, int support_node, int threat_node) {
+    pddl::ConditionReads r;
+    pddl::collect_reads(c, r);
+    for (FactId f : r.positive) read_fact(f, true, support_node, threat_node);
+    for (FactId f : r.negative) read_fact(f, false, support_node, threat_node);
+    for (FluentId f : r.fluents) read_fluent(f, support_node, threat_node);
+  }
+
+  void read_expr(const pddl::GroundExpr& e, int support_node, int threat_node) {
+    std::vector<FluentId> fl;
+    pddl::collect_reads(e, fl);
+    for (FluentId f : fl) read_fluent(f, support_node, threat_node);
+  }
+
+  void read_effects(const std::vector<pddl::GroundEffect>& effects, int n) {
+    for (const auto& e : effects) {
+      if (e.when) read_condition(*e.when, n, n);
+      if (e.kind == pddl::GroundEffect::Kind::numeric) read_expr(e.value, n, n);
+    }
+  }
+
+  void write_effects(const std::vector<pddl::GroundEffect>& effects, int n) {
+    // Deletes before adds, as the knowledge base applies them (an add wins).
+    for (const auto& e : effects) {
+      if (e.kind == pddl::GroundEffect::Kind::del) write_fact(e.fact, false, n, 0.0);
+    }
+    for (const auto& e : effects) {
+      if (e.kind == pddl::GroundEffect::Kind::add) write_fact(e.fact, true, n, 0.0);
+    }
+    for (const auto& e : effects) {
+      if (e.kind == pddl::GroundEffect::Kind::numeric) write_fluent(e.fluent, n);
+    }
+  }
+
+  std::string fact_text(FactId f, bool value) const {
+    return value ? task_.fact_name(f) : "(not " + task_.fact_name(f) + ")";
+  }
+
+  void read_fact(FactId f, bool value, int support_node, int threat_node) {
+    FactTrack& t = fact(f);
+    if (t.cur.value == value) {
+      if (t.cur.last_writer == kTimedLiteral) {
+        release_[static_cast<std::size_t>(support_node)] = std::max(release_[static_cast<std::size_t>(support_node)], t.cur.til_time);
+      }
+      add_edge(t.cur.last_writer, support_node, EdgeKind::causal, fact_text(f, value));
+    }
+    t.cur.readers.push_back(threat_node);
+  }
+
+  void write_fact(FactId f, bool value, int n, double til_time) {
+    FactTrack& t = fact(f);
+    const std::string text = task_.fact_name(f);
+    if (t.cur.value == value) {
+      if (t.has_prev) {
+        for (int w : t.prev.writers) add_edge(w, n, EdgeKind::threat, text);
+        for (int r : t.prev.readers) add_edge(r, n, EdgeKind::threat, text);
+      }
+    } else {
+      for (int w : t.cur.writers) add_edge(w, n, EdgeKind::threat, text);
+      for (int r : t.cur.readers) add_edge(r, n, EdgeKind::threat, text);
+      t.prev = std::move(t.cur);
+      t.has_prev = true;
+      t.cur = FactTrack::Era{};
+      t.cur.value = value;
+    }
+    if (n >= 0) t.cur.writers.push_back(n);
+    t.cur.last_writer = n;
+    t.cur.til_time = til_time;
+  }
+
+  void read_fluent(FluentId f, int support_node, int threat_node) {
+    FluentTrack& t = fluents_[f];
+    add_edge(t.last_writer, support_node, EdgeKind::causal, task_.fluent_name(f));
+    t.readers.push_back(threat_node);
+  }
+
+  void write_fluent(FluentId f, int n) {
+    FluentTrack& t = fluents_[f];
+    const std::string text = task_.fluent_name(f);
+    add_edge(t.last_writer, n, EdgeKind::threat, text);
+    for (int r : t.readers) add_edge(r, n, EdgeKind::threat, text);
+    t.readers.clear();
+    t.last_writer = n;
+  }
+
+  const pddl::Task& task_;
+  const pddl::GroundPlan& plan_;
+  std::map<FactId, FactTrack> facts_;
+  std::map<FluentId, FluentTrack> fluents_;
+  std::vector<Edge> edges_;
+  std::vector<double> release_;
+};
+
+}  // namespace
+
+PlanGraph PlanGraph::build(const pddl::Task& task, const pddl::GroundPlan& plan, const GraphOptions& options) {
+  pddl::CheckOptions check = options.check;
+  check.strict = false;  // the order the default mode applies is the plan's intended order
+  const pddl::CheckResult r = pddl::check_plan(task, plan, check);
+  if (!r.valid) throw PlanGraphError("the plan is not valid, so it has no causal graph: " + r.violation->message);
+
+  Builder b(task, plan);
+  b.replay(r.order);
+  std::vector<StepInfo> steps;
+  for (const auto& s : plan.steps) {
+    StepInfo info;
+    info.id = s.index;
+    info.action = s.action.schema->name;
+    for (auto o : s.action.args) info.args.push_back(task.object_name(o));
+    info.text = s.text;
+    info.start = s.start;
+    info.duration = s.duration;
+    info.line = s.line;
+    steps.push_back(std::move(info));
+  }
+  auto release = std::move(b).release();
+  PlanGraph g = from_edges(std::move(steps), std::move(b).edges(), options.reduce);
+  g.release_ = std::move(release);
+  return g;
+}
+
+}  // namespace parex::graph
