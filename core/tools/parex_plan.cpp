@@ -5,6 +5,9 @@
 
 #include <cstdio>
 
+#include <chrono>
+
+#include "parex/bt/tree.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/pddl/validator.hpp"
@@ -53,6 +56,33 @@ int run_graph(const std::string& domain, const std::string& problem, const std::
   return 0;
 }
 
+int run_tree(const std::string& domain, const std::string& problem, const std::string& plan, const std::string& builder,
+             const std::string& format, std::size_t budget) {
+  using namespace parex;
+  pddl::LoadedPlan loaded = pddl::load_plan_files(domain, problem, plan);
+  for (const auto& w : loaded.warnings) fmt::print(stderr, "{}\n", w.formatted());
+  const graph::PlanGraph g = graph::PlanGraph::build(loaded.task, loaded.ground);
+  const auto t0 = std::chrono::steady_clock::now();
+  bt::Tree tree;
+  try {
+    tree = bt::build_tree(builder, g, budget);
+  } catch (const bt::BudgetExceeded& e) {
+    fmt::print(stderr, "{}: {} (raise it with --budget)\n", plan, e.what());
+    return 1;
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (format == "groot") {
+    fmt::print("{}", bt::to_groot(tree, g));
+  } else if (format == "dot") {
+    fmt::print("{}", bt::to_dot(tree, g));
+  } else {
+    fmt::print("{}", bt::to_text(tree, g));
+  }
+  fmt::print(stderr, "{} tree: {} nodes, depth {}, built in {:.3f} ms ({} steps)\n", builder, tree.size(), tree.depth(), ms,
+             g.step_count());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -86,6 +116,21 @@ int main(int argc, char** argv) {
   graph_cmd->add_option("--format", format, "json, dot or text")->check(CLI::IsMember({"json", "dot", "text"}))->capture_default_str();
   graph_cmd->add_flag("--no-reduce", no_reduce, "keep every edge (no transitive reduction)");
 
+  std::string builder = "compact";
+  std::string tree_format = "text";
+  std::size_t budget = 100000;
+  auto* tree_cmd = app.add_subcommand("tree", "the behaviour tree the executor runs for a plan");
+  tree_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  tree_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  tree_cmd->add_option("PLAN", plan, "plan file")->required()->check(CLI::ExistingFile);
+  tree_cmd->add_option("--builder", builder, "compact (each step once) or paper (Algorithm 1 of the paper)")
+      ->check(CLI::IsMember({"compact", "paper"}))
+      ->capture_default_str();
+  tree_cmd->add_option("--format", tree_format, "text, dot or groot (BehaviorTree.CPP v4 XML)")
+      ->check(CLI::IsMember({"text", "dot", "groot"}))
+      ->capture_default_str();
+  tree_cmd->add_option("--budget", budget, "node budget of the paper builder")->check(CLI::Range(1, 100000000))->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -95,6 +140,7 @@ int main(int argc, char** argv) {
   try {
     if (*check) return run_check(domain, problem, plan, options, quiet);
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
+    if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;

@@ -50,7 +50,7 @@ struct FluentTrack {
 
 class Builder {
  public:
-  Builder(const pddl::Task& task, const pddl::GroundPlan& plan) : task_(task), plan_(plan) {
+  Builder(const pddl::Task& task, const pddl::GroundPlan& plan) : task_(task), plan_(plan), kb_(task) {
     release_.assign(2 * plan.steps.size(), 0.0);
     for (FactId f : task.initial_facts()) fact(f).cur.value = true;
   }
@@ -63,6 +63,7 @@ class Builder {
       if (h.kind == pddl::AppliedHappening::Kind::til) {
         const auto& t = task_.timed_facts()[static_cast<std::size_t>(h.til)];
         write_fact(t.fact, t.positive, kTimedLiteral, t.time);
+        kb_.set(t.fact, t.positive);
         continue;
       }
       const auto& step = plan_.steps[static_cast<std::size_t>(h.step)];
@@ -72,7 +73,8 @@ class Builder {
         read_condition(a.at_start, n, n);
         for (const auto& d : a.duration) read_expr(d.value, n, n);
         read_effects(a.start_effects, n);
-        write_effects(a.start_effects, n);
+        write_effects(fired(a.start_effects, step.duration), n);
+        kb_.apply(a.start_effects, step.duration);
         // Over all: must hold from just after the START (which may provide it) until the END,
         // so later changes wait for the END.
         read_condition(a.over_all, n, node_of(h.step, At::end));
@@ -80,7 +82,8 @@ class Builder {
         const int n = node_of(h.step, At::end);
         read_condition(a.at_end, n, n);
         read_effects(a.end_effects, n);
-        write_effects(a.end_effects, n);
+        write_effects(fired(a.end_effects, step.duration), n);
+        kb_.apply(a.end_effects, step.duration);
       }
     }
   }
@@ -90,6 +93,15 @@ class Builder {
 
  private:
   FactTrack& fact(FactId f) { return facts_[f]; }
+
+  // The effects whose (when ...) conditions hold now: only they change the state.
+  std::vector<pddl::GroundEffect> fired(const std::vector<pddl::GroundEffect>& effects, double duration) const {
+    std::vector<pddl::GroundEffect> out;
+    for (const auto& e : effects) {
+      if (!e.when || kb_.holds(*e.when, duration)) out.push_back(e);
+    }
+    return out;
+  }
 
   void add_edge(int from, int to, EdgeKind kind, const std::string& what) {
     if (from < 0 || to < 0 || from == to) return;
@@ -185,6 +197,7 @@ class Builder {
 
   const pddl::Task& task_;
   const pddl::GroundPlan& plan_;
+  pddl::KnowledgeBase kb_;
   std::map<FactId, FactTrack> facts_;
   std::map<FluentId, FluentTrack> fluents_;
   std::vector<Edge> edges_;
