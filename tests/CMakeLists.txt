@@ -77,3 +77,6 @@ target_link_libraries(graph_bt_tests PRIVATE parex_bt tinyxml2::tinyxml2 GTest::
 target_compile_definitions(graph_bt_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(graph_bt_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(graph_bt_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 LABELS unit)
+
+add_test(NAME bench.core_benchmarks_run COMMAND parex-bench bt-build --benchmark_filter=BtBuild/.*/.*/10$ --benchmark_min_time=0.01)
+set_tests_properties(bench.core_benchmarks_run PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "BtBuild/paper/2/10 .*nodes=11")

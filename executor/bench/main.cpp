@@ -2,7 +2,10 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include <unistd.h>
+
 #include <iostream>
+#include <vector>
 
 #include "dds_rtt.hpp"
 
@@ -18,7 +21,7 @@ std::string self_exe() {
 
 int main(int argc, char** argv) {
   using namespace parex;
-  CLI::App app{"parex-bench: benchmarks of parex (DDS round trips; more scenarios as they land)"};
+  CLI::App app{"parex-bench: benchmarks of parex (DDS round trips, BT build, plan checking)"};
   app.require_subcommand(1);
 
   bench::RttOptions rtt;
@@ -34,6 +37,14 @@ int main(int argc, char** argv) {
   echo_cmd->add_option("--dds", echo_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   echo_cmd->add_option("--domain-id", echo_domain)->check(CLI::Range(0, 232));
 
+  // The core's Google Benchmarks, in parex-core-bench beside this program.
+  std::vector<std::string> passthrough;
+  auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
+  auto* check_cmd = app.add_subcommand("pddl-check", "parse + ground + check of the largest corpus plans");
+  for (auto* c : {bt_cmd, check_cmd}) {
+    c->allow_extras();
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -42,6 +53,18 @@ int main(int argc, char** argv) {
 
   try {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
+    if (*bt_cmd || *check_cmd) {
+      const std::string exe = self_exe();
+      const std::string core = exe.substr(0, exe.rfind('/') + 1) + "parex-core-bench";
+      std::vector<std::string> args{core, std::string("--benchmark_filter=") + (*bt_cmd ? "BtBuild" : "PddlCheck")};
+      for (const auto& extra : (*bt_cmd ? bt_cmd : check_cmd)->remaining()) args.push_back(extra);
+      std::vector<char*> argv2;
+      for (auto& a : args) argv2.push_back(a.data());
+      argv2.push_back(nullptr);
+      execv(core.c_str(), argv2.data());
+      std::cerr << "parex-bench: cannot run " << core << "\n";
+      return 2;
+    }
     if (*rtt_cmd) {
       rtt.self_exe = self_exe();
       const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},

@@ -89,30 +89,40 @@ void compact_storage(Tree& t) {
 }  // namespace
 
 void flatten(Tree& t) {
-  for (auto& n : t.nodes) {
-    if (n.kind != NodeKind::sequence && n.kind != NodeKind::parallel) continue;
+  if (t.root < 0) return;
+  auto is_control = [&](int i) {
+    const auto k = t.nodes[static_cast<std::size_t>(i)].kind;
+    return k == NodeKind::sequence || k == NodeKind::parallel;
+  };
+  // A control node with one child is that child.
+  auto collapse = [&](int i) {
+    while (is_control(i) && t.nodes[static_cast<std::size_t>(i)].children.size() == 1) i = t.nodes[static_cast<std::size_t>(i)].children[0];
+    return i;
+  };
+  t.root = collapse(t.root);
+  // Top-down, so every node is inlined at most once: O(nodes) even for a 10,000-step chain.
+  std::vector<int> stack{t.root};
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    if (!is_control(i)) continue;
+    const NodeKind kind = t.nodes[static_cast<std::size_t>(i)].kind;
     std::vector<int> out;
-    std::vector<int> todo(n.children.rbegin(), n.children.rend());
+    const auto& original = t.nodes[static_cast<std::size_t>(i)].children;
+    std::vector<int> todo(original.rbegin(), original.rend());
     while (!todo.empty()) {
-      const int c = todo.back();
+      const int c = collapse(todo.back());
       todo.pop_back();
       const Node& child = t.nodes[static_cast<std::size_t>(c)];
-      if (child.kind == n.kind) {
+      if (child.kind == kind) {
         for (auto it = child.children.rbegin(); it != child.children.rend(); ++it) todo.push_back(*it);
       } else {
         out.push_back(c);
       }
     }
-    n.children = std::move(out);
+    t.nodes[static_cast<std::size_t>(i)].children = out;
+    for (int c : out) stack.push_back(c);
   }
-  // A control node with one child is that child.
-  std::function<int(int)> collapse = [&](int i) {
-    Node& n = t.nodes[static_cast<std::size_t>(i)];
-    for (auto& c : n.children) c = collapse(c);
-    if ((n.kind == NodeKind::sequence || n.kind == NodeKind::parallel) && n.children.size() == 1) return n.children[0];
-    return i;
-  };
-  if (t.root >= 0) t.root = collapse(t.root);
   compact_storage(t);
 }
 
@@ -179,9 +189,19 @@ Tree build_paper(const graph::PlanGraph& g, std::size_t budget) {
     if (t.nodes.size() >= budget) throw BudgetExceeded(t.nodes.size());
     return add(t, std::move(n));
   };
-  // get_tree(a, US): US is the set of steps already on this flow's path (passed by value).
-  std::function<int(int, std::set<int>)> get_tree = [&](int a, std::set<int> us) {
-    us.insert(a);
+  // get_tree(a, US): US is the set of steps already on this flow's path. The paper passes it by
+  // value; adding a on the way down and removing it on the way back is the same set, cheaper.
+  std::set<int> us;
+  std::function<int(int)> get_tree = [&](int a) {
+    const bool added = us.insert(a).second;
+    struct Restore {
+      std::set<int>& us;
+      int a;
+      bool added;
+      ~Restore() {
+        if (added) us.erase(a);
+      }
+    } restore{us, a, added};
     std::vector<int> w;
     for (int p : preds[static_cast<std::size_t>(a)]) {
       if (!us.count(p)) w.push_back(p);
@@ -193,10 +213,10 @@ Tree build_paper(const graph::PlanGraph& g, std::size_t budget) {
     if (succ.empty()) {
       if (w.empty()) return seq.children.back();
     } else if (succ.size() == 1) {
-      seq.children.push_back(get_tree(succ[0], us));
+      seq.children.push_back(get_tree(succ[0]));
     } else {
       Node par{NodeKind::parallel, -1, WaitFor::succeeded, {}};
-      for (int s : succ) par.children.push_back(get_tree(s, us));
+      for (int s : succ) par.children.push_back(get_tree(s));
       seq.children.push_back(checked_add(std::move(par)));
     }
     return checked_add(std::move(seq));
@@ -206,10 +226,10 @@ Tree build_paper(const graph::PlanGraph& g, std::size_t budget) {
     if (preds[static_cast<std::size_t>(s)].empty()) flows.push_back(s);
   }
   if (flows.size() == 1) {
-    t.root = get_tree(flows[0], {});
+    t.root = get_tree(flows[0]);
   } else {
     Node par{NodeKind::parallel, -1, WaitFor::succeeded, {}};
-    for (int a : flows) par.children.push_back(get_tree(a, {}));
+    for (int a : flows) par.children.push_back(get_tree(a));
     t.root = checked_add(std::move(par));
   }
   flatten(t);

@@ -89,19 +89,22 @@ void PlanGraph::reduce() {
   for (int u : topo_) {
     auto succ = succs_[static_cast<std::size_t>(u)];
     std::sort(succ.begin(), succ.end(), [&](int a, int b) { return position[static_cast<std::size_t>(a)] < position[static_cast<std::size_t>(b)]; });
-    for (int v : succ) {
+    // Nothing past the last direct successor can make an edge redundant: the search stops there.
+    const int horizon = succ.empty() ? 0 : position[static_cast<std::size_t>(succ.back())];
+    for (std::size_t k = 0; k < succ.size(); ++k) {
+      const int v = succ[k];
       const Edge& e = *by_pair.at({u, v});
       const bool reachable = stamp[static_cast<std::size_t>(v)] == u;
       // Duration edges carry the action's time: kept even when another path orders them.
       if (!reachable || e.kind == EdgeKind::duration) kept.push_back(e);
-      if (reachable) continue;
+      if (reachable || k + 1 == succ.size()) continue;
       stack.push_back(v);
       stamp[static_cast<std::size_t>(v)] = u;
       while (!stack.empty()) {
         const int x = stack.back();
         stack.pop_back();
         for (int y : succs_[static_cast<std::size_t>(x)]) {
-          if (stamp[static_cast<std::size_t>(y)] != u) {
+          if (stamp[static_cast<std::size_t>(y)] != u && position[static_cast<std::size_t>(y)] <= horizon) {
             stamp[static_cast<std::size_t>(y)] = u;
             stack.push_back(y);
           }
@@ -134,16 +137,20 @@ std::vector<std::vector<int>> PlanGraph::step_predecessors() const {
     std::vector<int> preds(direct[s].begin(), direct[s].end());
     std::sort(preds.begin(), preds.end(), [&](int a, int b) { return position[static_cast<std::size_t>(a)] > position[static_cast<std::size_t>(b)]; });
     const int mark = static_cast<int>(s);
-    for (int p : preds) {
+    // Ancestors earlier than the earliest predecessor cannot be one of them: prune there.
+    const int horizon = preds.empty() ? 0 : position[static_cast<std::size_t>(preds.back())];
+    for (std::size_t k = 0; k < preds.size(); ++k) {
+      const int p = preds[k];
       if (stamp[static_cast<std::size_t>(p)] == mark) continue;  // implied by a later predecessor
       reduced[s].push_back(p);
+      if (k + 1 == preds.size()) continue;
       stack.push_back(p);
       stamp[static_cast<std::size_t>(p)] = mark;
       while (!stack.empty()) {
         const int x = stack.back();
         stack.pop_back();
         for (int y : direct[static_cast<std::size_t>(x)]) {
-          if (stamp[static_cast<std::size_t>(y)] != mark) {
+          if (stamp[static_cast<std::size_t>(y)] != mark && position[static_cast<std::size_t>(y)] >= horizon) {
             stamp[static_cast<std::size_t>(y)] = mark;
             stack.push_back(y);
           }
