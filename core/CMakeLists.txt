@@ -2,5 +2,6 @@
 add_subdirectory(pddl)
 add_subdirectory(graph)
 add_subdirectory(bt)
+add_subdirectory(sim)
 add_subdirectory(tools)
 add_subdirectory(bench)

@@ -1,3 +1,4 @@
 # executor/: the bus (DDS backends), and the executor, dispatcher and spy programs built on it.
 add_subdirectory(bus)
 add_subdirectory(bench)
+add_subdirectory(cli)

@@ -1,0 +1,101 @@
+// The runtime: executes a plan's steps through a Dispatcher, event-driven, in one of three
+// modes sharing the same action unit (check at-start, apply at-start, run while watching
+// over-all, hold the END until its edges are met, check at-end, apply at-end):
+//   bt         the behaviour tree (compact or paper builder) decides when steps start;
+//   timestamp  each step starts at its plan time, never before its predecessors happened;
+//   sequential one step at a time, in plan order.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "parex/bt/dispatcher.hpp"
+#include "parex/bt/tree.hpp"
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/grounded_plan.hpp"
+#include "parex/pddl/knowledge_base.hpp"
+
+namespace parex::bt {
+
+enum class Mode { bt, timestamp, sequential };
+Mode parse_mode(const std::string& name);  // throws std::invalid_argument
+const char* to_string(Mode mode);
+
+enum class Status { success, failure, running };
+
+enum class StepState { pending, running, done, succeeded, failed, cancelled };
+const char* to_string(StepState s);
+
+struct StepRecord {
+  StepState state = StepState::pending;
+  double start = -1;  // START happening applied
+  double done = -1;   // the agent reported the work done
+  double end = -1;    // END happening applied (after the hold)
+  std::string agent;
+};
+
+// One line of the JSON Lines trace (see trace.hpp for the writer).
+struct TraceEvent {
+  std::string event;  // start, done, end, fail, cancel (bid, assign from the DDS dispatcher)
+  int step = -1;
+  double t = 0.0;
+  std::string agent;
+  std::string message;
+};
+
+struct RunOptions {
+  Mode mode = Mode::bt;
+  std::string builder = "compact";
+  std::size_t paper_budget = 100000;
+  std::function<void(const TraceEvent&)> on_trace;  // every event, in order
+  std::function<void(const std::vector<StepRecord>&, double now)> on_progress;
+};
+
+struct RunResult {
+  bool success = false;
+  std::string failure;  // names the step, the condition and the time
+  int failed_step = -1;
+  double makespan = 0.0;
+  std::vector<StepRecord> steps;
+  std::size_t tree_nodes = 0;
+};
+
+class Runtime {
+ public:
+  Runtime(const pddl::Task& task, const pddl::GroundPlan& plan, const graph::PlanGraph& graph, Dispatcher& dispatcher,
+          EventLoop& loop);
+  RunResult run(const RunOptions& options);
+  const pddl::KnowledgeBase& knowledge() const { return kb_; }
+
+ private:
+  Status tick_unit(int step);
+  Status tick_wait(int step, WaitFor w) const;
+  bool start_gate_open(int step) const;  // timestamp and sequential modes
+  void handle(const StepEvent& e);
+  void apply_due_timed_literals();
+  bool watch_over_all();
+  void fail(int step, const std::string& why);
+  void cancel_running();
+  void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "");
+  bool all_succeeded() const;
+  bool end_edges_met(int step) const;
+
+  const pddl::Task& task_;
+  const pddl::GroundPlan& plan_;
+  const graph::PlanGraph& graph_;
+  Dispatcher& dispatcher_;
+  EventLoop& loop_;
+  RunOptions options_;
+  pddl::KnowledgeBase kb_;
+  std::vector<StepRecord> steps_;
+  std::vector<bool> happened_;  // per graph node
+  std::vector<bool> til_applied_;
+  std::vector<int> plan_order_;  // step indices by planned start (sequential mode)
+  bool changed_ = false;
+  bool failed_ = false;
+  RunResult result_;
+};
+
+}  // namespace parex::bt

@@ -1,0 +1,50 @@
+// The run trace: JSON Lines, one event per line, a stable schema other tools read:
+// {"run":"<uuid>","event":"start"|"done"|"end"|"fail"|"cancel"|"bid"|"assign","step":3,
+//  "action":"move","args":["robot1","kitchen","table_a"],"agent":"robot1","plan_start":5.002,
+//  "plan_duration":2.0,"t":3.71}   (+ "message" on fail, "cost" on bid)
+// `t` is plan seconds since the run began; `step` the step's index in the plan file.
+#pragma once
+
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "parex/bt/runtime.hpp"
+#include "parex/pddl/grounded_plan.hpp"
+
+namespace parex::bt {
+
+std::string new_run_id();  // a random UUID (version 4)
+
+// One trace line; `cost` only for bids.
+std::string trace_line(const std::string& run_id, const TraceEvent& e, const pddl::GroundStep& step,
+                       const std::vector<std::string>& args, std::optional<double> cost = std::nullopt);
+
+struct TraceRecord {
+  std::string run;
+  std::string event;
+  int step = -1;
+  std::string action;
+  std::vector<std::string> args;
+  std::string agent;
+  double t = 0.0;
+  std::string message;
+  int line = 0;
+};
+
+// Reads a trace file; throws std::runtime_error naming file:line for a malformed line.
+std::vector<TraceRecord> read_trace(const std::string& path);
+
+// What a run did: realised durations (START to done), the critical-path bound for them, and
+// how much of the time 0, 1, 2 or 3+ steps were running.
+struct RunMetrics {
+  double makespan = 0.0;
+  double bound = 0.0;
+  double ratio = 0.0;  // makespan / bound
+  double share[4] = {0, 0, 0, 0};  // idle, one, two, three or more
+  std::vector<double> realised;
+};
+RunMetrics measure(const graph::PlanGraph& g, const std::vector<StepRecord>& steps);
+
+}  // namespace parex::bt

@@ -1,0 +1,318 @@
+// The runtime's event loop and the action unit every mode shares.
+#include "parex/bt/runtime.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "tree_runner.hpp"
+
+namespace parex::bt {
+
+using graph::At;
+using graph::node_of;
+
+Mode parse_mode(const std::string& name) {
+  if (name == "bt") return Mode::bt;
+  if (name == "timestamp") return Mode::timestamp;
+  if (name == "sequential") return Mode::sequential;
+  throw std::invalid_argument("unknown mode '" + name + "': expected bt, timestamp or sequential");
+}
+
+const char* to_string(Mode mode) {
+  switch (mode) {
+    case Mode::bt: return "bt";
+    case Mode::timestamp: return "timestamp";
+    case Mode::sequential: return "sequential";
+  }
+  return "?";
+}
+
+const char* to_string(StepState s) {
+  switch (s) {
+    case StepState::pending: return "pending";
+    case StepState::running: return "running";
+    case StepState::done: return "done";
+    case StepState::succeeded: return "succeeded";
+    case StepState::failed: return "failed";
+    case StepState::cancelled: return "cancelled";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string fmt_time(double t) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(3);
+  s << t;
+  return s.str();
+}
+
+// Times within this of each other are the same instant (virtual time is exact; wall time is not).
+constexpr double kEps = 1e-9;
+
+}  // namespace
+
+Runtime::Runtime(const pddl::Task& task, const pddl::GroundPlan& plan, const graph::PlanGraph& graph, Dispatcher& dispatcher,
+                 EventLoop& loop)
+    : task_(task), plan_(plan), graph_(graph), dispatcher_(dispatcher), loop_(loop), kb_(task) {
+  steps_.resize(plan.steps.size());
+  happened_.assign(static_cast<std::size_t>(graph.node_count()), false);
+  til_applied_.assign(task.timed_facts().size(), false);
+  for (std::size_t i = 0; i < plan.steps.size(); ++i) plan_order_.push_back(static_cast<int>(i));
+  std::stable_sort(plan_order_.begin(), plan_order_.end(), [&](int a, int b) {
+    return plan.steps[static_cast<std::size_t>(a)].start < plan.steps[static_cast<std::size_t>(b)].start;
+  });
+}
+
+void Runtime::trace(const char* event, int step, const std::string& agent, const std::string& message) {
+  if (options_.on_trace) options_.on_trace(TraceEvent{event, step, loop_.now(), agent, message});
+}
+
+void Runtime::fail(int step, const std::string& why) {
+  if (failed_) return;
+  failed_ = true;
+  result_.failed_step = step;
+  result_.failure = why;
+  if (step >= 0 && steps_[static_cast<std::size_t>(step)].state != StepState::succeeded) {
+    steps_[static_cast<std::size_t>(step)].state = StepState::failed;
+    trace("fail", step, steps_[static_cast<std::size_t>(step)].agent, why);
+  }
+}
+
+void Runtime::cancel_running() {
+  for (std::size_t s = 0; s < steps_.size(); ++s) {
+    auto& r = steps_[s];
+    if (r.state == StepState::running) {
+      dispatcher_.cancel(static_cast<int>(s));
+      r.state = StepState::cancelled;
+      trace("cancel", static_cast<int>(s), r.agent);
+    }
+  }
+}
+
+bool Runtime::end_edges_met(int step) const {
+  for (int p : graph_.preds(node_of(step, At::end))) {
+    if (!happened_[static_cast<std::size_t>(p)]) return false;
+  }
+  return true;
+}
+
+// The action unit of the paper's last figure, as a state machine per step (a singleton: any
+// number of tree branches may tick it; the step runs once).
+Status Runtime::tick_unit(int s) {
+  auto& r = steps_[static_cast<std::size_t>(s)];
+  const auto& step = plan_.steps[static_cast<std::size_t>(s)];
+  const auto& a = step.action;
+  switch (r.state) {
+    case StepState::succeeded: return Status::success;
+    case StepState::failed:
+    case StepState::cancelled: return Status::failure;
+    case StepState::pending: {
+      if (failed_) return Status::failure;
+      const double release = graph_.release(node_of(s, At::start));
+      if (loop_.now() + kEps < release) {
+        loop_.wake_at(release);
+        return Status::running;
+      }
+      if (!kb_.holds(a.at_start, step.duration)) {
+        fail(s, "step " + std::to_string(s) + " " + step.text + ": at-start condition " + task_.describe(a.at_start) +
+                    " does not hold at " + fmt_time(loop_.now()));
+        return Status::failure;
+      }
+      kb_.apply(a.start_effects, step.duration);
+      happened_[static_cast<std::size_t>(node_of(s, At::start))] = true;
+      r.state = StepState::running;
+      r.start = loop_.now();
+      changed_ = true;
+      trace("start", s);
+      StepCall call;
+      call.step = s;
+      call.action = a.schema->name;
+      for (auto o : a.args) call.args.push_back(task_.object_name(o));
+      call.expected_duration = step.duration;
+      dispatcher_.start(call);
+      return Status::running;
+    }
+    case StepState::running: return Status::running;
+    case StepState::done: {
+      const double release = graph_.release(node_of(s, At::end));
+      if (!end_edges_met(s) || loop_.now() + kEps < release) {
+        if (loop_.now() + kEps < release) loop_.wake_at(release);
+        return Status::running;  // the END is held: the step still counts as running
+      }
+      if (!kb_.holds(a.at_end, step.duration)) {
+        fail(s, "step " + std::to_string(s) + " " + step.text + ": at-end condition " + task_.describe(a.at_end) +
+                    " does not hold at " + fmt_time(loop_.now()));
+        return Status::failure;
+      }
+      kb_.apply(a.end_effects, step.duration);
+      happened_[static_cast<std::size_t>(node_of(s, At::end))] = true;
+      r.state = StepState::succeeded;
+      r.end = loop_.now();
+      changed_ = true;
+      trace("end", s, r.agent);
+      return Status::success;
+    }
+  }
+  return Status::running;
+}
+
+Status Runtime::tick_wait(int step, WaitFor w) const {
+  const auto& r = steps_[static_cast<std::size_t>(step)];
+  if (r.state == StepState::failed || r.state == StepState::cancelled) return Status::failure;
+  const bool ok = w == WaitFor::started ? happened_[static_cast<std::size_t>(node_of(step, At::start))]
+                                        : happened_[static_cast<std::size_t>(node_of(step, At::end))];
+  return ok ? Status::success : Status::running;
+}
+
+bool Runtime::start_gate_open(int s) const {
+  if (options_.mode == Mode::sequential) {
+    // one step at a time, in plan order
+    for (int other : plan_order_) {
+      if (other == s) return true;
+      if (steps_[static_cast<std::size_t>(other)].state != StepState::succeeded) return false;
+    }
+    return true;
+  }
+  // timestamp: at the plan time, never before the predecessors happened
+  const double planned = plan_.steps[static_cast<std::size_t>(s)].start;
+  if (loop_.now() + kEps < planned) {
+    loop_.wake_at(planned);
+    return false;
+  }
+  for (int p : graph_.preds(node_of(s, At::start))) {
+    if (!happened_[static_cast<std::size_t>(p)]) return false;
+  }
+  return true;
+}
+
+void Runtime::apply_due_timed_literals() {
+  const auto& tils = task_.timed_facts();
+  for (std::size_t i = 0; i < tils.size(); ++i) {
+    if (til_applied_[i]) continue;
+    if (tils[i].time <= loop_.now() + kEps) {
+      kb_.set(tils[i].fact, tils[i].positive);
+      til_applied_[i] = true;
+      changed_ = true;
+    } else {
+      loop_.wake_at(tils[i].time);
+    }
+  }
+}
+
+// Over-all conditions of every step between its START and its END (a held END included).
+bool Runtime::watch_over_all() {
+  for (std::size_t s = 0; s < steps_.size(); ++s) {
+    const auto& r = steps_[s];
+    if (r.state != StepState::running && r.state != StepState::done) continue;
+    const auto& step = plan_.steps[s];
+    if (!kb_.holds(step.action.over_all, step.duration)) {
+      fail(static_cast<int>(s), "step " + std::to_string(s) + " " + step.text + ": over-all condition " +
+                                    task_.describe(step.action.over_all) + " broken at " + fmt_time(loop_.now()));
+      return false;
+    }
+  }
+  return true;
+}
+
+void Runtime::handle(const StepEvent& e) {
+  if (e.kind == StepEvent::Kind::timer || e.step < 0 || e.step >= static_cast<int>(steps_.size())) return;
+  auto& r = steps_[static_cast<std::size_t>(e.step)];
+  if (!e.agent.empty()) r.agent = e.agent;
+  switch (e.kind) {
+    case StepEvent::Kind::done:
+      if (r.state != StepState::running) return;  // late or duplicated: states only move forward
+      r.state = StepState::done;
+      r.done = loop_.now();
+      changed_ = true;
+      trace("done", e.step, r.agent);
+      break;
+    case StepEvent::Kind::failed:
+      if (r.state != StepState::running) return;
+      fail(e.step, "step " + std::to_string(e.step) + " " + plan_.steps[static_cast<std::size_t>(e.step)].text + " failed" +
+                       (r.agent.empty() ? "" : " on " + r.agent) + (e.message.empty() ? "" : ": " + e.message) + " at " +
+                       fmt_time(loop_.now()));
+      break;
+    default: break;
+  }
+}
+
+bool Runtime::all_succeeded() const {
+  return std::all_of(steps_.begin(), steps_.end(), [](const StepRecord& r) { return r.state == StepState::succeeded; });
+}
+
+RunResult Runtime::run(const RunOptions& options) {
+  options_ = options;
+  Tree tree;
+  if (options.mode == Mode::bt) {
+    tree = build_tree(options.builder, graph_, options.paper_budget);
+    result_.tree_nodes = tree.size();
+  }
+  detail::TreeRunner runner(tree, [&](int s) { return tick_unit(s); }, [&](int s, WaitFor w) { return tick_wait(s, w); });
+
+  // One pass: apply what is due, advance every step that may advance; repeat until nothing
+  // changes, so an instant's consequences all happen at that instant (zero added latency).
+  auto settle = [&]() -> Status {
+    for (;;) {
+      changed_ = false;
+      apply_due_timed_literals();
+      if (!watch_over_all()) return Status::failure;
+      Status s = Status::running;
+      if (options.mode == Mode::bt) {
+        s = runner.tick();
+      } else {
+        for (int step : plan_order_) {
+          auto& r = steps_[static_cast<std::size_t>(step)];
+          if (r.state == StepState::pending && !start_gate_open(step)) continue;
+          if (tick_unit(step) == Status::failure) {
+            s = Status::failure;
+            break;
+          }
+        }
+        if (s != Status::failure && all_succeeded()) s = Status::success;
+      }
+      if (failed_) return Status::failure;
+      if (!changed_ || s != Status::running) return s;
+    }
+  };
+
+  Status status = settle();
+  while (status == Status::running) {
+    if (options.on_progress) options.on_progress(steps_, loop_.now());
+    auto e = loop_.wait();
+    if (!e) {
+      std::string waiting;
+      for (std::size_t s = 0; s < steps_.size() && waiting.size() < 200; ++s) {
+        if (steps_[s].state != StepState::succeeded) waiting += (waiting.empty() ? "" : ", ") + std::to_string(s) + " (" + to_string(steps_[s].state) + ")";
+      }
+      fail(-1, "execution is stuck: no event can arrive, and steps " + waiting + " have not succeeded" +
+                   (options.mode == Mode::bt && options.builder == "paper"
+                        ? " (the paper's tree waits for a step's end where the plan needs only its start)"
+                        : ""));
+      status = Status::failure;
+      break;
+    }
+    handle(*e);
+    status = failed_ ? Status::failure : settle();
+  }
+  if (status == Status::success && !all_succeeded()) {
+    fail(-1, "the tree succeeded but some steps never ran");
+    status = Status::failure;
+  }
+  if (status == Status::failure) cancel_running();
+  if (status == Status::success && !kb_.holds(task_.goal())) {
+    fail(-1, "every step succeeded but the goal " + task_.describe(task_.goal()) + " does not hold");
+    status = Status::failure;
+  }
+  result_.success = status == Status::success;
+  for (const auto& r : steps_) result_.makespan = std::max({result_.makespan, r.end, r.done});
+  result_.steps = steps_;
+  if (options.on_progress) options.on_progress(steps_, loop_.now());
+  return result_;
+}
+
+}  // namespace parex::bt

@@ -1,0 +1,102 @@
+// Trace lines, trace reading and run metrics.
+#include "parex/bt/trace.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <random>
+
+namespace parex::bt {
+
+std::string new_run_id() {
+  std::random_device rd;
+  std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd());
+  std::uniform_int_distribution<std::uint64_t> dist;
+  std::uint64_t hi = dist(rng), lo = dist(rng);
+  hi = (hi & 0xFFFFFFFFFFFF0FFFULL) | 0x0000000000004000ULL;  // version 4
+  lo = (lo & 0x3FFFFFFFFFFFFFFFULL) | 0x8000000000000000ULL;  // variant 10
+  char buf[37];
+  std::snprintf(buf, sizeof buf, "%08x-%04x-%04x-%04x-%012llx", static_cast<unsigned>(hi >> 32), static_cast<unsigned>((hi >> 16) & 0xFFFF),
+                static_cast<unsigned>(hi & 0xFFFF), static_cast<unsigned>(lo >> 48),
+                static_cast<unsigned long long>(lo & 0xFFFFFFFFFFFFULL));
+  return buf;
+}
+
+std::string trace_line(const std::string& run_id, const TraceEvent& e, const pddl::GroundStep& step,
+                       const std::vector<std::string>& args, std::optional<double> cost) {
+  nlohmann::ordered_json j;
+  j["run"] = run_id;
+  j["event"] = e.event;
+  j["step"] = e.step;
+  j["action"] = step.action.schema->name;
+  j["args"] = args;
+  j["agent"] = e.agent;
+  j["plan_start"] = step.start;
+  j["plan_duration"] = step.duration;
+  j["t"] = e.t;
+  if (!e.message.empty()) j["message"] = e.message;
+  if (cost) j["cost"] = *cost;
+  return j.dump();
+}
+
+std::vector<TraceRecord> read_trace(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": error: cannot open file");
+  std::vector<TraceRecord> out;
+  std::string text;
+  int line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    try {
+      const auto j = nlohmann::json::parse(text);
+      TraceRecord r;
+      r.run = j.at("run").get<std::string>();
+      r.event = j.at("event").get<std::string>();
+      r.step = j.at("step").get<int>();
+      r.action = j.value("action", "");
+      r.args = j.value("args", std::vector<std::string>{});
+      r.agent = j.value("agent", "");
+      r.t = j.at("t").get<double>();
+      r.message = j.value("message", "");
+      r.line = line;
+      out.push_back(std::move(r));
+    } catch (const std::exception& e) {
+      throw std::runtime_error(path + ":" + std::to_string(line) + ":1: error: not a trace event: " + e.what());
+    }
+  }
+  return out;
+}
+
+RunMetrics measure(const graph::PlanGraph& g, const std::vector<StepRecord>& steps) {
+  RunMetrics m;
+  std::vector<std::pair<double, int>> changes;
+  for (std::size_t s = 0; s < steps.size(); ++s) {
+    const auto& r = steps[s];
+    const double done = r.done >= 0 ? r.done : r.end;
+    m.realised.push_back(r.start >= 0 && done >= 0 ? done - r.start : g.steps()[s].duration);
+    m.makespan = std::max({m.makespan, r.end, done});
+    if (r.start >= 0 && done >= 0) {
+      changes.emplace_back(r.start, +1);
+      changes.emplace_back(done, -1);
+    }
+  }
+  m.bound = graph::critical_path(g, m.realised).bound;
+  m.ratio = m.bound > 0 ? m.makespan / m.bound : 1.0;
+  std::sort(changes.begin(), changes.end(), [](auto a, auto b) { return a.first != b.first ? a.first < b.first : a.second < b.second; });
+  double last = 0.0;
+  int running = 0;
+  for (auto [t, d] : changes) {
+    m.share[std::min(running, 3)] += t - last;
+    last = t;
+    running += d;
+  }
+  if (m.makespan > last) m.share[std::min(running, 3)] += m.makespan - last;
+  if (m.makespan > 0) {
+    for (double& s : m.share) s /= m.makespan;
+  }
+  return m;
+}
+
+}  // namespace parex::bt
