@@ -6,7 +6,9 @@
 #include <cstdio>
 
 #include <chrono>
+#include <map>
 
+#include "parex/bt/trace.hpp"
 #include "parex/bt/tree.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
@@ -83,6 +85,27 @@ int run_tree(const std::string& domain, const std::string& problem, const std::s
   return 0;
 }
 
+// Replays a run's trace: every condition that did not hold when it was required.
+int run_check_trace(const std::string& domain, const std::string& problem, const std::string& trace_path) {
+  using namespace parex;
+  pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
+  const auto check = bt::check_trace(task, bt::read_trace(trace_path), trace_path);
+  for (const auto& p : check.problems) fmt::print("{}\n", p);
+  for (const auto& v : check.result.violations) {
+    if (v.kind == pddl::Violation::Kind::goal) {
+      fmt::print("{}: goal not reached: {} is false\n", trace_path, v.condition);
+    } else {
+      fmt::print("{}:{}: step {} {} at {:.3f}: {} {} did not hold\n", trace_path, v.line, v.step, v.action, v.time,
+                 to_string(v.kind), v.condition);
+    }
+  }
+  if (check.ok()) {
+    fmt::print("OK: {} steps of run {} replayed, every condition held when required\n", check.steps, check.run);
+    return 0;
+  }
+  return 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -131,6 +154,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   tree_cmd->add_option("--budget", budget, "node budget of the paper builder")->check(CLI::Range(1, 100000000))->capture_default_str();
 
+  std::string trace_file;
+  auto* trace_cmd = app.add_subcommand("check-trace", "replay a run's trace (actual times) and report every condition that did not hold");
+  trace_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  trace_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  trace_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -141,6 +170,7 @@ int main(int argc, char** argv) {
     if (*check) return run_check(domain, problem, plan, options, quiet);
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
+    if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dds_rtt.hpp"
+#include "sciroc.hpp"
 
 namespace {
 
@@ -21,7 +22,7 @@ std::string self_exe() {
 
 int main(int argc, char** argv) {
   using namespace parex;
-  CLI::App app{"parex-bench: benchmarks of parex (DDS round trips, BT build, plan checking)"};
+  CLI::App app{"parex-bench: benchmarks of parex (SciRoc experiment, DDS round trips, BT build, plan checking)"};
   app.require_subcommand(1);
 
   bench::RttOptions rtt;
@@ -36,6 +37,15 @@ int main(int argc, char** argv) {
   echo_cmd->group("");
   echo_cmd->add_option("--dds", echo_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   echo_cmd->add_option("--domain-id", echo_domain)->check(CLI::Range(0, 232));
+
+  bench::SciRocOptions sciroc;
+  sciroc.scenario_dir = PAREX_SOURCE_DIR "/configs/sciroc";
+  auto* sciroc_cmd = app.add_subcommand("sciroc", "the paper's experiment: SciRoc 1-4 robots, bt vs timestamp vs sequential, in virtual time");
+  sciroc_cmd->add_option("--runs", sciroc.runs, "runs per configuration")->check(CLI::Range(1, 100000))->capture_default_str();
+  sciroc_cmd->add_option("--seed", sciroc.seed, "seed of the duration draws")->capture_default_str();
+  sciroc_cmd->add_option("--out", sciroc.out_dir, "where sciroc.csv and the SVG figures go")->capture_default_str();
+  sciroc_cmd->add_option("--builder", sciroc.builder, "tree builder for bt mode")->check(CLI::IsMember({"compact", "paper"}))->capture_default_str();
+  sciroc_cmd->add_option("--scenario", sciroc.scenario_dir, "folder with domain.pddl, problem-N.pddl, plan-N.plan")->check(CLI::ExistingDirectory);
 
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
@@ -53,6 +63,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
+    if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*bt_cmd || *check_cmd) {
       const std::string exe = self_exe();
       const std::string core = exe.substr(0, exe.rfind('/') + 1) + "parex-core-bench";

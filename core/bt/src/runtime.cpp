@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "tree_runner.hpp"
+#include "parex/bt/tree_runner.hpp"
 
 namespace parex::bt {
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <random>
 
 namespace parex::bt {
@@ -66,6 +67,64 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       throw std::runtime_error(path + ":" + std::to_string(line) + ":1: error: not a trace event: " + e.what());
     }
   }
+  return out;
+}
+
+TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name) {
+  TraceCheck out;
+  struct Seen {
+    const TraceRecord* start = nullptr;
+    const TraceRecord* end = nullptr;
+    int start_seq = -1, end_seq = -1;
+  };
+  std::map<int, Seen> steps;
+  int seq = 0;
+  for (const auto& r : records) {
+    if (out.run.empty()) out.run = r.run;
+    if (r.run != out.run) {
+      out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": the trace mixes runs " + out.run + " and " + r.run);
+      continue;
+    }
+    if (r.event == "start") {
+      if (steps[r.step].start) {
+        out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": step " + std::to_string(r.step) + " started twice");
+        continue;
+      }
+      steps[r.step].start = &r;
+      steps[r.step].start_seq = seq++;
+    } else if (r.event == "end") {
+      steps[r.step].end = &r;
+      steps[r.step].end_seq = seq++;
+    }
+  }
+  pddl::GroundPlan plan;
+  for (auto& [id, s] : steps) {
+    if (!s.start) continue;
+    if (!s.end) {
+      out.problems.push_back(trace_name + ":" + std::to_string(s.start->line) + ": step " + std::to_string(id) + " (" + s.start->action +
+                             ") started and never ended");
+      continue;
+    }
+    pddl::SourceLoc loc{pddl::make_source(trace_name, ""), s.start->line, 1};
+    auto [action, args] = task.resolve_step(s.start->action, s.start->args, loc);
+    pddl::GroundStep g;
+    g.index = id;
+    g.line = s.start->line;
+    g.start = s.start->t;
+    g.duration = s.end->t - s.start->t;
+    g.text = task.describe_action(*action, args);
+    g.action = task.ground(*action, args);
+    g.loc = loc;
+    g.start_seq = s.start_seq;
+    g.end_seq = s.end_seq;
+    plan.steps.push_back(std::move(g));
+  }
+  pddl::CheckOptions o;
+  o.replay_trace = true;
+  o.check_durations = false;
+  o.tolerance = 0.0;
+  out.result = pddl::check_plan(task, plan, o);
+  out.steps = plan.steps.size();
   return out;
 }
 

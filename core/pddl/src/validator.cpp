@@ -95,8 +95,14 @@ class Checker {
     for (std::size_t i = 0; i < tils.size(); ++i) {
       happenings_.push_back({tils[i].time, Happening::Kind::til, -1, static_cast<int>(i)});
     }
-    std::stable_sort(happenings_.begin(), happenings_.end(), [](const Happening& a, const Happening& b) {
+    auto seq = [&](const Happening& h) {
+      if (h.step < 0) return -1;
+      const auto& s = plan.steps[static_cast<std::size_t>(h.step)];
+      return h.kind == Happening::Kind::start ? s.start_seq : s.end_seq;
+    };
+    std::stable_sort(happenings_.begin(), happenings_.end(), [&](const Happening& a, const Happening& b) {
       if (a.time != b.time) return a.time < b.time;
+      if (options.replay_trace) return seq(a) < seq(b);
       if (a.kind != b.kind) return a.kind < b.kind;
       return a.step < b.step;
     });
@@ -123,9 +129,12 @@ class Checker {
   const GroundStep& step(const Happening& h) const { return plan_.steps[static_cast<std::size_t>(h.step)]; }
 
   void fail(Violation v) {
-    if (result_.violation) return;
+    for (const auto& seen : result_.violations) {
+      if (seen.step == v.step && seen.kind == v.kind) return;  // reported once per step and kind
+    }
     result_.valid = false;
-    result_.violation = std::move(v);
+    result_.violations.push_back(v);
+    if (!result_.violation) result_.violation = std::move(v);
   }
 
   Violation violation_at(const Happening& h, Violation::Kind kind, const GroundCondition* c, double d) const {
@@ -263,6 +272,13 @@ class Checker {
       const Happening& h = pending[next];
       auto v = try_one(h);
       if (!v) {
+        done[next++] = true;
+        continue;
+      }
+      if (opt_.replay_trace) {
+        // Record it, then let the happening take place anyway, as it did in the trace.
+        fail(*v);
+        apply({h});
         done[next++] = true;
         continue;
       }
@@ -407,7 +423,7 @@ class Checker {
 
 CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOptions& options) {
   CheckResult r = Checker(task, plan, options).run();
-  if (!options.strict && r.valid) {
+  if (!options.strict && !options.replay_trace && r.valid) {
     // Say so when VAL would judge otherwise: the plan relies on the tolerance.
     CheckOptions strict = options;
     strict.strict = true;

@@ -12,6 +12,7 @@
 
 #include "parex/bt/runtime.hpp"
 #include "parex/pddl/grounded_plan.hpp"
+#include "parex/pddl/validator.hpp"
 
 namespace parex::bt {
 
@@ -35,6 +36,18 @@ struct TraceRecord {
 
 // Reads a trace file; throws std::runtime_error naming file:line for a malformed line.
 std::vector<TraceRecord> read_trace(const std::string& path);
+
+// Replays a trace's START and END times through the knowledge base (durations as realised):
+// every condition that did not hold when it was required. Steps that started but never ended
+// are listed; a step started twice is a violation too.
+struct TraceCheck {
+  pddl::CheckResult result;
+  std::vector<std::string> problems;  // located lines: never ended, started twice, mixed runs
+  std::size_t steps = 0;
+  std::string run;
+  bool ok() const { return result.violations.empty() && problems.empty(); }
+};
+TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name);
 
 // What a run did: realised durations (START to done), the critical-path bound for them, and
 // how much of the time 0, 1, 2 or 3+ steps were running.

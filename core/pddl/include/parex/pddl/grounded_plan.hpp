@@ -19,6 +19,10 @@ struct GroundStep {
   std::string text;       // "(move robot1 kitchen table_a)"
   GroundAction action;
   SourceLoc loc;
+  // Order of the START and END among happenings at equal times (traces: the order they were
+  // applied); -1 when the plan does not say.
+  int start_seq = -1;
+  int end_seq = -1;
   double end() const { return start + duration; }
 };
 

@@ -23,6 +23,9 @@ struct CheckOptions {
   bool strict = false;
   // Off for traces: realised durations differ from the domain's by design.
   bool check_durations = true;
+  // Traces: happenings at equal times in the order of start_seq/end_seq, no rescue of rounding,
+  // and every violation reported (the replay goes on after one).
+  bool replay_trace = false;
 };
 
 struct Violation {
@@ -49,7 +52,8 @@ struct AppliedHappening {
 struct CheckResult {
   bool valid = true;
   std::vector<AppliedHappening> order;  // default mode: every happening, in the order applied
-  std::optional<Violation> violation;
+  std::optional<Violation> violation;      // the first
+  std::vector<Violation> violations;       // all of them (replay_trace goes on after the first)
   std::vector<std::string> warnings;
   double makespan = 0.0;
 };

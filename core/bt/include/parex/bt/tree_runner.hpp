@@ -1,4 +1,4 @@
-// Private: ticks a Tree. Sequence remembers its current child; Parallel remembers which
+// Ticks a Tree. Sequence remembers its current child; Parallel remembers which
 // children succeeded (success when all did, failure on the first failure, halting the rest).
 // Leaves are delegated: actions to the action unit, waits to the step board.
 #pragma once
