@@ -72,11 +72,26 @@ else()
 endif()
 
 # core/graph and core/bt
-add_executable(graph_bt_tests core/graph/graph_test.cpp core/bt/builders_test.cpp)
-target_link_libraries(graph_bt_tests PRIVATE parex_bt tinyxml2::tinyxml2 GTest::gtest_main parex_warnings)
+add_executable(graph_bt_tests core/graph/graph_test.cpp core/bt/builders_test.cpp core/bt/runtime_test.cpp)
+target_link_libraries(graph_bt_tests PRIVATE parex_sim parex_bt tinyxml2::tinyxml2 GTest::gtest_main parex_warnings)
 target_compile_definitions(graph_bt_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(graph_bt_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(graph_bt_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 300 LABELS unit)
 
 add_test(NAME bench.core_benchmarks_run COMMAND parex-bench bt-build --benchmark_filter=BtBuild/.*/.*/10$ --benchmark_min_time=0.01)
 set_tests_properties(bench.core_benchmarks_run PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "BtBuild/paper/2/10 .*nodes=11")
+
+# The paper's experiment, small: two runs per configuration, and the CSV has the right shape.
+add_test(NAME bench.sciroc_two_runs_csv_shape
+         COMMAND sh -c "$<TARGET_FILE:parex-bench> sciroc --runs 2 --out ${CMAKE_BINARY_DIR}/sciroc-test && head -1 ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv | grep -qx 'robots,mode,run,makespan,bound,idle,one,two,three_plus' && test $(wc -l < ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv) -eq 25 && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-time.svg && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-share.svg")
+set_tests_properties(bench.sciroc_two_runs_csv_shape PROPERTIES TIMEOUT 120)
+
+# The DOT of the graph and of both trees renders with Graphviz.
+add_test(NAME tools.dot_output_renders_with_graphviz
+         COMMAND sh -c "set -e; d=${PROJECT_SOURCE_DIR}/configs/sciroc; p=$<TARGET_FILE:parex-plan>; for f in graph tree; do $p $f --format dot $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan | dot -Tsvg > /dev/null; done; $p tree --builder paper --format dot $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan | dot -Tsvg | grep -q '<svg'")
+set_tests_properties(tools.dot_output_renders_with_graphviz PROPERTIES TIMEOUT 60)
+
+# Exit codes and messages of the command-line tools.
+add_test(NAME tools.executor_sim_exit_codes
+         COMMAND sh -c "d=${PROJECT_SOURCE_DIR}/configs/sciroc; e=$<TARGET_FILE:parex-executor>; $e --sim $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan -q | grep -q 'ratio 1.0000' || exit 1; $e --sim --mode nope $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2 || exit 1; $e --sim --duration fly=3 $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>&1 | grep -q \"no action 'fly'\" || exit 1; $e $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2")
+set_tests_properties(tools.executor_sim_exit_codes PROPERTIES TIMEOUT 60)

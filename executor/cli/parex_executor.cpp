@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"paper", "fixed"}))
       ->capture_default_str();
   app.add_option("--trace", trace_path, "write the run's events as JSON Lines to this file");
+  std::vector<std::string> overrides;
+  app.add_option("--duration", overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)");
   app.add_flag("-q,--quiet", quiet, "print only the summary line");
   try {
     app.parse(argc, argv);
@@ -48,6 +50,20 @@ int main(int argc, char** argv) {
     const graph::PlanGraph g = graph::PlanGraph::build(loaded.task, loaded.ground);
     sim::DurationModel model;
     model.kind = sim::DurationModel::parse(durations);
+    for (const auto& o : overrides) {
+      const auto eq = o.find('=');
+      char* end = nullptr;
+      const double v = eq == std::string::npos ? -1 : std::strtod(o.c_str() + eq + 1, &end);
+      if (eq == std::string::npos || end == o.c_str() + eq + 1 || *end != '\0' || !(v >= 0)) {
+        fmt::print(stderr, "parex-executor: error: --duration {}: expected ACTION=SECONDS with SECONDS >= 0\n", o);
+        return 2;
+      }
+      if (!loaded.task.domain().find_action(o.substr(0, eq))) {
+        fmt::print(stderr, "parex-executor: error: --duration {}: the domain has no action '{}'\n", o, o.substr(0, eq));
+        return 2;
+      }
+      model.overrides[o.substr(0, eq)] = v;
+    }
     sim::SimRunOptions o;
     o.mode = bt::parse_mode(mode);
     o.builder = builder;

@@ -171,10 +171,12 @@ Status Runtime::tick_wait(int step, WaitFor w) const {
 
 bool Runtime::start_gate_open(int s) const {
   if (options_.mode == Mode::sequential) {
-    // one step at a time, in plan order
+    // One step's work at a time, in plan order: the next starts when the previous agent is
+    // done (an END held for a later step's START would otherwise wait forever).
     for (int other : plan_order_) {
       if (other == s) return true;
-      if (steps_[static_cast<std::size_t>(other)].state != StepState::succeeded) return false;
+      const auto st = steps_[static_cast<std::size_t>(other)].state;
+      if (st != StepState::succeeded && st != StepState::done) return false;
     }
     return true;
   }
