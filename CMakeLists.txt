@@ -35,6 +35,7 @@ target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror -Wno-restr
 add_subdirectory(idl)
 add_subdirectory(core)
 add_subdirectory(executor)
+add_subdirectory(action_agents)
 
 if(PAREX_BUILD_TESTS)
   enable_testing()

@@ -1,4 +1,5 @@
 # executor/: the bus (DDS backends), and the executor, dispatcher and spy programs built on it.
 add_subdirectory(bus)
+add_subdirectory(dispatch)
 add_subdirectory(bench)
 add_subdirectory(cli)

@@ -1,103 +1,233 @@
-// parex-executor: runs a plan. Today in-process in virtual time (--sim); over DDS with agent
-// processes once the distributed dispatcher lands. Exit codes: 0 the plan succeeded, 1 it
-// failed while running, 2 bad input or usage.
+// parex-executor: runs a plan. Over DDS with agent processes (the default), or in-process in
+// virtual time (--sim). Exit codes: 0 the plan succeeded, 1 it failed while running (or was
+// interrupted), 2 bad input or usage.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <unistd.h>
 
 #include <fstream>
+#include <mutex>
 
+#include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
+#include "parex/cli/signals.hpp"
+#include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/sim/simulation.hpp"
 
-int main(int argc, char** argv) {
-  using namespace parex;
-  CLI::App app{"parex-executor: execute a PDDL temporal plan as early as its causal order allows"};
+namespace {
+
+using namespace parex;
+
+struct Flags {
   std::string domain, problem, plan, mode = "bt", builder = "compact", durations = "paper", trace_path;
+  std::string vendor = "fastdds", partition;
+  std::vector<std::string> overrides;
   std::uint64_t seed = 1;
   bool sim = false, quiet = false;
-  app.add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
-  app.add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
-  app.add_option("PLAN", plan, "plan file")->required()->check(CLI::ExistingFile);
-  app.add_flag("--sim", sim, "run in-process against simulated agents in virtual time (no DDS)");
-  app.add_option("--mode", mode, "bt (the behaviour tree), timestamp (plan times), sequential (plan order)")
+  int domain_id = 0, wait_agents = 0, bid_retries = 3;
+  double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
+};
+
+void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
+  fmt::print("makespan {:.3f}  bound {:.3f}  ratio {:.4f}  busy idle/1/2/3+ {:.0f}%/{:.0f}%/{:.0f}%/{:.0f}%\n", m.makespan, m.bound, m.ratio,
+             100 * m.share[0], 100 * m.share[1], 100 * m.share[2], 100 * m.share[3]);
+  if (!r.success) fmt::print("FAILED: {}\n", r.failure);
+}
+
+int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
+  sim::DurationModel model;
+  model.kind = sim::DurationModel::parse(f.durations);
+  for (const auto& o : f.overrides) {
+    const auto eq = o.find('=');
+    char* end = nullptr;
+    const double v = eq == std::string::npos ? -1 : std::strtod(o.c_str() + eq + 1, &end);
+    if (eq == std::string::npos || end == o.c_str() + eq + 1 || *end != '\0' || !(v >= 0)) {
+      fmt::print(stderr, "parex-executor: error: --duration {}: expected ACTION=SECONDS with SECONDS >= 0\n", o);
+      return 2;
+    }
+    if (!loaded.task.domain().find_action(o.substr(0, eq))) {
+      fmt::print(stderr, "parex-executor: error: --duration {}: the domain has no action '{}'\n", o, o.substr(0, eq));
+      return 2;
+    }
+    model.overrides[o.substr(0, eq)] = v;
+  }
+  sim::SimRunOptions o;
+  o.mode = bt::parse_mode(f.mode);
+  o.builder = f.builder;
+  o.durations = model.draw(loaded.ground, f.seed);
+  o.trace = trace;
+  o.run_id = bt::new_run_id();
+  fmt::print(stderr, "run {}\n", o.run_id);
+  std::fflush(stderr);
+  const sim::SimRun run = sim::simulate(loaded.task, loaded.ground, g, o);
+  if (!f.quiet) {
+    fmt::print("mode {} ({}), {} steps, virtual time, durations {} seed {}\n", f.mode, o.mode == bt::Mode::bt ? f.builder : "no tree",
+               loaded.ground.steps.size(), f.durations, f.seed);
+  }
+  print_summary(run.metrics, run.result);
+  return run.result.success ? 0 : 1;
+}
+
+int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
+  dispatch::DispatchOptions dopt;
+  dopt.run_id = bt::new_run_id();
+  dopt.time_scale = f.time_scale;
+  dopt.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
+  dopt.bid_retries = f.bid_retries;
+  // The run id goes to stderr first, also with --quiet: it is what --resume and the spy need.
+  fmt::print(stderr, "run {}\n", dopt.run_id);
+  std::fflush(stderr);
+
+  std::atomic<dispatch::DdsDispatcher*> active{nullptr};
+  cli::SignalWaiter signals([&](int count) {
+    if (count > 1) _exit(1);  // a second signal exits at once
+    if (auto* d = active.load()) d->interrupt("interrupted by a signal: running steps cancelled");
+  });
+
+  bus::BusOptions bo;
+  bo.domain_id = f.domain_id;
+  bo.partition = f.partition;
+  auto b = bus::make_bus(bus::parse_vendor(f.vendor), bo);
+  dispatch::DdsDispatcher d(*b, dopt);
+  active = &d;
+  if (f.wait_agents > 0) {
+    if (!f.quiet) fmt::print(stderr, "waiting for {} agent(s) on {} domain {} ...\n", f.wait_agents, f.vendor, f.domain_id);
+    if (!d.wait_for_agents(f.wait_agents, std::chrono::milliseconds(static_cast<int>(f.agent_timeout * 1000)))) {
+      std::string seen;
+      for (const auto& a : d.agents()) seen += (seen.empty() ? "" : ", ") + a.id + (a.answered_ping ? "" : " (silent)");
+      fmt::print(stderr, "parex-executor: error: only {} of {} agent(s) answered within {:.1f} s{}{}\n",
+                 std::count_if(d.agents().begin(), d.agents().end(), [](const auto& a) { return a.answered_ping; }), f.wait_agents,
+                 f.agent_timeout, seen.empty() ? "" : ": ", seen);
+      active = nullptr;
+      return 1;
+    }
+  }
+  auto args_of = [&](int step) {
+    std::vector<std::string> a;
+    for (auto o : loaded.ground.steps[static_cast<std::size_t>(step)].action.args) a.push_back(loaded.task.object_name(o));
+    return a;
+  };
+  std::mutex trace_mutex;
+  d.on_note = [&](const dispatch::DispatchNote& n) {
+    if (!trace || n.step < 0) return;
+    bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
+    *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << "\n";
+  };
+  const int total = static_cast<int>(loaded.ground.steps.size());
+  bus::PlanStatus plan_status;
+  plan_status.run_id = dopt.run_id;
+  plan_status.state = bus::PlanState::running;
+  plan_status.steps_total = total;
+  plan_status.start_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  d.begin(total);
+  d.publish_plan(plan_status);
+
+  bt::RunOptions ro;
+  ro.mode = bt::parse_mode(f.mode);
+  ro.builder = f.builder;
+  ro.on_trace = [&](const bt::TraceEvent& e) {
+    if (trace) *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << "\n";
+  };
+  const bool tty = isatty(STDERR_FILENO) && !f.quiet;
+  auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  int last_done = -1;
+  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
+    int done = 0, running = 0, failed = 0;
+    for (const auto& s : steps) {
+      done += s.state == bt::StepState::succeeded;
+      running += s.state == bt::StepState::running || s.state == bt::StepState::done;
+      failed += s.state == bt::StepState::failed;
+    }
+    if (done != last_done || running != plan_status.steps_running) {
+      plan_status.steps_succeeded = done;
+      plan_status.steps_running = running;
+      plan_status.steps_failed = failed;
+      d.publish_plan(plan_status);
+    }
+    const auto t = std::chrono::steady_clock::now();
+    if (tty && (t - last_print > std::chrono::milliseconds(100) || done == total)) {
+      fmt::print(stderr, "\r{} {}/{} steps done, {} running, {:.1f} plan s ({:.1f} s wall)   ", f.mode, done, total, running, now,
+                 now * f.time_scale);
+      last_print = t;
+    }
+    last_done = done;
+  };
+  bt::Runtime runtime(loaded.task, loaded.ground, g, d, d);
+  const bt::RunResult r = runtime.run(ro);
+  active = nullptr;
+  if (tty) fmt::print(stderr, "\n");
+  plan_status.state = r.success ? bus::PlanState::succeeded : bus::PlanState::failed;
+  plan_status.end_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  plan_status.message = r.failure;
+  d.publish_plan(plan_status);
+  const auto m = bt::measure(g, r.steps);
+  if (!f.quiet) {
+    fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, ro.mode == bt::Mode::bt ? f.builder : "no tree", total,
+               f.vendor, f.domain_id, f.time_scale);
+  }
+  print_summary(m, r);
+  return r.success ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parex-executor: execute a PDDL temporal plan as early as its causal order allows"};
+  Flags f;
+  app.add_option("DOMAIN", f.domain, "domain file")->required()->check(CLI::ExistingFile);
+  app.add_option("PROBLEM", f.problem, "problem file")->required()->check(CLI::ExistingFile);
+  app.add_option("PLAN", f.plan, "plan file")->required()->check(CLI::ExistingFile);
+  app.add_option("--mode", f.mode, "bt (the behaviour tree), timestamp (plan times), sequential (plan order)")
       ->check(CLI::IsMember({"bt", "timestamp", "sequential"}))
       ->capture_default_str();
-  app.add_option("--builder", builder, "tree builder for bt mode: compact or paper")
-      ->check(CLI::IsMember({"compact", "paper"}))
-      ->capture_default_str();
-  app.add_option("--seed", seed, "seed of the duration draws")->capture_default_str();
-  app.add_option("--durations", durations, "paper: N(3/4 t, 1/8 t) as in the paper's evaluation; fixed: as planned")
+  app.add_option("--builder", f.builder, "tree builder for bt mode: compact or paper")->check(CLI::IsMember({"compact", "paper"}))->capture_default_str();
+  app.add_option("--trace", f.trace_path, "write the run's events as JSON Lines to this file");
+  app.add_flag("-q,--quiet", f.quiet, "print only the summary (the run id still goes to stderr)");
+  auto* dds = app.add_option_group("DDS", "execution with agent processes (the default)");
+  dds->add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  dds->add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  dds->add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
+  dds->add_option("--time-scale", f.time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
+  dds->add_option("--wait-agents", f.wait_agents, "before starting, wait until this many agents answer")->check(CLI::Range(0, 1000));
+  dds->add_option("--agent-timeout", f.agent_timeout, "seconds to wait for --wait-agents")->check(CLI::PositiveNumber)->capture_default_str();
+  dds->add_option("--bid-timeout", f.bid_timeout, "seconds a call for bids stays open")->check(CLI::PositiveNumber)->capture_default_str();
+  dds->add_option("--bid-retries", f.bid_retries, "calls for bids after the first before a step fails")->check(CLI::Range(0, 100))->capture_default_str();
+  auto* sim = app.add_option_group("Simulation", "in-process execution in virtual time");
+  sim->add_flag("--sim", f.sim, "run against simulated agents in virtual time (no DDS)");
+  sim->add_option("--seed", f.seed, "seed of the duration draws")->capture_default_str();
+  sim->add_option("--durations", f.durations, "paper: N(3/4 t, 1/8 t) as in the paper's evaluation; fixed: as planned")
       ->check(CLI::IsMember({"paper", "fixed"}))
       ->capture_default_str();
-  app.add_option("--trace", trace_path, "write the run's events as JSON Lines to this file");
-  std::vector<std::string> overrides;
-  app.add_option("--duration", overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)");
-  app.add_flag("-q,--quiet", quiet, "print only the summary line");
+  sim->add_option("--duration", f.overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  if (!sim) {
-    fmt::print(stderr, "parex-executor: execution over DDS with agent processes is not built yet; use --sim\n");
-    return 2;
-  }
   try {
-    pddl::LoadedPlan loaded = pddl::load_plan_files(domain, problem, plan);
+    pddl::LoadedPlan loaded = pddl::load_plan_files(f.domain, f.problem, f.plan);
     for (const auto& w : loaded.warnings) fmt::print(stderr, "{}\n", w.formatted());
     const graph::PlanGraph g = graph::PlanGraph::build(loaded.task, loaded.ground);
-    sim::DurationModel model;
-    model.kind = sim::DurationModel::parse(durations);
-    for (const auto& o : overrides) {
-      const auto eq = o.find('=');
-      char* end = nullptr;
-      const double v = eq == std::string::npos ? -1 : std::strtod(o.c_str() + eq + 1, &end);
-      if (eq == std::string::npos || end == o.c_str() + eq + 1 || *end != '\0' || !(v >= 0)) {
-        fmt::print(stderr, "parex-executor: error: --duration {}: expected ACTION=SECONDS with SECONDS >= 0\n", o);
-        return 2;
-      }
-      if (!loaded.task.domain().find_action(o.substr(0, eq))) {
-        fmt::print(stderr, "parex-executor: error: --duration {}: the domain has no action '{}'\n", o, o.substr(0, eq));
-        return 2;
-      }
-      model.overrides[o.substr(0, eq)] = v;
-    }
-    sim::SimRunOptions o;
-    o.mode = bt::parse_mode(mode);
-    o.builder = builder;
-    o.durations = model.draw(loaded.ground, seed);
     std::ofstream trace;
-    if (!trace_path.empty()) {
-      trace.open(trace_path);
+    if (!f.trace_path.empty()) {
+      trace.open(f.trace_path);
       if (!trace) {
-        fmt::print(stderr, "parex-executor: error: cannot write the trace to {}\n", trace_path);
+        fmt::print(stderr, "parex-executor: error: cannot write the trace to {}\n", f.trace_path);
         return 2;
       }
-      o.trace = &trace;
     }
-    o.run_id = bt::new_run_id();
-    fmt::print(stderr, "run {}\n", o.run_id);
-    std::fflush(stderr);
-    const sim::SimRun run = sim::simulate(loaded.task, loaded.ground, g, o);
-    const auto& m = run.metrics;
-    if (!quiet) {
-      fmt::print("mode {} ({}), {} steps, durations {} seed {}\n", mode, o.mode == bt::Mode::bt ? builder : "no tree",
-                 loaded.ground.steps.size(), durations, seed);
-    }
-    fmt::print("makespan {:.3f}  bound {:.3f}  ratio {:.4f}  busy idle/1/2/3+ {:.0f}%/{:.0f}%/{:.0f}%/{:.0f}%\n", m.makespan, m.bound,
-               m.ratio, 100 * m.share[0], 100 * m.share[1], 100 * m.share[2], 100 * m.share[3]);
-    if (!run.result.success) {
-      fmt::print("FAILED: {}\n", run.result.failure);
-      return 1;
-    }
-    return 0;
+    std::ofstream* t = f.trace_path.empty() ? nullptr : &trace;
+    return f.sim ? run_sim(f, loaded, g, t) : run_dds(f, loaded, g, t);
   } catch (const pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;
   } catch (const graph::PlanGraphError& e) {
-    fmt::print(stderr, "{}: error: {}\n", plan, e.what());
+    fmt::print(stderr, "{}: error: {}\n", f.plan, e.what());
+    return 2;
+  } catch (const bus::BusError& e) {
+    fmt::print(stderr, "parex-executor: error: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-executor: error: {}\n", e.what());

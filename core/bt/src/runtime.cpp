@@ -222,6 +222,10 @@ bool Runtime::watch_over_all() {
 }
 
 void Runtime::handle(const StepEvent& e) {
+  if (e.kind == StepEvent::Kind::abort) {
+    fail(-1, e.message.empty() ? "the run was interrupted" : e.message);
+    return;
+  }
   if (e.kind == StepEvent::Kind::timer || e.step < 0 || e.step >= static_cast<int>(steps_.size())) return;
   auto& r = steps_[static_cast<std::size_t>(e.step)];
   if (!e.agent.empty()) r.agent = e.agent;

@@ -1,7 +1,36 @@
 // Names of the wire enums and the forward-only rule of action states.
 #include "parex/bus/messages.hpp"
 
+#include <sstream>
+#include <stdexcept>
+
 namespace parex::bus {
+
+bool matches(const Capability& c, const std::string& action, const std::vector<std::string>& args) {
+  if (c.action != action || c.arg_patterns.size() != args.size()) return false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (c.arg_patterns[i] != "*" && c.arg_patterns[i] != args[i]) return false;
+  }
+  return true;
+}
+
+Capability parse_capability(const std::string& pattern) {
+  std::istringstream in(pattern);
+  Capability c;
+  if (!(in >> c.action)) throw std::invalid_argument("empty capability pattern: expected 'ACTION ARG_PATTERN...' such as 'move robot1 * *'");
+  for (std::string a; in >> a;) c.arg_patterns.push_back(a);
+  for (auto& ch : c.action) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (auto& a : c.arg_patterns) {
+    for (auto& ch : a) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  }
+  return c;
+}
+
+std::string to_string(const Capability& c) {
+  std::string s = c.action;
+  for (const auto& a : c.arg_patterns) s += " " + a;
+  return s;
+}
 
 const char* to_string(CallKind kind) {
   switch (kind) {

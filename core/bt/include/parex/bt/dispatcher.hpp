@@ -17,7 +17,7 @@ struct StepCall {
 };
 
 struct StepEvent {
-  enum class Kind { started, progress, done, failed, cancelled, timer };
+  enum class Kind { started, progress, done, failed, cancelled, timer, abort };  // abort: stop the run (signal)
   Kind kind = Kind::timer;
   int step = -1;
   double time = 0.0;  // plan seconds since the run began

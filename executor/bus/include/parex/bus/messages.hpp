@@ -101,6 +101,13 @@ struct PlanStatus {
   bool operator==(const PlanStatus&) const = default;
 };
 
+// True when the capability covers the ground action: same name, same arity, and each
+// pattern "*" or equal to the argument.
+bool matches(const Capability& capability, const std::string& action, const std::vector<std::string>& args);
+// "move robot1 * *" -> {move, [robot1, *, *]}; throws std::invalid_argument when empty.
+Capability parse_capability(const std::string& pattern);
+std::string to_string(const Capability& capability);
+
 const char* to_string(CallKind kind);
 const char* to_string(ActionState state);
 const char* to_string(AgentState state);

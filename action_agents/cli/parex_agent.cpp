@@ -1,0 +1,99 @@
+// parex-agent: one simulated robot (or environment role) as a process on the DDS bus.
+// Exit codes: 0 stopped by a signal, 2 bad input or usage.
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <atomic>
+#include <thread>
+
+#include "parex/agents/agent.hpp"
+#include "parex/agents/fleet.hpp"
+#include "parex/cli/signals.hpp"
+
+int main(int argc, char** argv) {
+  using namespace parex;
+  CLI::App app{"parex-agent: a simulated robot agent that bids for, runs and reports plan steps over DDS"};
+  std::string id, fleet_path, vendor = "fastdds", partition, durations = "paper";
+  std::vector<std::string> can;
+  int domain = 0, concurrency = 1, crash_after = 0, lease_ms = 1000;
+  double time_scale = 1.0, fail_prob = 0.0;
+  std::uint64_t seed = 1;
+  app.add_option("--id", id, "agent id (with --fleet: which agent of the file)")->required();
+  app.add_option("--can", can, "capability pattern, repeatable: 'move robot1 * *' = action then one pattern per argument");
+  app.add_option("--fleet", fleet_path, "YAML fleet file with this agent's settings (and a map)")->check(CLI::ExistingFile);
+  app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
+  app.add_option("--time-scale", time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--durations", durations, "paper: N(3/4 t, 1/8 t); fixed: as expected")->check(CLI::IsMember({"paper", "fixed"}))->capture_default_str();
+  app.add_option("--seed", seed, "seed of the duration draws")->capture_default_str();
+  app.add_option("--concurrency", concurrency, "steps run at once")->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--fail-prob", fail_prob, "probability that a step fails (tests)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--crash-after", crash_after, "abort the process during its N-th action (tests)")->check(CLI::NonNegativeNumber);
+  app.add_option("--lease", lease_ms, "liveliness lease, milliseconds")->check(CLI::Range(50, 600000))->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    agents::AgentOptions options;
+    options.id = id;
+    options.time_scale = time_scale;
+    options.concurrency = concurrency;
+    options.crash_after = crash_after;
+    agents::SimulatedWork work;
+    work.durations = durations;
+    work.seed = seed;
+    work.fail_prob = fail_prob;
+    work.time_scale = time_scale;
+    std::optional<agents::Fleet> fleet;
+    if (!fleet_path.empty()) {
+      fleet = agents::load_fleet(fleet_path);
+      const auto* fa = fleet->find(id);
+      if (!fa) {
+        fmt::print(stderr, "parex-agent: error: {} has no agent '{}'\n", fleet_path, id);
+        return 2;
+      }
+      options.capabilities = fa->capabilities;
+      if (!app.count("--concurrency")) options.concurrency = fa->concurrency;
+      if (!app.count("--durations")) work.durations = fa->durations;
+      if (!app.count("--seed")) work.seed = fa->seed;
+      if (fleet->map) {
+        const agents::FleetMap map = *fleet->map;
+        work.estimate = [map](const bus::Call& c) -> std::optional<double> {
+          if (c.action != map.move_action || c.args.size() < 3) return std::nullopt;
+          return map.travel_time(c.args[1], c.args[2]);
+        };
+      }
+    }
+    for (const auto& p : can) options.capabilities.push_back(bus::parse_capability(p));
+    if (options.capabilities.empty()) {
+      fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN or --fleet FILE\n", id);
+      return 2;
+    }
+    if (id.size() > bus::kIdMax) {
+      fmt::print(stderr, "parex-agent: error: --id is longer than {} characters\n", bus::kIdMax);
+      return 2;
+    }
+    std::atomic<agents::Agent*> active{nullptr};
+    cli::SignalWaiter signals([&](int) {
+      if (auto* a = active.load()) a->stop();
+    });
+    bus::BusOptions bo;
+    bo.domain_id = domain;
+    bo.partition = partition;
+    bo.lease = std::chrono::milliseconds(lease_ms);
+    auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
+    agents::Agent agent(*b, options, agents::simulated_performers(work));
+    active = &agent;
+    fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", id, vendor, domain, options.capabilities.size());
+    agent.run();
+    active = nullptr;
+    fmt::print(stderr, "parex-agent {}: stopped after {} step(s)\n", id, agent.completed());
+    return 0;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "parex-agent: error: {}\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,113 @@
+// The agent library: one process per robot (or environment role). It announces what it can
+// do on parex/agent (with a liveliness lease), bids for the calls it matches (cost = time left
+// on its current work + the expected duration), runs what it is assigned through a Performer,
+// and reports on parex/status. A step is run at most once per plan run, whatever the wire
+// duplicates, delays or replays.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "parex/bus/bus.hpp"
+
+namespace parex::agents {
+
+struct Outcome {
+  bool succeeded = true;
+  std::string message;
+};
+
+// What a user writes per action: start the work, say how it goes, stop it on request.
+// All calls come from the agent's one thread.
+class Performer {
+ public:
+  virtual ~Performer() = default;
+  // Expected duration of this call in plan seconds (the bid's cost adds the agent's backlog).
+  virtual double estimate(const bus::Call& call) const { return call.expected_duration; }
+  virtual void start(const bus::Call& call) = 0;
+  // nullopt while running; `progress` in [0, 1].
+  virtual std::optional<Outcome> poll(double& progress) = 0;
+  virtual void cancel() = 0;
+};
+
+using PerformerFactory = std::function<std::unique_ptr<Performer>(const bus::Call&)>;
+
+struct AgentOptions {
+  std::string id;
+  std::vector<bus::Capability> capabilities;
+  double time_scale = 1.0;  // wall seconds per plan second
+  int concurrency = 1;
+  int crash_after = 0;      // abort the process during its N-th action (tests); 0 = never
+  std::chrono::milliseconds poll_period{10};
+};
+
+class Agent {
+ public:
+  Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory);
+  ~Agent();
+  // Runs until stop() (from a signal handler thread or another thread).
+  void run();
+  void stop();
+  int completed() const { return completed_; }
+
+ private:
+  struct Work {
+    bus::Call call;
+    std::unique_ptr<Performer> performer;
+    std::chrono::steady_clock::time_point started;
+    double estimate = 0.0;
+    bool running = false;
+  };
+
+  void on_call(const bus::Call& c);
+  void bid(const bus::Call& c);
+  void accept(const bus::Call& c);
+  void begin(Work& w);
+  void poll_work();
+  void announce();
+  void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "");
+  bool can(const bus::Call& c) const;
+  double backlog() const;  // plan seconds of work still ahead of a new assignment
+
+  bus::Bus& bus_;
+  AgentOptions options_;
+  PerformerFactory factory_;
+  std::unique_ptr<bus::Writer<bus::AgentInfo>> info_;
+  std::unique_ptr<bus::Writer<bus::Bid>> bids_;
+  std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
+  std::unique_ptr<bus::Reader<bus::Call>> calls_;
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<bus::Call> inbox_;
+  bool stop_ = false;
+
+  std::deque<Work> work_;  // running first, then queued
+  std::set<std::pair<std::string, int>> accepted_;  // (run, step): never twice
+  int started_ = 0;
+  int completed_ = 0;
+};
+
+// A simulated robot: takes the drawn duration (N(3/4 t, 1/8 t) or t), scaled to wall time;
+// fails with probability `fail_prob`.
+struct SimulatedWork {
+  std::string durations = "paper";  // paper | fixed
+  std::uint64_t seed = 1;
+  double fail_prob = 0.0;
+  double time_scale = 1.0;
+  // Optional: the expected duration of a call (a map's move time); the call's own otherwise.
+  std::function<std::optional<double>(const bus::Call&)> estimate;
+};
+PerformerFactory simulated_performers(SimulatedWork work);
+
+}  // namespace parex::agents

@@ -1,0 +1,270 @@
+// The agent's loop: calls in, bids and status out, performers polled on one thread.
+#include "parex/agents/agent.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <thread>
+
+namespace parex::agents {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double wall_epoch() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+Agent::Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory)
+    : bus_(bus), options_(std::move(options)), factory_(std::move(factory)) {
+  info_ = bus_.writer<bus::AgentInfo>();
+  bids_ = bus_.writer<bus::Bid>();
+  status_ = bus_.writer<bus::ActionStatus>();
+  calls_ = bus_.reader<bus::Call>({[this](const bus::Call& c) {
+                                     {
+                                       std::lock_guard lock(mutex_);
+                                       inbox_.push_back(c);
+                                     }
+                                     cv_.notify_one();
+                                   },
+                                   {}});
+  announce();
+}
+
+Agent::~Agent() {
+  calls_.reset();
+  // Say goodbye: the executor need not wait for the lease to expire.
+  bus::AgentInfo info;
+  info.agent_id = options_.id;
+  info.capabilities = options_.capabilities;
+  info.state = bus::AgentState::offline;
+  info_->write(info);
+  info_->wait_for_acks(std::chrono::milliseconds(500));
+}
+
+void Agent::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_one();
+}
+
+void Agent::announce() {
+  bus::AgentInfo info;
+  info.agent_id = options_.id;
+  info.capabilities = options_.capabilities;
+  const bool busy = !work_.empty();
+  info.state = busy ? bus::AgentState::busy : bus::AgentState::idle;
+  if (busy) {
+    info.run_id = work_.front().call.run_id;
+    info.current_step = work_.front().call.step_id;
+  }
+  info_->write(info);
+}
+
+bool Agent::can(const bus::Call& c) const {
+  for (const auto& cap : options_.capabilities) {
+    if (bus::matches(cap, c.action, c.args)) return true;
+  }
+  return false;
+}
+
+double Agent::backlog() const {
+  double total = 0.0;
+  int running = 0;
+  for (const auto& w : work_) {
+    if (w.running) {
+      ++running;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - w.started).count() / options_.time_scale;
+      total += std::max(0.0, w.estimate - elapsed);
+    } else {
+      total += w.estimate;
+    }
+  }
+  // With spare capacity a new step starts at once.
+  if (static_cast<int>(work_.size()) < options_.concurrency) return 0.0;
+  (void)running;
+  return total / std::max(1, options_.concurrency);
+}
+
+void Agent::report(const Work& w, bus::ActionState state, double progress, const std::string& message) {
+  bus::ActionStatus s;
+  s.run_id = w.call.run_id;
+  s.step_id = w.call.step_id;
+  s.call_id = w.call.call_id;
+  s.state = state;
+  s.agent_id = options_.id;
+  s.progress = progress;
+  s.start_time = wall_epoch();
+  if (state == bus::ActionState::succeeded || state == bus::ActionState::failed || state == bus::ActionState::cancelled) {
+    s.end_time = s.start_time;
+  }
+  s.message = message;
+  status_->write(s);
+}
+
+void Agent::bid(const bus::Call& c) {
+  bus::Bid b;
+  b.run_id = c.run_id;
+  b.step_id = c.step_id;
+  b.call_id = c.call_id;
+  b.agent_id = options_.id;
+  if (c.step_id < 0) {
+    b.cost = 0.0;  // a ping: the executor checks that calls reach us and our bids reach it
+  } else {
+    auto probe = factory_(c);
+    b.cost = backlog() + probe->estimate(c);
+  }
+  bids_->write(b);
+}
+
+void Agent::accept(const bus::Call& c) {
+  if (!accepted_.insert({c.run_id, c.step_id}).second) {
+    // Already ours: a duplicated or replayed assignment. Acknowledge it again, never run it twice.
+    for (const auto& w : work_) {
+      if (w.call.run_id == c.run_id && w.call.step_id == c.step_id && w.call.call_id == c.call_id) {
+        report(w, w.running ? bus::ActionState::running : bus::ActionState::assigned, 0.0);
+      }
+    }
+    return;
+  }
+  Work w;
+  w.call = c;
+  w.performer = factory_(c);
+  w.estimate = w.performer->estimate(c);
+  work_.push_back(std::move(w));
+  report(work_.back(), bus::ActionState::assigned, 0.0);
+}
+
+void Agent::begin(Work& w) {
+  ++started_;
+  w.running = true;
+  w.started = Clock::now();
+  w.performer->start(w.call);
+  report(w, bus::ActionState::running, 0.0);
+  announce();
+}
+
+void Agent::poll_work() {
+  // Start queued work while there is capacity.
+  int running = 0;
+  for (auto& w : work_) running += w.running ? 1 : 0;
+  for (auto& w : work_) {
+    if (running >= options_.concurrency) break;
+    if (!w.running) {
+      begin(w);
+      ++running;
+      if (options_.crash_after > 0 && started_ == options_.crash_after) {
+        // Fault injection for tests: die in the middle of this action, as a crashed robot would.
+        std::this_thread::sleep_for(std::chrono::duration<double>(w.estimate * options_.time_scale / 2));
+        std::abort();
+      }
+    }
+  }
+  for (auto it = work_.begin(); it != work_.end();) {
+    if (!it->running) {
+      ++it;
+      continue;
+    }
+    double progress = 0.0;
+    if (auto outcome = it->performer->poll(progress)) {
+      report(*it, outcome->succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, outcome->succeeded ? 1.0 : progress,
+             outcome->message);
+      ++completed_;
+      it = work_.erase(it);
+      announce();
+    } else {
+      ++it;
+    }
+  }
+}
+
+void Agent::on_call(const bus::Call& c) {
+  switch (c.kind) {
+    case bus::CallKind::call_for_bids:
+      if (c.step_id < 0 || can(c)) bid(c);
+      break;
+    case bus::CallKind::assign:
+      if (c.target_agent == options_.id && can(c)) accept(c);
+      break;
+    case bus::CallKind::cancel:
+      if (c.target_agent != options_.id) break;
+      for (auto it = work_.begin(); it != work_.end(); ++it) {
+        if (it->call.run_id == c.run_id && it->call.step_id == c.step_id && it->call.call_id == c.call_id) {
+          if (it->running) it->performer->cancel();
+          report(*it, bus::ActionState::cancelled, 0.0, "cancelled by the executor");
+          work_.erase(it);
+          announce();
+          break;
+        }
+      }
+      break;
+  }
+}
+
+void Agent::run() {
+  for (;;) {
+    std::deque<bus::Call> calls;
+    {
+      std::unique_lock lock(mutex_);
+      cv_.wait_for(lock, options_.poll_period, [&] { return stop_ || !inbox_.empty(); });
+      if (stop_) return;
+      calls.swap(inbox_);
+    }
+    for (const auto& c : calls) on_call(c);
+    poll_work();
+  }
+}
+
+// --- the simulated robot ---------------------------------------------------------------------
+
+namespace {
+
+class SimulatedPerformer final : public Performer {
+ public:
+  SimulatedPerformer(const SimulatedWork& cfg, const bus::Call& call) : cfg_(cfg) {
+    planned_ = call.expected_duration;
+    if (cfg.estimate) {
+      if (auto e = cfg.estimate(call)) planned_ = *e;
+    }
+    // The draw depends on the seed and the step only, like the in-process simulation.
+    std::seed_seq seq{static_cast<std::uint64_t>(cfg.seed), static_cast<std::uint64_t>(call.step_id),
+                      static_cast<std::uint64_t>(std::hash<std::string>{}(call.run_id))};
+    std::mt19937_64 rng(seq);
+    realised_ = planned_;
+    if (cfg.durations == "paper" && planned_ > 0) {
+      std::normal_distribution<double> normal(0.75 * planned_, 0.125 * planned_);
+      realised_ = std::max(0.01, normal(rng));
+    }
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    fails_ = u(rng) < cfg.fail_prob;
+  }
+  double estimate(const bus::Call&) const override { return planned_; }
+  void start(const bus::Call&) override { started_ = Clock::now(); }
+  std::optional<Outcome> poll(double& progress) override {
+    const double elapsed = std::chrono::duration<double>(Clock::now() - started_).count() / cfg_.time_scale;
+    progress = realised_ > 0 ? std::min(1.0, elapsed / realised_) : 1.0;
+    if (elapsed < realised_) return std::nullopt;
+    if (fails_) return Outcome{false, "simulated failure"};
+    return Outcome{true, ""};
+  }
+  void cancel() override {}
+
+ private:
+  SimulatedWork cfg_;
+  double planned_ = 0.0;
+  double realised_ = 0.0;
+  bool fails_ = false;
+  Clock::time_point started_;
+};
+
+}  // namespace
+
+PerformerFactory simulated_performers(SimulatedWork work) {
+  return [work](const bus::Call& call) { return std::make_unique<SimulatedPerformer>(work, call); };
+}
+
+}  // namespace parex::agents

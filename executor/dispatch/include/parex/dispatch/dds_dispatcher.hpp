@@ -1,0 +1,141 @@
+// The DDS dispatcher: the runtime's Dispatcher and EventLoop over the bus. A step is run by
+// a call for bids on parex/call, the cheapest bid (ties by agent id) wins the assignment, and
+// the winner reports on parex/status. Agents are known from parex/agent (liveliness), so a bid
+// window closes when every live capable agent has answered, or at the bid timeout. DDS
+// callbacks only enqueue; everything else happens on the runtime's thread, inside wait().
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "parex/bt/dispatcher.hpp"
+#include "parex/bus/bus.hpp"
+
+namespace parex::dispatch {
+
+struct DispatchOptions {
+  std::string run_id;
+  double time_scale = 1.0;  // wall seconds per plan second
+  std::chrono::milliseconds bid_timeout{2000};
+  int bid_retries = 3;      // calls for bids after the first, before the step fails
+};
+
+struct AgentView {
+  std::string id;
+  std::vector<bus::Capability> capabilities;
+  bus::AgentState state = bus::AgentState::idle;
+  bool alive = true;
+  bool answered_ping = false;
+};
+
+// A bid or an assignment, for the trace.
+struct DispatchNote {
+  std::string event;  // "bid" or "assign"
+  int step = -1;
+  std::string agent;
+  double cost = 0.0;
+  double t = 0.0;
+};
+
+class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
+ public:
+  DdsDispatcher(bus::Bus& bus, DispatchOptions options);
+  ~DdsDispatcher() override;
+
+  // Before a run: calls every agent until `count` have answered (so calls reach them, and
+  // their bids reach us), within `timeout`. False on timeout.
+  bool wait_for_agents(int count, std::chrono::milliseconds timeout);
+  // Starts the plan clock and announces the run's steps as PENDING.
+  void begin(int steps);
+  void publish_plan(const bus::PlanStatus& status);
+  std::vector<AgentView> agents() const { return {agents_list().begin(), agents_list().end()}; }
+  std::function<void(const DispatchNote&)> on_note;
+  // Thread-safe: makes wait() return an abort event (a signal handler thread calls this).
+  void interrupt(const std::string& why);
+
+  void start(const bt::StepCall& call) override;
+  void cancel(int step) override;
+  double now() const override;
+  void wake_at(double t) override;
+  std::optional<bt::StepEvent> wait() override;
+
+ private:
+  struct AgentSeen {
+    bus::AgentInfo info;
+  };
+  struct AgentLost {
+    std::string id;
+  };
+  using Item = std::variant<bus::Bid, bus::ActionStatus, AgentSeen, AgentLost>;
+
+  struct BidWindow {
+    bt::StepCall call;
+    std::string call_id;
+    int attempt = 0;
+    std::chrono::steady_clock::time_point deadline;
+    std::set<std::string> expected;  // live capable agents when the call went out
+    std::map<std::string, double> bids;
+  };
+  struct Assignment {
+    bt::StepCall call;
+    std::string call_id;
+    std::string agent;
+    double cost = 0.0;
+    int resends = 0;
+    bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
+    bool finished = false;
+    std::chrono::steady_clock::time_point ack_deadline;
+    bus::ActionState last = bus::ActionState::assigned;
+  };
+
+  void enqueue(Item item);
+  void process(const Item& item);
+  void on_bid(const bus::Bid& bid);
+  void on_status(const bus::ActionStatus& status);
+  void call_for_bids(const bt::StepCall& call, int attempt);
+  void close_window(const std::string& call_id);
+  void check_deadlines();
+  void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
+                    const std::string& message = "");
+  std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
+  std::string new_call_id();
+  const std::vector<AgentView>& agents_list() const { return agent_list_cache_; }
+  void refresh_agent_list();
+  void emit(bt::StepEvent e);
+
+  bus::Bus& bus_;
+  DispatchOptions options_;
+  std::unique_ptr<bus::Writer<bus::Call>> calls_;
+  std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
+  std::unique_ptr<bus::Writer<bus::PlanStatus>> plans_;
+  std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
+  std::unique_ptr<bus::Reader<bus::ActionStatus>> status_reader_;
+  std::unique_ptr<bus::Reader<bus::AgentInfo>> agent_reader_;
+
+  std::mutex inbox_mutex_;
+  std::condition_variable inbox_cv_;
+  std::deque<Item> inbox_;
+  std::optional<std::string> interrupted_;
+
+  std::chrono::steady_clock::time_point t0_;
+  std::map<std::string, AgentView> agents_;
+  std::vector<AgentView> agent_list_cache_;
+  std::map<std::string, BidWindow> windows_;  // by call id
+  std::map<int, Assignment> assigned_;        // by step
+  std::set<double> timers_;                   // plan times
+  std::deque<bt::StepEvent> ready_;
+  std::uint64_t call_counter_ = 0;
+  std::string ping_call_;
+};
+
+}  // namespace parex::dispatch

@@ -1,0 +1,387 @@
+// Bidding, assignment and status tracking over the bus; the plan clock in wall time.
+#include "parex/dispatch/dds_dispatcher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+namespace parex::dispatch {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double wall_epoch() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string describe(const bt::StepCall& c) {
+  std::string s = "(" + c.action;
+  for (const auto& a : c.args) s += " " + a;
+  return s + ")";
+}
+
+}  // namespace
+
+DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus), options_(std::move(options)) {
+  t0_ = Clock::now();
+  calls_ = bus_.writer<bus::Call>();
+  status_ = bus_.writer<bus::ActionStatus>();
+  plans_ = bus_.writer<bus::PlanStatus>();
+  bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
+  status_reader_ = bus_.reader<bus::ActionStatus>({[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
+  agent_reader_ = bus_.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) { enqueue(AgentSeen{a}); },
+                                               [this](const bus::AgentInfo& a) { enqueue(AgentLost{a.agent_id}); }});
+}
+
+DdsDispatcher::~DdsDispatcher() {
+  // Readers first: no callback may run into a half-destroyed dispatcher.
+  agent_reader_.reset();
+  status_reader_.reset();
+  bid_reader_.reset();
+}
+
+void DdsDispatcher::enqueue(Item item) {
+  {
+    std::lock_guard lock(inbox_mutex_);
+    inbox_.push_back(std::move(item));
+  }
+  inbox_cv_.notify_one();
+}
+
+std::string DdsDispatcher::new_call_id() {
+  return options_.run_id.substr(0, 8) + "-" + std::to_string(++call_counter_);
+}
+
+void DdsDispatcher::interrupt(const std::string& why) {
+  {
+    std::lock_guard lock(inbox_mutex_);
+    interrupted_ = why;
+  }
+  inbox_cv_.notify_one();
+}
+
+double DdsDispatcher::now() const {
+  return std::chrono::duration<double>(Clock::now() - t0_).count() / options_.time_scale;
+}
+
+void DdsDispatcher::wake_at(double t) {
+  if (t > now()) timers_.insert(t);
+}
+
+void DdsDispatcher::refresh_agent_list() {
+  agent_list_cache_.clear();
+  for (const auto& [id, a] : agents_) agent_list_cache_.push_back(a);
+}
+
+bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  ping_call_ = "ping-" + options_.run_id.substr(0, 8);
+  auto answered = [&] {
+    // Ready: its calls reach us both ways (it answered a ping) and we know what it can do.
+    return static_cast<int>(std::count_if(agents_.begin(), agents_.end(), [](const auto& a) {
+      return a.second.alive && a.second.answered_ping && !a.second.capabilities.empty();
+    }));
+  };
+  auto next_ping = Clock::now();
+  while (answered() < count) {
+    if (Clock::now() >= deadline) return false;
+    if (Clock::now() >= next_ping) {
+      bus::Call ping;
+      ping.run_id = options_.run_id;
+      ping.step_id = -1;
+      ping.call_id = ping_call_;
+      ping.kind = bus::CallKind::call_for_bids;
+      calls_->write(ping);
+      next_ping = Clock::now() + std::chrono::milliseconds(200);
+    }
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, std::min(next_ping, deadline), [&] { return !inbox_.empty() || interrupted_.has_value(); });
+    if (interrupted_) return false;
+    std::deque<Item> items;
+    items.swap(inbox_);
+    lock.unlock();
+    for (const auto& i : items) process(i);
+  }
+  refresh_agent_list();
+  return true;
+}
+
+void DdsDispatcher::begin(int steps) {
+  t0_ = Clock::now();
+  for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
+}
+
+void DdsDispatcher::publish_plan(const bus::PlanStatus& status) { plans_->write(status); }
+
+void DdsDispatcher::write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
+                                 const std::string& message) {
+  bus::ActionStatus s;
+  s.run_id = options_.run_id;
+  s.step_id = step;
+  s.call_id = call_id;
+  s.state = state;
+  s.agent_id = agent;
+  s.start_time = wall_epoch();
+  s.message = message;
+  status_->write(s);
+}
+
+std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& call) const {
+  std::vector<std::string> out;
+  for (const auto& [id, a] : agents_) {
+    if (!a.alive || a.state == bus::AgentState::offline) continue;
+    for (const auto& c : a.capabilities) {
+      if (bus::matches(c, call.action, call.args)) {
+        out.push_back(id);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+void DdsDispatcher::start(const bt::StepCall& call) { call_for_bids(call, 0); }
+
+void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt) {
+  BidWindow w;
+  w.call = call;
+  w.call_id = new_call_id();
+  w.attempt = attempt;
+  w.deadline = Clock::now() + options_.bid_timeout;
+  for (const auto& id : capable_live_agents(call)) w.expected.insert(id);
+  bus::Call c;
+  c.run_id = options_.run_id;
+  c.step_id = call.step;
+  c.call_id = w.call_id;
+  c.kind = bus::CallKind::call_for_bids;
+  c.action = call.action;
+  c.args = call.args;
+  c.expected_duration = call.expected_duration;
+  write_status(call.step, bus::ActionState::bidding, w.call_id, "");
+  windows_.emplace(w.call_id, std::move(w));
+  calls_->write(c);
+}
+
+void DdsDispatcher::cancel(int step) {
+  auto it = assigned_.find(step);
+  if (it == assigned_.end() || it->second.finished) {
+    // still bidding: drop the window, nobody runs it
+    for (auto w = windows_.begin(); w != windows_.end();) {
+      w = w->second.call.step == step ? windows_.erase(w) : std::next(w);
+    }
+    return;
+  }
+  bus::Call c;
+  c.run_id = options_.run_id;
+  c.step_id = step;
+  c.call_id = it->second.call_id;
+  c.kind = bus::CallKind::cancel;
+  c.action = it->second.call.action;
+  c.args = it->second.call.args;
+  c.target_agent = it->second.agent;
+  calls_->write(c);
+  it->second.finished = true;
+}
+
+void DdsDispatcher::process(const Item& item) {
+  if (const auto* b = std::get_if<bus::Bid>(&item)) {
+    on_bid(*b);
+  } else if (const auto* s = std::get_if<bus::ActionStatus>(&item)) {
+    on_status(*s);
+  } else if (const auto* seen = std::get_if<AgentSeen>(&item)) {
+    auto& a = agents_[seen->info.agent_id];
+    a.id = seen->info.agent_id;
+    a.capabilities = seen->info.capabilities;
+    a.state = seen->info.state;
+    a.alive = true;
+    refresh_agent_list();
+  } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
+    auto it = agents_.find(lost->id);
+    if (it != agents_.end()) it->second.alive = false;
+    refresh_agent_list();
+    for (auto& [step, a] : assigned_) {
+      if (a.agent == lost->id && !a.finished) {
+        a.finished = true;
+        emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0, "agent " + a.agent + " lost liveliness while running the step"});
+      }
+    }
+    // it will not answer open calls
+    for (auto& [id, w] : windows_) w.expected.erase(lost->id);
+  }
+}
+
+void DdsDispatcher::on_bid(const bus::Bid& bid) {
+  if (bid.run_id != options_.run_id) return;
+  if (bid.step_id < 0) {
+    if (bid.call_id == ping_call_) {
+      auto& a = agents_[bid.agent_id];
+      a.id = bid.agent_id;
+      a.answered_ping = true;
+    }
+    return;
+  }
+  auto it = windows_.find(bid.call_id);
+  if (it == windows_.end() || it->second.call.step != bid.step_id) return;  // late, or for a closed call
+  if (!std::isfinite(bid.cost) || bid.cost < 0) return;
+  it->second.bids[bid.agent_id] = bid.cost;
+  if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
+  // Agents discovered since the call went out count too.
+  for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
+  bool all = !it->second.expected.empty();
+  for (const auto& id : it->second.expected) all = all && it->second.bids.count(id);
+  if (all) close_window(bid.call_id);
+}
+
+void DdsDispatcher::close_window(const std::string& call_id) {
+  auto it = windows_.find(call_id);
+  if (it == windows_.end()) return;
+  BidWindow w = std::move(it->second);
+  windows_.erase(it);
+  if (w.bids.empty()) {
+    if (w.attempt < options_.bid_retries) {
+      call_for_bids(w.call, w.attempt + 1);
+      return;
+    }
+    std::string seen;
+    for (const auto& [id, a] : agents_) {
+      std::string caps;
+      for (const auto& c : a.capabilities) caps += (caps.empty() ? "" : ", ") + bus::to_string(c);
+      seen += (seen.empty() ? "" : "; ") + id + (a.alive ? "" : " (lost)") + " can [" + caps + "]";
+    }
+    write_status(w.call.step, bus::ActionState::failed, w.call_id, "", "no bids");
+    emit({bt::StepEvent::Kind::failed, w.call.step, now(), "", 0,
+          "no agent bid for " + describe(w.call) + " after " + std::to_string(w.attempt + 1) + " calls for bids; agents seen: " +
+              (seen.empty() ? "none" : seen)});
+    return;
+  }
+  // The lowest cost wins; ties go to the smallest agent id (std::map iterates in id order).
+  auto best = w.bids.begin();
+  for (auto b = w.bids.begin(); b != w.bids.end(); ++b) {
+    if (b->second < best->second) best = b;
+  }
+  Assignment a;
+  a.call = w.call;
+  a.call_id = w.call_id;
+  a.agent = best->first;
+  a.cost = best->second;
+  a.ack_deadline = Clock::now() + options_.bid_timeout;
+  bus::Call c;
+  c.run_id = options_.run_id;
+  c.step_id = w.call.step;
+  c.call_id = w.call_id;
+  c.kind = bus::CallKind::assign;
+  c.action = w.call.action;
+  c.args = w.call.args;
+  c.expected_duration = w.call.expected_duration;
+  c.target_agent = a.agent;
+  write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
+  calls_->write(c);
+  if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
+  assigned_[w.call.step] = std::move(a);
+}
+
+void DdsDispatcher::on_status(const bus::ActionStatus& s) {
+  if (s.run_id != options_.run_id) return;
+  auto it = assigned_.find(s.step_id);
+  if (it == assigned_.end()) return;
+  Assignment& a = it->second;
+  // Only the assigned agent, on the assigned call, moves the step: anything else is a stray,
+  // late or replayed sample.
+  if (s.call_id != a.call_id || s.agent_id != a.agent || a.finished) return;
+  if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
+  if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
+  if (s.state != bus::ActionState::assigned) a.last = s.state;
+  switch (s.state) {
+    case bus::ActionState::running: emit({bt::StepEvent::Kind::started, s.step_id, now(), a.agent, s.progress, ""}); break;
+    case bus::ActionState::succeeded:
+      a.finished = true;
+      emit({bt::StepEvent::Kind::done, s.step_id, now(), a.agent, 1.0, ""});
+      break;
+    case bus::ActionState::failed:
+      a.finished = true;
+      emit({bt::StepEvent::Kind::failed, s.step_id, now(), a.agent, 0, s.message.empty() ? "the agent reported failure" : s.message});
+      break;
+    case bus::ActionState::cancelled:
+      a.finished = true;
+      emit({bt::StepEvent::Kind::cancelled, s.step_id, now(), a.agent, 0, s.message});
+      break;
+    default: break;
+  }
+}
+
+void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
+
+void DdsDispatcher::check_deadlines() {
+  const auto t = Clock::now();
+  std::vector<std::string> expired;
+  for (const auto& [id, w] : windows_) {
+    if (t >= w.deadline) expired.push_back(id);
+  }
+  for (const auto& id : expired) close_window(id);
+  for (auto& [step, a] : assigned_) {
+    if (a.acknowledged || a.finished || t < a.ack_deadline) continue;
+    // The assignment (a volatile sample) may have been lost: send it again, then give up.
+    if (a.resends >= options_.bid_retries) {
+      a.finished = true;
+      emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0,
+            "agent " + a.agent + " never acknowledged the assignment of " + describe(a.call)});
+      continue;
+    }
+    ++a.resends;
+    a.ack_deadline = t + options_.bid_timeout;
+    bus::Call c;
+    c.run_id = options_.run_id;
+    c.step_id = step;
+    c.call_id = a.call_id;
+    c.kind = bus::CallKind::assign;
+    c.action = a.call.action;
+    c.args = a.call.args;
+    c.expected_duration = a.call.expected_duration;
+    c.target_agent = a.agent;
+    calls_->write(c);
+  }
+}
+
+std::optional<bt::StepEvent> DdsDispatcher::wait() {
+  for (;;) {
+    {
+      std::lock_guard lock(inbox_mutex_);
+      if (interrupted_) {
+        std::string why = *interrupted_;
+        interrupted_.reset();
+        return bt::StepEvent{bt::StepEvent::Kind::abort, -1, now(), "", 0, why};
+      }
+    }
+    check_deadlines();
+    if (!ready_.empty()) {
+      bt::StepEvent e = std::move(ready_.front());
+      ready_.pop_front();
+      return e;
+    }
+    while (!timers_.empty() && *timers_.begin() <= now()) {
+      const double t = *timers_.begin();
+      timers_.erase(timers_.begin());
+      return bt::StepEvent{bt::StepEvent::Kind::timer, -1, t, "", 0, ""};
+    }
+    const bool outstanding = !windows_.empty() || std::any_of(assigned_.begin(), assigned_.end(), [](const auto& a) { return !a.second.finished; });
+    if (!outstanding && timers_.empty()) return std::nullopt;
+    auto deadline = Clock::now() + std::chrono::seconds(1);
+    for (const auto& [id, w] : windows_) deadline = std::min(deadline, w.deadline);
+    for (const auto& [step, a] : assigned_) {
+      if (!a.acknowledged && !a.finished) deadline = std::min(deadline, a.ack_deadline);
+    }
+    if (!timers_.empty()) {
+      const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
+      deadline = std::min(deadline, at);
+    }
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, deadline, [&] { return !inbox_.empty() || interrupted_.has_value(); });
+    std::deque<Item> items;
+    items.swap(inbox_);
+    lock.unlock();
+    for (const auto& i : items) process(i);
+  }
+}
+
+}  // namespace parex::dispatch
