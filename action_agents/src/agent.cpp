@@ -145,6 +145,7 @@ void Agent::begin(Work& w) {
   w.started = Clock::now();
   w.performer->start(w.call);
   report(w, bus::ActionState::running, 0.0);
+  w.last_report = w.started;
   announce();
 }
 
@@ -177,6 +178,10 @@ void Agent::poll_work() {
       it = work_.erase(it);
       announce();
     } else {
+      if (Clock::now() - it->last_report >= options_.progress_period) {
+        report(*it, bus::ActionState::running, progress);
+        it->last_report = Clock::now();
+      }
       ++it;
     }
   }

@@ -49,6 +49,7 @@ struct AgentOptions {
   int concurrency = 1;
   int crash_after = 0;      // abort the process during its N-th action (tests); 0 = never
   std::chrono::milliseconds poll_period{10};
+  std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working
 };
 
 class Agent {
@@ -67,6 +68,7 @@ class Agent {
     std::chrono::steady_clock::time_point started;
     double estimate = 0.0;
     bool running = false;
+    std::chrono::steady_clock::time_point last_report;
   };
 
   void on_call(const bus::Call& c);
