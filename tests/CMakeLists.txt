@@ -16,8 +16,9 @@ add_executable(bus_tests
   executor/bus/cross_vendor_test.cpp
   executor/bus/liveliness_test.cpp
   executor/bus/validation_test.cpp
-  executor/bus/partition_test.cpp)
-target_link_libraries(bus_tests PRIVATE parex_bus parex_test_support)
+  executor/bus/partition_test.cpp
+  executor/dispatch/dispatcher_test.cpp)
+target_link_libraries(bus_tests PRIVATE parex_bus parex_dispatch parex_test_support)
 target_compile_definitions(bus_tests PRIVATE
   PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PAREX_BUS_PROBE="$<TARGET_FILE:bus_probe>")
@@ -93,5 +94,13 @@ set_tests_properties(tools.dot_output_renders_with_graphviz PROPERTIES TIMEOUT 6
 
 # Exit codes and messages of the command-line tools.
 add_test(NAME tools.executor_sim_exit_codes
-         COMMAND sh -c "d=${PROJECT_SOURCE_DIR}/configs/sciroc; e=$<TARGET_FILE:parex-executor>; $e --sim $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan -q | grep -q 'ratio 1.0000' || exit 1; $e --sim --mode nope $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2 || exit 1; $e --sim --duration fly=3 $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>&1 | grep -q \"no action 'fly'\" || exit 1; $e $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2")
+         COMMAND sh -c "d=${PROJECT_SOURCE_DIR}/configs/sciroc; e=$<TARGET_FILE:parex-executor>; $e --sim $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan -q | grep -q 'ratio 1.0000' || exit 1; $e --sim --mode nope $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2 || exit 1; $e --sim --duration fly=3 $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>&1 | grep -q \"no action 'fly'\" || exit 1; $e --dds opendds $d/domain.pddl $d/problem-3.pddl $d/plan-3.plan 2>/dev/null; test $? -eq 2")
 set_tests_properties(tools.executor_sim_exit_codes PROPERTIES TIMEOUT 60)
+
+# Multi-process end-to-end tests over DDS (agents, executor, spy as processes).
+add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp)
+target_link_libraries(e2e_tests PRIVATE parex_agents parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json)
+target_compile_definitions(e2e_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(e2e_tests parex-agent parex-executor parex-spy)
+set_target_properties(e2e_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS dds)

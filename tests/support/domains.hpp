@@ -12,5 +12,14 @@ inline constexpr int kCrossVendorBase = 30;  // +0..3
 inline constexpr int kLivelinessBase = 40;   // +0..3
 inline constexpr int kBoundsCheck = 50;
 inline constexpr int kPartitions = 51;
+inline constexpr int kE2eFast = 60;
+inline constexpr int kE2eFastCyclone = 61;
+inline constexpr int kE2eCycloneFast = 62;
+inline constexpr int kBidding = 63;
+inline constexpr int kNoBids = 64;
+inline constexpr int kAgentFails = 65;
+inline constexpr int kSpy = 66;
+inline constexpr int kDuplicates = 67;
+inline constexpr int kDispatcherUnit = 68;
 
 }  // namespace parex::test::domain

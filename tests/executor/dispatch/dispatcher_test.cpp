@@ -1,0 +1,92 @@
+// The DDS dispatcher against a scripted agent in this process (another participant, other
+// vendor): duplicated, stale and foreign status samples move no step; one done per step.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "collector.hpp"
+#include "domains.hpp"
+#include "parex/dispatch/dds_dispatcher.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+
+TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
+  const int d = test::domain::kDispatcherUnit;
+  auto exec_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  const std::string run = "9c1d2e3f-aaaa-4bbb-8ccc-0123456789ab";
+  dispatch::DispatchOptions o;
+  o.run_id = run;
+  o.time_scale = 1.0;
+  o.bid_timeout = 3000ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+
+  // The scripted agent: announces itself, answers pings and calls, and on assignment writes a
+  // burst of good and bad status samples.
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  info->write({"scripted-agent-0001", {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  std::atomic<bool> assigned{false};
+  std::string assigned_call;
+  std::mutex m;
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                if (c.kind == bus::CallKind::call_for_bids) {
+                                                  bids->write({c.run_id, c.step_id, c.call_id, "scripted-agent-0001", 1.0});
+                                                } else if (c.kind == bus::CallKind::assign && !assigned.exchange(true)) {
+                                                  std::lock_guard l(m);
+                                                  assigned_call = c.call_id;
+                                                }
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(1, 30s));
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "home", "depot"}, 2.0});
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!assigned && std::chrono::steady_clock::now() < deadline) {
+    // the dispatcher works inside wait(): drive it until the assignment went out
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_TRUE(e.has_value());
+    ASSERT_EQ(e->kind, bt::StepEvent::Kind::timer) << "no step event expected before the agent reports";
+  }
+  ASSERT_TRUE(assigned);
+  std::string call;
+  {
+    std::lock_guard l(m);
+    call = assigned_call;
+  }
+  auto st = [&](const std::string& call_id, const std::string& agent, bus::ActionState s) {
+    bus::ActionStatus x;
+    x.run_id = run;
+    x.step_id = 0;
+    x.call_id = call_id;
+    x.state = s;
+    x.agent_id = agent;
+    status->write(x);
+  };
+  st("stale-call-id-0000", "scripted-agent-0001", bus::ActionState::succeeded);  // a stale call
+  st(call, "impostor-agent-0001", bus::ActionState::succeeded);                    // not the winner
+  st(call, "scripted-agent-0001", bus::ActionState::running);
+  st(call, "scripted-agent-0001", bus::ActionState::succeeded);
+  st(call, "scripted-agent-0001", bus::ActionState::succeeded);  // duplicated
+  st(call, "scripted-agent-0001", bus::ActionState::running);    // replayed, backwards
+
+  std::vector<bt::StepEvent> events;
+  auto until = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < until) {
+    dispatcher.wake_at(dispatcher.now() + 0.1);
+    auto e = dispatcher.wait();
+    if (!e) break;
+    if (e->kind == bt::StepEvent::Kind::timer) continue;
+    events.push_back(*e);
+    // after the done, give duplicates a second to show up
+    if (e->kind == bt::StepEvent::Kind::done) until = std::chrono::steady_clock::now() + 1s;
+  }
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].kind, bt::StepEvent::Kind::started);
+  EXPECT_EQ(events[1].kind, bt::StepEvent::Kind::done);
+  EXPECT_EQ(events[1].agent, "scripted-agent-0001");
+}
