@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   double time_scale = 1.0, fail_prob = 0.0;
   std::uint64_t seed = 1;
   app.add_option("--id", id, "agent id (with --fleet: which agent of the file)")->required();
-  app.add_option("--can", can, "capability pattern, repeatable: 'move robot1 * *' = action then one pattern per argument")->expected(1);
+  app.add_option("--can", can, "capability pattern, repeatable: 'move robot1 * *' = action then one pattern per argument")->allow_extra_args(false);
   app.add_option("--fleet", fleet_path, "YAML fleet file with this agent's settings (and a map)")->check(CLI::ExistingFile);
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();

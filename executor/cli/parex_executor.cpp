@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
   sim->add_option("--durations", f.durations, "paper: N(3/4 t, 1/8 t) as in the paper's evaluation; fixed: as planned")
       ->check(CLI::IsMember({"paper", "fixed"}))
       ->capture_default_str();
-  sim->add_option("--duration", f.overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)")->expected(1);
+  sim->add_option("--duration", f.overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)")->allow_extra_args(false);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
