@@ -213,9 +213,20 @@ void Agent::on_call(const bus::Call& c) {
 void Agent::run() {
   for (;;) {
     std::deque<bus::Call> calls;
+    // Sleep until a call arrives, some work may finish, or a progress report is due.
+    auto until = Clock::now() + std::chrono::milliseconds(200);
+    for (const auto& w : work_) {
+      if (!w.running) {
+        until = Clock::now();
+        break;
+      }
+      until = std::min(until, w.last_report + options_.progress_period);
+      const auto hint = w.performer->next_change();
+      until = std::min(until, hint ? *hint : Clock::now() + options_.poll_period);
+    }
     {
       std::unique_lock lock(mutex_);
-      cv_.wait_for(lock, options_.poll_period, [&] { return stop_ || !inbox_.empty(); });
+      cv_.wait_until(lock, until, [&] { return stop_ || !inbox_.empty(); });
       if (stop_) return;
       calls.swap(inbox_);
     }
@@ -249,6 +260,9 @@ class SimulatedPerformer final : public Performer {
   }
   double estimate(const bus::Call&) const override { return planned_; }
   void start(const bus::Call&) override { started_ = Clock::now(); }
+  std::optional<Clock::time_point> next_change() const override {
+    return started_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(realised_ * cfg_.time_scale));
+  }
   std::optional<Outcome> poll(double& progress) override {
     const double elapsed = std::chrono::duration<double>(Clock::now() - started_).count() / cfg_.time_scale;
     progress = realised_ > 0 ? std::min(1.0, elapsed / realised_) : 1.0;

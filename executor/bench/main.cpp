@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dds_rtt.hpp"
+#include "dispatch_latency.hpp"
 #include "sciroc.hpp"
 
 namespace {
@@ -47,6 +48,13 @@ int main(int argc, char** argv) {
   sciroc_cmd->add_option("--builder", sciroc.builder, "tree builder for bt mode")->check(CLI::IsMember({"compact", "paper"}))->capture_default_str();
   sciroc_cmd->add_option("--scenario", sciroc.scenario_dir, "folder with domain.pddl, problem-N.pddl, plan-N.plan")->check(CLI::ExistingDirectory);
 
+  int dispatch_samples = 200;
+  int dispatch_domain = 78;
+  auto* dispatch_cmd = app.add_subcommand("dispatch", "call for bids -> RUNNING latency through the dispatcher and an agent process, "
+                                                      "all vendor pairs, beside the raw round trip");
+  dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
+  dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -64,6 +72,27 @@ int main(int argc, char** argv) {
   try {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
+    if (*dispatch_cmd) {
+      const std::string exe = self_exe();
+      const std::string bin = exe.substr(0, exe.rfind('/'));
+      rtt.self_exe = exe;
+      rtt.domain_id = dispatch_domain;
+      fmt::print("dispatch latency (call for bids -> RUNNING seen), {} dispatches per pair, beside the status ping-pong\n", dispatch_samples);
+      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14}\n", "executor -> agent", "dispatch p50", "dispatch p99", "rtt p50", "rtt p99");
+      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
+      for (auto [ex, ag] : pairs) {
+        fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
+        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin);
+        const auto r = bench::measure_rtt(ex, ag, rtt);
+        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms\n", fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)),
+                   dl.p50_ms, dl.p99_ms, r.median_us / 1000, r.p99_us / 1000);
+        std::fflush(stdout);
+      }
+      return 0;
+    }
     if (*bt_cmd || *check_cmd) {
       const std::string exe = self_exe();
       const std::string core = exe.substr(0, exe.rfind('/') + 1) + "parex-core-bench";

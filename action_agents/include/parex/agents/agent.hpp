@@ -38,6 +38,9 @@ class Performer {
   // nullopt while running; `progress` in [0, 1].
   virtual std::optional<Outcome> poll(double& progress) = 0;
   virtual void cancel() = 0;
+  // When poll() may next have news (the agent sleeps until then, or until a call arrives);
+  // nullopt: poll at the agent's poll period.
+  virtual std::optional<std::chrono::steady_clock::time_point> next_change() const { return std::nullopt; }
 };
 
 using PerformerFactory = std::function<std::unique_ptr<Performer>(const bus::Call&)>;
