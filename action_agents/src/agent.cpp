@@ -135,6 +135,7 @@ void Agent::accept(const bus::Call& c) {
   w.call = c;
   w.performer = factory_(c);
   w.estimate = w.performer->estimate(c);
+  w.last_report = Clock::now();
   work_.push_back(std::move(w));
   report(work_.back(), bus::ActionState::assigned, 0.0);
 }
@@ -167,6 +168,11 @@ void Agent::poll_work() {
   }
   for (auto it = work_.begin(); it != work_.end();) {
     if (!it->running) {
+      // queued behind other work: still say it is ours, so the executor knows we are alive
+      if (Clock::now() - it->last_report >= options_.progress_period) {
+        report(*it, bus::ActionState::assigned, 0.0);
+        it->last_report = Clock::now();
+      }
       ++it;
       continue;
     }
@@ -216,11 +222,8 @@ void Agent::run() {
     // Sleep until a call arrives, some work may finish, or a progress report is due.
     auto until = Clock::now() + std::chrono::milliseconds(200);
     for (const auto& w : work_) {
-      if (!w.running) {
-        until = Clock::now();
-        break;
-      }
       until = std::min(until, w.last_report + options_.progress_period);
+      if (!w.running) continue;  // queued: it starts when running work ends (a wake below)
       const auto hint = w.performer->next_change();
       until = std::min(until, hint ? *hint : Clock::now() + options_.poll_period);
     }

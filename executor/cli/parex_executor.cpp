@@ -22,11 +22,12 @@ using namespace parex;
 
 struct Flags {
   std::string domain, problem, plan, mode = "bt", builder = "compact", durations = "paper", trace_path;
-  std::string vendor = "fastdds", partition;
+  std::string vendor = "fastdds", partition, on_agent_loss = "rebid";
+  double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
   bool sim = false, quiet = false;
-  int domain_id = 0, wait_agents = 0, bid_retries = 3;
+  int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
 };
 
@@ -56,6 +57,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   sim::SimRunOptions o;
   o.mode = bt::parse_mode(f.mode);
   o.builder = f.builder;
+  o.overrun = f.overrun;
   o.durations = model.draw(loaded.ground, f.seed);
   o.trace = trace;
   o.run_id = bt::new_run_id();
@@ -76,6 +78,8 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   dopt.time_scale = f.time_scale;
   dopt.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
   dopt.bid_retries = f.bid_retries;
+  dopt.silence = std::chrono::milliseconds(f.lease_ms + 1000);
+  dopt.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   // The run id goes to stderr first, also with --quiet: it is what --resume and the spy need.
   fmt::print(stderr, "run {}\n", dopt.run_id);
   std::fflush(stderr);
@@ -89,6 +93,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   bus::BusOptions bo;
   bo.domain_id = f.domain_id;
   bo.partition = f.partition;
+  bo.lease = std::chrono::milliseconds(f.lease_ms);
   auto b = bus::make_bus(bus::parse_vendor(f.vendor), bo);
   dispatch::DdsDispatcher d(*b, dopt);
   active = &d;
@@ -127,6 +132,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   bt::RunOptions ro;
   ro.mode = bt::parse_mode(f.mode);
   ro.builder = f.builder;
+  ro.overrun = f.overrun;
   ro.on_trace = [&](const bt::TraceEvent& e) {
     if (trace) *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << "\n";
   };
@@ -193,6 +199,15 @@ int main(int argc, char** argv) {
   dds->add_option("--wait-agents", f.wait_agents, "before starting, wait until this many agents answer")->check(CLI::Range(0, 1000));
   dds->add_option("--agent-timeout", f.agent_timeout, "seconds to wait for --wait-agents")->check(CLI::PositiveNumber)->capture_default_str();
   dds->add_option("--bid-timeout", f.bid_timeout, "seconds a call for bids stays open")->check(CLI::PositiveNumber)->capture_default_str();
+  dds->add_option("--lease", f.lease_ms, "agents' liveliness lease, ms: give the agents' --lease; an agent silent on its step for this + 1 s is lost")
+      ->check(CLI::Range(50, 600000))
+      ->capture_default_str();
+  dds->add_option("--on-agent-loss", f.on_agent_loss, "when the agent running a step is lost: rebid (to the others) or fail")
+      ->check(CLI::IsMember({"rebid", "fail"}))
+      ->capture_default_str();
+  app.add_option("--overrun", f.overrun, "cancel and fail a step running longer than its planned duration times this (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   dds->add_option("--bid-retries", f.bid_retries, "calls for bids after the first before a step fails")->check(CLI::Range(0, 100))->capture_default_str();
   auto* sim = app.add_option_group("Simulation", "in-process execution in virtual time");
   sim->add_flag("--sim", f.sim, "run against simulated agents in virtual time (no DDS)");

@@ -21,5 +21,8 @@ inline constexpr int kAgentFails = 65;
 inline constexpr int kSpy = 66;
 inline constexpr int kDuplicates = 67;
 inline constexpr int kDispatcherUnit = 68;
+inline constexpr int kAgentLossRebid = 70;
+inline constexpr int kAgentLossFail = 71;
+inline constexpr int kCancel = 72;
 
 }  // namespace parex::test::domain

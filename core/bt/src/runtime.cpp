@@ -221,6 +221,26 @@ bool Runtime::watch_over_all() {
   return true;
 }
 
+bool Runtime::watch_overrun() {
+  if (options_.overrun <= 0) return true;
+  for (std::size_t s = 0; s < steps_.size(); ++s) {
+    auto& r = steps_[s];
+    if (r.state != StepState::running) continue;
+    const double planned = plan_.steps[s].duration;
+    const double limit = r.start + std::max(planned, 1e-3) * options_.overrun;
+    if (loop_.now() + kEps >= limit) {
+      dispatcher_.cancel(static_cast<int>(s));
+      r.state = StepState::cancelled;
+      trace("cancel", static_cast<int>(s), r.agent, "overran");
+      fail(static_cast<int>(s), "step " + std::to_string(s) + " " + plan_.steps[s].text + " ran longer than " + fmt_time(options_.overrun) +
+                                    " x its planned " + fmt_time(planned) + " and was cancelled at " + fmt_time(loop_.now()));
+      return false;
+    }
+    loop_.wake_at(limit);
+  }
+  return true;
+}
+
 void Runtime::handle(const StepEvent& e) {
   if (e.kind == StepEvent::Kind::abort) {
     fail(-1, e.message.empty() ? "the run was interrupted" : e.message);
@@ -266,7 +286,7 @@ RunResult Runtime::run(const RunOptions& options) {
     for (;;) {
       changed_ = false;
       apply_due_timed_literals();
-      if (!watch_over_all()) return Status::failure;
+      if (!watch_over_all() || !watch_overrun()) return Status::failure;
       Status s = Status::running;
       if (options.mode == Mode::bt) {
         s = runner.tick();

@@ -94,6 +94,7 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   ro.mode = options.mode;
   ro.builder = options.builder;
   ro.paper_budget = options.paper_budget;
+  ro.overrun = options.overrun;
   if (options.trace) {
     ro.on_trace = [&](const bt::TraceEvent& e) {
       const auto& step = plan.steps[static_cast<std::size_t>(e.step)];

@@ -192,7 +192,7 @@ struct Qos {
   Qos() = default;
 };
 
-void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds lease) {
+void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds lease, bool writer) {
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
   dds_qset_durability(q, spec.durability == Durability::transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL
                                                                         : DDS_DURABILITY_VOLATILE);
@@ -200,7 +200,8 @@ void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds
   // DDS-NOTES fix 4: XCDR1 only.
   dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(q, 1, &xcdr1);
-  if (spec.liveliness_lease) {
+  // Writers offer their lease; readers request none in particular, so any lease matches.
+  if (spec.liveliness_lease && writer) {
     dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(lease.count()));
   }
 }
@@ -212,7 +213,7 @@ class CycloneWriter final : public Writer<T> {
  public:
   CycloneWriter(dds_entity_t publisher, dds_entity_t topic, std::chrono::milliseconds lease) {
     Qos qos;
-    apply_common(qos.q, Topic<T>::spec, lease);
+    apply_common(qos.q, Topic<T>::spec, lease, true);
     // DDS-NOTES fix 2: late joiners get only the durability-service depth of history.
     dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, Topic<T>::spec.history_depth,
                                 DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
@@ -247,7 +248,7 @@ class CycloneReader final : public Reader<T> {
                 std::chrono::milliseconds lease)
       : handlers_(std::move(handlers)) {
     Qos qos;
-    apply_common(qos.q, Topic<T>::spec, lease);
+    apply_common(qos.q, Topic<T>::spec, lease, false);
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &CycloneReader::on_data_available);
     dds_lset_liveliness_changed(listener, &CycloneReader::on_liveliness_changed);

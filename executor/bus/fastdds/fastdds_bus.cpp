@@ -242,7 +242,9 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
     subscriber->get_default_datareader_qos(q);
     apply_common(q, Topic<T>::spec, lease);
     if (Topic<T>::spec.liveliness_lease) {
-      q.liveliness().lease_duration = to_duration(lease);  // requested lease: the writer's must not be longer
+      // Fast DDS detects loss on the reader's requested lease (an infinite one never fires), and
+      // matches only writers offering at most this lease: agents' leases must not be longer.
+      q.liveliness().lease_duration = to_duration(lease);
     }
     q.type_consistency().representation.m_value.clear();
     q.type_consistency().representation.m_value.push_back(dds::XCDR_DATA_REPRESENTATION);

@@ -200,15 +200,40 @@ void DdsDispatcher::process(const Item& item) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
     refresh_agent_list();
-    for (auto& [step, a] : assigned_) {
-      if (a.agent == lost->id && !a.finished) {
-        a.finished = true;
-        emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0, "agent " + a.agent + " lost liveliness while running the step"});
-      }
+    std::vector<int> steps;
+    for (const auto& [step, a] : assigned_) {
+      if (a.agent == lost->id && !a.finished) steps.push_back(step);
     }
+    for (int step : steps) lose(step, "agent " + lost->id + " lost liveliness while running step " + std::to_string(step));
     // it will not answer open calls
     for (auto& [id, w] : windows_) w.expected.erase(lost->id);
   }
+}
+
+void DdsDispatcher::lose(int step, const std::string& why) {
+  auto it = assigned_.find(step);
+  if (it == assigned_.end() || it->second.finished) return;
+  Assignment& a = it->second;
+  a.finished = true;
+  if (options_.on_agent_loss == DispatchOptions::OnAgentLoss::fail) {
+    emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0, why + " " + describe(a.call)});
+    return;
+  }
+  // Tell it to stop, should it still be there, and ask the others under a new call id:
+  // whatever the lost agent reports later on the old call is ignored.
+  bus::Call c;
+  c.run_id = options_.run_id;
+  c.step_id = step;
+  c.call_id = a.call_id;
+  c.kind = bus::CallKind::cancel;
+  c.action = a.call.action;
+  c.args = a.call.args;
+  c.target_agent = a.agent;
+  calls_->write(c);
+  if (on_note) on_note({"rebid", step, a.agent, 0.0, now()});
+  const bt::StepCall call = a.call;
+  assigned_.erase(it);
+  call_for_bids(call, 0);
 }
 
 void DdsDispatcher::on_bid(const bus::Bid& bid) {
@@ -289,6 +314,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   // Only the assigned agent, on the assigned call, moves the step: anything else is a stray,
   // late or replayed sample.
   if (s.call_id != a.call_id || s.agent_id != a.agent || a.finished) return;
+  a.last_heard = Clock::now();  // progress reports and repeats count as signs of life
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
   if (s.state != bus::ActionState::assigned) a.last = s.state;
@@ -319,6 +345,15 @@ void DdsDispatcher::check_deadlines() {
     if (t >= w.deadline) expired.push_back(id);
   }
   for (const auto& id : expired) close_window(id);
+  std::vector<int> silent;
+  for (const auto& [step, a] : assigned_) {
+    if (a.acknowledged && !a.finished && t - a.last_heard > options_.silence) silent.push_back(step);
+  }
+  for (int step : silent) {
+    lose(step, "agent " + assigned_.at(step).agent + " sent nothing for " +
+                   std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.silence).count()) +
+                   " ms while running step " + std::to_string(step));
+  }
   for (auto& [step, a] : assigned_) {
     if (a.acknowledged || a.finished || t < a.ack_deadline) continue;
     // The assignment (a volatile sample) may have been lost: send it again, then give up.
@@ -370,6 +405,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
     for (const auto& [id, w] : windows_) deadline = std::min(deadline, w.deadline);
     for (const auto& [step, a] : assigned_) {
       if (!a.acknowledged && !a.finished) deadline = std::min(deadline, a.ack_deadline);
+      if (a.acknowledged && !a.finished) deadline = std::min(deadline, a.last_heard + options_.silence + std::chrono::milliseconds(1));
     }
     if (!timers_.empty()) {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));

@@ -49,6 +49,9 @@ struct RunOptions {
   Mode mode = Mode::bt;
   std::string builder = "compact";
   std::size_t paper_budget = 100000;
+  // A step whose agent is still working after its planned duration times this is cancelled
+  // and fails the run; 0 turns the check off.
+  double overrun = 0.0;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
   std::function<void(const std::vector<StepRecord>&, double now)> on_progress;
 };
@@ -76,6 +79,7 @@ class Runtime {
   void handle(const StepEvent& e);
   void apply_due_timed_literals();
   bool watch_over_all();
+  bool watch_overrun();
   void fail(int step, const std::string& why);
   void cancel_running();
   void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "");

@@ -78,6 +78,7 @@ struct SimRunOptions {
   std::string run_id;             // empty: a new UUID
   std::ostream* trace = nullptr;  // JSON Lines
   std::map<int, std::string> fail_steps;
+  double overrun = 0.0;
 };
 
 struct SimRun {

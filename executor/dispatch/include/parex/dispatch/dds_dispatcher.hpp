@@ -28,6 +28,12 @@ struct DispatchOptions {
   double time_scale = 1.0;  // wall seconds per plan second
   std::chrono::milliseconds bid_timeout{2000};
   int bid_retries = 3;      // calls for bids after the first, before the step fails
+  enum class OnAgentLoss { rebid, fail };
+  OnAgentLoss on_agent_loss = OnAgentLoss::rebid;  // when the agent running a step loses liveliness
+  // An agent that reported nothing on a step it runs for this long is treated as lost (agents
+  // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
+  // matched to several writers reported a killed one only at the participant lease (~20 s).
+  std::chrono::milliseconds silence{2000};
 };
 
 struct AgentView {
@@ -40,7 +46,7 @@ struct AgentView {
 
 // A bid or an assignment, for the trace.
 struct DispatchNote {
-  std::string event;  // "bid" or "assign"
+  std::string event;  // "bid", "assign" or "rebid" (the agent running it was lost)
   int step = -1;
   std::string agent;
   double cost = 0.0;
@@ -95,6 +101,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
     bool finished = false;
     std::chrono::steady_clock::time_point ack_deadline;
+    std::chrono::steady_clock::time_point last_heard;
     bus::ActionState last = bus::ActionState::assigned;
   };
 
@@ -105,6 +112,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void call_for_bids(const bt::StepCall& call, int attempt);
   void close_window(const std::string& call_id);
   void check_deadlines();
+  // The agent running `step` is gone (lost liveliness or silent): rebid or fail, by policy.
+  void lose(int step, const std::string& why);
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;

@@ -1,0 +1,4 @@
+agents:
+  - id: robot1
+    can: ["move robot1 * *"]
+    concurrency: zero

@@ -1,0 +1,3 @@
+agents:
+  - id: robot1
+    can: "move robot1 * *"

@@ -1,0 +1,5 @@
+agents:
+  - id: robot1
+    can: ["move robot1 * *"]
+  - id: robot1
+    can: ["move robot1 * *"]

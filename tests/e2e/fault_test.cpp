@@ -1,0 +1,124 @@
+// Faults on real processes: an agent SIGKILLed (by itself, --crash-after) mid-step, with and
+// without a second capable agent; SIGINT to the executor mid-run. Each test states the fault,
+// the expectation, and bounds every wait; every process is stopped by the test.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include "child_process.hpp"
+#include "domains.hpp"
+#include "parex/bt/trace.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBin = PAREX_BIN_DIR;
+const fs::path kBidding = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "bidding";
+const fs::path kSciRoc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+
+std::string read_all(test::ChildProcess& p, std::chrono::seconds timeout) {
+  std::string out;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto line = p.read_line(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+    if (!line) break;
+    out += *line + "\n";
+  }
+  return out;
+}
+
+fs::path temp_file(const std::string& name) { return fs::temp_directory_path() / ("parex-fault-" + std::to_string(::getpid()) + "-" + name); }
+
+}  // namespace
+
+// Fault: the winning agent dies (abort) halfway through the step; a second capable agent is up.
+// Expected: the executor notices within the lease, calls for bids again, the other agent runs
+// the step; the plan completes and the step ended exactly once.
+TEST(AgentLoss, KilledAgentMidStepIsReplacedByRebidding) {
+  const int d = test::domain::kAgentLossRebid;
+  test::ChildProcess doomed(kBin + "/parex-agent", {"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id",
+                                                    std::to_string(d), "--time-scale", "0.5", "--crash-after", "1", "--lease", "300"});
+  test::ChildProcess backup(kBin + "/parex-agent", {"--fleet", (kBidding / "slow.yaml").string(), "--id", "alpha", "--domain-id",
+                                                    std::to_string(d), "--time-scale", "0.05", "--lease", "300"});
+  const auto trace = temp_file("rebid.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor",
+                          {(kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(), (kBidding / "plan.plan").string(),
+                           "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2", "--agent-timeout", "30",
+                           "--trace", trace.string(), "--lease", "300", "-q"});
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string out = read_all(exec, 60s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  // the loss is noticed within the lease plus a margin (the whole run: well under 10 s)
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  std::map<std::string, int> events;
+  std::vector<std::string> assigned;
+  for (const auto& r : bt::read_trace(trace.string())) {
+    ++events[r.event];
+    if (r.event == "assign") assigned.push_back(r.agent);
+  }
+  EXPECT_EQ(assigned, (std::vector<std::string>{"zeta", "alpha"}));
+  EXPECT_EQ(events["rebid"], 1);
+  EXPECT_EQ(events["start"], 1);
+  EXPECT_EQ(events["end"], 1);
+  EXPECT_EQ(doomed.wait_exit(5s).value_or(0), 128 + SIGABRT);
+  fs::remove(trace);
+}
+
+// Fault: the only capable agent dies mid-step, --on-agent-loss fail.
+// Expected: exit 1 within the lease plus a bounded margin, naming the agent and the step.
+TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
+  const int d = test::domain::kAgentLossFail;
+  test::ChildProcess doomed(kBin + "/parex-agent", {"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id",
+                                                    std::to_string(d), "--time-scale", "1", "--crash-after", "1", "--lease", "300"});
+  test::ChildProcess exec(kBin + "/parex-executor",
+                          {(kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(), (kBidding / "plan.plan").string(),
+                           "--domain-id", std::to_string(d), "--wait-agents", "1", "--agent-timeout", "30", "--on-agent-loss", "fail", "--lease", "300", "-q"});
+  const std::string out = read_all(exec, 60s);
+  EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
+  EXPECT_NE(out.find("agent zeta lost liveliness while running step 0 (move r home depot)"), std::string::npos) << out;
+  // The agent died 0.5 s into a 1 s step: a step that had run to its end would show "makespan 1".
+  EXPECT_EQ(out.find("makespan 1."), std::string::npos) << out;
+}
+
+// Fault: SIGINT to the executor mid-run. Expected: running steps are cancelled at the agents,
+// the trace is written (with the cancel events) and the executor exits 1 with a summary.
+TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
+  const int d = test::domain::kCancel;
+  std::vector<std::unique_ptr<test::ChildProcess>> fleet;
+  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
+    fleet.push_back(std::make_unique<test::ChildProcess>(
+        kBin + "/parex-agent", std::vector<std::string>{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id",
+                                                        std::to_string(d), "--time-scale", "0.2"}));
+  }
+  const auto trace = temp_file("cancel.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor",
+                          {(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
+                           "--domain-id", std::to_string(d), "--time-scale", "0.2", "--wait-agents", "4", "--agent-timeout", "30",
+                           "--trace", trace.string(), "-q"});
+  // Wait until steps run (the trace shows starts), then interrupt.
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  bool started = false;
+  while (!started && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(100ms);
+    if (fs::exists(trace)) {
+      for (const auto& r : bt::read_trace(trace.string())) started |= r.event == "start";
+    }
+  }
+  ASSERT_TRUE(started);
+  std::this_thread::sleep_for(300ms);
+  kill(exec.pid(), SIGINT);
+  const std::string out = read_all(exec, 30s);
+  EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
+  EXPECT_NE(out.find("FAILED: interrupted by a signal"), std::string::npos) << out;
+  EXPECT_NE(out.find("makespan"), std::string::npos) << out;
+  int cancels = 0;
+  for (const auto& r : bt::read_trace(trace.string())) cancels += r.event == "cancel";
+  EXPECT_GE(cancels, 1);
+  fs::remove(trace);
+}
