@@ -253,3 +253,20 @@ TEST(CheckTrace, CatchesAStepStartedBeforeAThreatWasResolved) {
   EXPECT_EQ(c.result.violations.front().kind, pddl::Violation::Kind::over_all);
   EXPECT_EQ(c.result.violations.front().step, 0);
 }
+
+TEST(Failure, AStepThatOverrunsIsCancelledAndFailsTheRun) {
+  auto b = test::tokens("0: (make t0 t1) [1]\n1.001: (make t1 t2) [1]\n");
+  sim::SimRunOptions o;
+  o.durations = {1.5, 3.0};  // the second takes three times its planned second
+  o.overrun = 2.0;
+  std::ostringstream trace;
+  o.trace = &trace;
+  const auto r = sim::simulate(b.loaded.task, b.loaded.ground, b.graph, o);
+  EXPECT_FALSE(r.result.success);
+  EXPECT_EQ(r.result.failed_step, 1);
+  EXPECT_NE(r.result.failure.find("ran longer than 2.000 x its planned 1.000 and was cancelled at 3.500"), std::string::npos)
+      << r.result.failure;
+  EXPECT_NE(trace.str().find("\"event\":\"cancel\",\"step\":1"), std::string::npos);
+  o.overrun = 4.0;  // generous enough: the run completes
+  EXPECT_TRUE(sim::simulate(b.loaded.task, b.loaded.ground, b.graph, o).result.success);
+}
