@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "parex/bt/tree_runner.hpp"
+#include "parex/pddl/validator.hpp"
 
 namespace parex::bt {
 
@@ -43,13 +44,7 @@ const char* to_string(StepState s) {
 
 namespace {
 
-std::string fmt_time(double t) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  s << t;
-  return s.str();
-}
+std::string fmt_time(double t) { return pddl::format_time(t); }
 
 // Times within this of each other are the same instant (virtual time is exact; wall time is not).
 constexpr double kEps = 1e-9;

@@ -13,6 +13,14 @@
 
 namespace parex::pddl {
 
+std::string format_time(double t) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(3);
+  s << t;
+  return s.str();
+}
+
 const char* to_string(Violation::Kind kind) {
   switch (kind) {
     case Violation::Kind::at_start: return "at-start condition";
@@ -35,13 +43,7 @@ struct Happening {
   int til = -1;   // index into task.timed_facts()
 };
 
-std::string fmt_time(double t) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  s << t;
-  return s.str();
-}
+std::string fmt_time(double t) { return format_time(t); }
 
 // The first part of `c` that fails in `kb`: the failing conjunct, recursively.
 const GroundCondition& first_failing(const GroundCondition& c, const KnowledgeBase& kb, double d) {

@@ -291,19 +291,23 @@ void DdsDispatcher::close_window(const std::string& call_id) {
   a.agent = best->first;
   a.cost = best->second;
   a.ack_deadline = Clock::now() + options_.bid_timeout;
-  bus::Call c;
-  c.run_id = options_.run_id;
-  c.step_id = w.call.step;
-  c.call_id = w.call_id;
-  c.kind = bus::CallKind::assign;
-  c.action = w.call.action;
-  c.args = w.call.args;
-  c.expected_duration = w.call.expected_duration;
-  c.target_agent = a.agent;
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
-  calls_->write(c);
+  calls_->write(assignment_call(w.call.step, a));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
   assigned_[w.call.step] = std::move(a);
+}
+
+bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a) const {
+  bus::Call c;
+  c.run_id = options_.run_id;
+  c.step_id = step;
+  c.call_id = a.call_id;
+  c.kind = bus::CallKind::assign;
+  c.action = a.call.action;
+  c.args = a.call.args;
+  c.expected_duration = a.call.expected_duration;
+  c.target_agent = a.agent;
+  return c;
 }
 
 void DdsDispatcher::on_status(const bus::ActionStatus& s) {
@@ -365,16 +369,7 @@ void DdsDispatcher::check_deadlines() {
     }
     ++a.resends;
     a.ack_deadline = t + options_.bid_timeout;
-    bus::Call c;
-    c.run_id = options_.run_id;
-    c.step_id = step;
-    c.call_id = a.call_id;
-    c.kind = bus::CallKind::assign;
-    c.action = a.call.action;
-    c.args = a.call.args;
-    c.expected_duration = a.call.expected_duration;
-    c.target_agent = a.agent;
-    calls_->write(c);
+    calls_->write(assignment_call(step, a));
   }
 }
 

@@ -261,28 +261,19 @@ TEST(GrootExport, ALongChainStaysFlatEnoughToLoad) {
 
 TEST(TreeCorpus, EveryCorpusPlanBuildsBothTrees) {
   namespace fs = std::filesystem;
-  const fs::path corpus = fs::path(PAREX_SOURCE_DIR) / ".." / "shared" / "corpus";
-  if (!fs::exists(corpus)) GTEST_SKIP() << "corpus not found at " << corpus;
-  int plans = 0, over_budget = 0;
-  for (const auto& dir : fs::directory_iterator(corpus)) {
-    if (!dir.is_directory()) continue;
-    for (const auto& f : fs::directory_iterator(dir.path())) {
-      if (f.path().extension() != ".plan") continue;
-      const std::string stem = f.path().filename().string().substr(0, 3);
-      auto l = pddl::load_plan_files((dir.path() / "domain.pddl").string(), (dir.path() / (stem + ".pddl")).string(), f.path().string());
-      const auto g = graph::PlanGraph::build(l.task, l.ground);
-      const auto compact = bt::build_compact(g);
-      for (int s = 0; s < g.step_count(); ++s) EXPECT_EQ(occurrences(compact, s), 1);
-      expect_loads_in_btcpp(bt::to_groot(compact, g));
-      try {
-        const auto paper = bt::build_paper(g, 200000);
-        for (int s = 0; s < g.step_count(); ++s) EXPECT_GE(occurrences(paper, s), 1);
-      } catch (const bt::BudgetExceeded&) {
-        ++over_budget;
-      }
-      ++plans;
-    }
+  if (!fs::exists(test::corpus_dir())) GTEST_SKIP() << "corpus not found at " << test::corpus_dir();
+  int over_budget = 0;
+  const int plans = test::for_each_corpus_plan([&](const fs::path&, pddl::LoadedPlan&, const graph::PlanGraph& g) {
+  const auto compact = bt::build_compact(g);
+  for (int s = 0; s < g.step_count(); ++s) EXPECT_EQ(occurrences(compact, s), 1);
+  expect_loads_in_btcpp(bt::to_groot(compact, g));
+  try {
+    const auto paper = bt::build_paper(g, 200000);
+    for (int s = 0; s < g.step_count(); ++s) EXPECT_GE(occurrences(paper, s), 1);
+  } catch (const bt::BudgetExceeded&) {
+    ++over_budget;
   }
+  });
   EXPECT_EQ(plans, 47);
   std::cout << over_budget << " of " << plans << " corpus plans exceed the paper builder's budget of 200000 nodes\n";
 }

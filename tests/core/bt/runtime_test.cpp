@@ -172,47 +172,37 @@ TEST(CriticalPathClaim, BtMakespanEqualsTheBoundOnGeneratedPlans) {
 
 TEST(CriticalPathClaim, BtMakespanEqualsTheBoundOnEveryCorpusPlanAndItsTracesCheck) {
   namespace fs = std::filesystem;
-  const fs::path corpus = fs::path(PAREX_SOURCE_DIR) / ".." / "shared" / "corpus";
-  if (!fs::exists(corpus)) GTEST_SKIP() << "corpus not found at " << corpus;
-  int plans = 0;
+  if (!fs::exists(test::corpus_dir())) GTEST_SKIP() << "corpus not found at " << test::corpus_dir();
   int paper_at_bound = 0;
-  for (const auto& dir : fs::directory_iterator(corpus)) {
-    if (!dir.is_directory()) continue;
-    for (const auto& f : fs::directory_iterator(dir.path())) {
-      if (f.path().extension() != ".plan") continue;
-      const std::string stem = f.path().filename().string().substr(0, 3);
-      auto l = pddl::load_plan_files((dir.path() / "domain.pddl").string(), (dir.path() / (stem + ".pddl")).string(), f.path().string());
-      const auto g = graph::PlanGraph::build(l.task, l.ground);
-      test::Built b{std::move(l), g};
-      sim::DurationModel model;
-      const auto d = model.draw(b.loaded.ground, 17);
-      for (const char* builder : {"compact", "paper"}) {
-        std::ostringstream trace;
-        const auto r = run(b, bt::Mode::bt, d, builder, &trace);
-        ASSERT_TRUE(r.result.success) << f.path() << " " << builder << ": " << r.result.failure;
-        if (std::string(builder) == "compact") {
-          EXPECT_NEAR(r.metrics.makespan, r.metrics.bound, 1e-9) << f.path();
-        } else {
-          // The paper's Wait nodes wait for a step's END where the plan may need only its START,
-          // so its tree can be slower, never faster; count where it reaches the bound.
-          EXPECT_GE(r.metrics.makespan + 1e-9, r.metrics.bound) << f.path();
-          paper_at_bound += std::fabs(r.metrics.makespan - r.metrics.bound) < 1e-9;
-        }
-        // the trace passes check-trace
-        const fs::path tmp = fs::temp_directory_path() / ("parex-trace-" + std::to_string(::getpid()) + ".jsonl");
-        {
-          std::ofstream out(tmp);
-          out << trace.str();
-        }
-        const auto check = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
-        fs::remove(tmp);
-        EXPECT_TRUE(check.ok()) << f.path() << " " << builder << ": "
-                                << (check.result.violation ? check.result.violation->message : check.problems.empty() ? "" : check.problems[0]);
-        EXPECT_EQ(check.steps, b.loaded.ground.steps.size());
-      }
-      ++plans;
+  const int plans = test::for_each_corpus_plan([&](const fs::path& plan_path, pddl::LoadedPlan& l, const graph::PlanGraph& g) {
+  test::Built b{std::move(l), g};
+  sim::DurationModel model;
+  const auto d = model.draw(b.loaded.ground, 17);
+  for (const char* builder : {"compact", "paper"}) {
+    std::ostringstream trace;
+    const auto r = run(b, bt::Mode::bt, d, builder, &trace);
+    ASSERT_TRUE(r.result.success) << plan_path << " " << builder << ": " << r.result.failure;
+    if (std::string(builder) == "compact") {
+      EXPECT_NEAR(r.metrics.makespan, r.metrics.bound, 1e-9) << plan_path;
+    } else {
+      // The paper's Wait nodes wait for a step's END where the plan may need only its START,
+      // so its tree can be slower, never faster; count where it reaches the bound.
+      EXPECT_GE(r.metrics.makespan + 1e-9, r.metrics.bound) << plan_path;
+      paper_at_bound += std::fabs(r.metrics.makespan - r.metrics.bound) < 1e-9;
     }
+    // the trace passes check-trace
+    const fs::path tmp = fs::temp_directory_path() / ("parex-trace-" + std::to_string(::getpid()) + ".jsonl");
+    {
+      std::ofstream out(tmp);
+      out << trace.str();
+    }
+    const auto check = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
+    fs::remove(tmp);
+    EXPECT_TRUE(check.ok()) << plan_path << " " << builder << ": "
+                            << (check.result.violation ? check.result.violation->message : check.problems.empty() ? "" : check.problems[0]);
+    EXPECT_EQ(check.steps, b.loaded.ground.steps.size());
   }
+  });
   EXPECT_EQ(plans, 47);
   std::cout << "paper builder reaches the bound on " << paper_at_bound << " of " << plans << " corpus plans\n";
 }

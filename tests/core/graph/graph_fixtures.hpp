@@ -3,6 +3,8 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 #include <set>
 #include <string>
@@ -112,6 +114,32 @@ inline std::vector<std::pair<int, int>> edge_pairs(const graph::PlanGraph& g) {
   std::vector<std::pair<int, int>> out;
   for (const auto& e : g.edges()) out.emplace_back(e.from, e.to);
   return out;
+}
+
+// The shared corpus (absent in a user's clone: tests skip then).
+inline std::filesystem::path corpus_dir() {
+  if (const char* env = std::getenv("PAREX_CORPUS")) return env;
+  return std::filesystem::path(PAREX_SOURCE_DIR) / ".." / "shared" / "corpus";
+}
+
+// Loads every corpus plan with its graph and calls f(plan path, loaded plan, graph); returns
+// how many plans there were.
+template <class F>
+int for_each_corpus_plan(F&& f) {
+  namespace fs = std::filesystem;
+  int plans = 0;
+  for (const auto& dir : fs::directory_iterator(corpus_dir())) {
+    if (!dir.is_directory()) continue;
+    for (const auto& file : fs::directory_iterator(dir.path())) {
+      if (file.path().extension() != ".plan") continue;
+      const std::string stem = file.path().filename().string().substr(0, 3);
+      auto l = pddl::load_plan_files((dir.path() / "domain.pddl").string(), (dir.path() / (stem + ".pddl")).string(), file.path().string());
+      const auto g = graph::PlanGraph::build(l.task, l.ground);
+      f(file.path(), l, g);
+      ++plans;
+    }
+  }
+  return plans;
 }
 
 // Random valid plans over the tokens domain: steps appended with random start offsets, kept

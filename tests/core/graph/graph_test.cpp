@@ -137,24 +137,14 @@ TEST(PlanGraphProperties, ReductionKeepsReachabilityAndEdgesRespectThePlansTimes
 
 TEST(PlanGraphCorpus, EveryCorpusPlanBuildsAnAcyclicGraphConsistentWithItsSchedule) {
   namespace fs = std::filesystem;
-  const fs::path corpus = fs::path(PAREX_SOURCE_DIR) / ".." / "shared" / "corpus";
-  if (!fs::exists(corpus)) GTEST_SKIP() << "corpus not found at " << corpus;
-  int plans = 0;
-  for (const auto& dir : fs::directory_iterator(corpus)) {
-    if (!dir.is_directory()) continue;
-    for (const auto& f : fs::directory_iterator(dir.path())) {
-      if (f.path().extension() != ".plan") continue;
-      const std::string stem = f.path().filename().string().substr(0, 3);
-      auto l = pddl::load_plan_files((dir.path() / "domain.pddl").string(), (dir.path() / (stem + ".pddl")).string(), f.path().string());
-      const auto g = graph::PlanGraph::build(l.task, l.ground);
-      EXPECT_EQ(static_cast<int>(g.topological_order().size()), g.node_count());
-      for (const auto& e : g.edges()) {
-        const auto& s = l.ground.steps;
-        auto time = [&](int n) { return graph::at_of(n) == At::start ? s[graph::step_of(n)].start : s[graph::step_of(n)].end(); };
-        EXPECT_LE(time(e.from), time(e.to) + 0.001 + 1e-9) << f.path() << " " << e.fact;
-      }
-      ++plans;
-    }
+  if (!fs::exists(test::corpus_dir())) GTEST_SKIP() << "corpus not found at " << test::corpus_dir();
+  const int plans = test::for_each_corpus_plan([&](const fs::path& plan_path, pddl::LoadedPlan& l, const graph::PlanGraph& g) {
+  EXPECT_EQ(static_cast<int>(g.topological_order().size()), g.node_count());
+  for (const auto& e : g.edges()) {
+    const auto& s = l.ground.steps;
+    auto time = [&](int n) { return graph::at_of(n) == At::start ? s[graph::step_of(n)].start : s[graph::step_of(n)].end(); };
+    EXPECT_LE(time(e.from), time(e.to) + 0.001 + 1e-9) << plan_path << " " << e.fact;
   }
+  });
   EXPECT_EQ(plans, 47);
 }

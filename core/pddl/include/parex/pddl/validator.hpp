@@ -62,4 +62,7 @@ CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOpti
 
 const char* to_string(Violation::Kind kind);
 
+// Plan seconds as messages print them: three decimals, as planners write plans.
+std::string format_time(double t);
+
 }  // namespace parex::pddl
