@@ -1,7 +1,8 @@
 # Tests mirror the source tree; DDS tests use dds_env.cpp as main (loopback profiles).
 include(GoogleTest)
 
-add_library(parex_test_support STATIC support/child_process.cpp)
+add_library(parex_test_support STATIC support/child_process.cpp support/netns.cpp)
+target_compile_definitions(parex_test_support PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(parex_test_support PUBLIC support)
 target_link_libraries(parex_test_support PUBLIC parex_bus GTest::gtest parex_warnings)
 
@@ -98,7 +99,7 @@ add_test(NAME tools.executor_sim_exit_codes
 set_tests_properties(tools.executor_sim_exit_codes PROPERTIES TIMEOUT 60)
 
 # Multi-process end-to-end tests over DDS (agents, executor, spy as processes).
-add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_test.cpp e2e/bad_input_test.cpp)
+add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_test.cpp e2e/bad_input_test.cpp e2e/multihost_test.cpp)
 target_link_libraries(e2e_tests PRIVATE parex_agents parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(e2e_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(e2e_tests parex-agent parex-executor parex-spy parex-plan parex-bench)

@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", id, vendor, domain, options.capabilities.size());
     agent.run();
     active = nullptr;
-    fmt::print(stderr, "parex-agent {}: stopped after {} step(s)\n", id, agent.completed());
+    fmt::print("parex-agent {}: stopped after {} step(s)\n", id, agent.completed());
     return 0;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-agent: error: {}\n", e.what());

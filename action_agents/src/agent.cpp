@@ -123,11 +123,20 @@ void Agent::bid(const bus::Call& c) {
 
 void Agent::accept(const bus::Call& c) {
   if (!accepted_.insert({c.run_id, c.step_id}).second) {
-    // Already ours: a duplicated or replayed assignment. Acknowledge it again, never run it twice.
-    for (const auto& w : work_) {
-      if (w.call.run_id == c.run_id && w.call.step_id == c.step_id && w.call.call_id == c.call_id) {
+    // Already ours: a duplicated or replayed assignment, or a new call for a step we took
+    // before (the executor lost us for a while and called again). Never run it twice: report
+    // under the call the executor now waits on.
+    for (auto& w : work_) {
+      if (w.call.run_id == c.run_id && w.call.step_id == c.step_id) {
+        w.call.call_id = c.call_id;
         report(w, w.running ? bus::ActionState::running : bus::ActionState::assigned, 0.0);
+        return;
       }
+    }
+    if (auto f = finished_.find({c.run_id, c.step_id}); f != finished_.end()) {
+      Work done;
+      done.call = c;
+      report(done, f->second.succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, 1.0, f->second.message);
     }
     return;
   }
@@ -180,6 +189,7 @@ void Agent::poll_work() {
     if (auto outcome = it->performer->poll(progress)) {
       report(*it, outcome->succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, outcome->succeeded ? 1.0 : progress,
              outcome->message);
+      finished_[{it->call.run_id, it->call.step_id}] = *outcome;
       ++completed_;
       it = work_.erase(it);
       announce();

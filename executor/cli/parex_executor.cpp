@@ -118,7 +118,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   d.on_note = [&](const dispatch::DispatchNote& n) {
     if (!trace || n.step < 0) return;
     bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
-    *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << "\n";
+    *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;  // flushed: a crash loses no event
   };
   const int total = static_cast<int>(loaded.ground.steps.size());
   bus::PlanStatus plan_status;
@@ -134,7 +134,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   ro.builder = f.builder;
   ro.overrun = f.overrun;
   ro.on_trace = [&](const bt::TraceEvent& e) {
-    if (trace) *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << "\n";
+    if (trace) *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << std::endl;
   };
   const bool tty = isatty(STDERR_FILENO) && !f.quiet;
   auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(1);

@@ -99,6 +99,7 @@ class Agent {
 
   std::deque<Work> work_;  // running first, then queued
   std::set<std::pair<std::string, int>> accepted_;  // (run, step): never twice
+  std::map<std::pair<std::string, int>, Outcome> finished_;  // what became of them
   int started_ = 0;
   int completed_ = 0;
 };
