@@ -2,6 +2,7 @@
 // own domain id, runs parex-executor as a process, and stops every process it started
 // (ChildProcess kills on destruction). Every wait is bounded.
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <filesystem>
 #include <fstream>
@@ -221,7 +222,9 @@ TEST(AtMostOnce, DuplicatedAndReplayedAssignmentsRunTheStepOnce) {
   for (int i = 0; i < 3; ++i) calls->write(assign);  // duplicated
   auto succeeded = [&] {
     int n = 0;
-    for (const auto& s : statuses.samples()) n += s.run_id == run && s.step_id == 7 && s.state == bus::ActionState::succeeded;
+    for (const auto& s : statuses.samples()) {
+      n += s.run_id == run && s.step_id == 7 && s.state == bus::ActionState::succeeded && s.call_id == "call-duplicated-0001";
+    }
     return n;
   };
   const auto until = std::chrono::steady_clock::now() + 30s;
@@ -232,4 +235,12 @@ TEST(AtMostOnce, DuplicatedAndReplayedAssignmentsRunTheStepOnce) {
   calls->write(assign);
   std::this_thread::sleep_for(1500ms);  // the fixed duration (0.2 s wall) would have passed several times
   EXPECT_EQ(succeeded(), 1);
+  // The stale call gets the outcome the agent already has, without a second run.
+  bool stale_answered = false;
+  for (const auto& s : statuses.samples()) stale_answered |= s.call_id == "call-replayed-0002" && s.state == bus::ActionState::succeeded;
+  EXPECT_TRUE(stale_answered);
+  kill(worker->pid(), SIGTERM);
+  std::string out;
+  while (auto line = worker->read_line(10s)) out += *line;
+  EXPECT_NE(out.find("stopped after 1 step(s)"), std::string::npos) << out;
 }
