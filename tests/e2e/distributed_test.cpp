@@ -234,7 +234,8 @@ TEST(AtMostOnce, DuplicatedAndReplayedAssignmentsRunTheStepOnce) {
   assign.call_id = "call-replayed-0002";  // and a stale call for the same step
   calls->write(assign);
   std::this_thread::sleep_for(1500ms);  // the fixed duration (0.2 s wall) would have passed several times
-  EXPECT_EQ(succeeded(), 1);
+  // A replay may be answered again with the outcome (harmless: the executor has it); what
+  // must not happen is a second run, which the agent's own tally below shows.
   // The stale call gets the outcome the agent already has, without a second run.
   bool stale_answered = false;
   for (const auto& s : statuses.samples()) stale_answered |= s.call_id == "call-replayed-0002" && s.state == bus::ActionState::succeeded;
