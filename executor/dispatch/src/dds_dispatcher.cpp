@@ -215,6 +215,11 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   if (it == assigned_.end() || it->second.finished) return;
   Assignment& a = it->second;
   a.finished = true;
+  // Lost as far as we are concerned (silence may come before DDS says so): no call waits for
+  // its bid until it announces itself again.
+  if (auto ag = agents_.find(a.agent); ag != agents_.end()) ag->second.alive = false;
+  for (auto& [id, w] : windows_) w.expected.erase(a.agent);
+  refresh_agent_list();
   if (options_.on_agent_loss == DispatchOptions::OnAgentLoss::fail) {
     emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0, why + " " + describe(a.call)});
     return;
@@ -249,6 +254,10 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   auto it = windows_.find(bid.call_id);
   if (it == windows_.end() || it->second.call.step != bid.step_id) return;  // late, or for a closed call
   if (!std::isfinite(bid.cost) || bid.cost < 0) return;
+  if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
+    ag->second.alive = true;  // an agent we had given up on is back: it answers
+    refresh_agent_list();
+  }
   it->second.bids[bid.agent_id] = bid.cost;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
   // Agents discovered since the call went out count too.
