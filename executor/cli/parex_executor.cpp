@@ -32,9 +32,16 @@ struct Flags {
 };
 
 void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
+  if (!r.success) {
+    // The bound needs every step's realised duration: an unfinished run has none.
+    int done = 0;
+    for (const auto& s : r.steps) done += s.state == bt::StepState::succeeded;
+    fmt::print("ran {:.3f} plan s, {} of {} steps succeeded (no bound: the run did not complete)\n", m.makespan, done, r.steps.size());
+    fmt::print("FAILED: {}\n", r.failure);
+    return;
+  }
   fmt::print("makespan {:.3f}  bound {:.3f}  ratio {:.4f}  busy idle/1/2/3+ {:.0f}%/{:.0f}%/{:.0f}%/{:.0f}%\n", m.makespan, m.bound, m.ratio,
              100 * m.share[0], 100 * m.share[1], 100 * m.share[2], 100 * m.share[3]);
-  if (!r.success) fmt::print("FAILED: {}\n", r.failure);
 }
 
 int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {

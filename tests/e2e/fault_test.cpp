@@ -82,8 +82,7 @@ TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
   const std::string out = read_all(exec, 60s);
   EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
   EXPECT_NE(out.find("agent zeta lost liveliness while running step 0 (move r home depot)"), std::string::npos) << out;
-  // The agent died 0.5 s into a 1 s step: a step that had run to its end would show "makespan 1".
-  EXPECT_EQ(out.find("makespan 1."), std::string::npos) << out;
+  EXPECT_NE(out.find("0 of 1 steps succeeded"), std::string::npos) << out;
 }
 
 // Fault: SIGINT to the executor mid-run. Expected: running steps are cancelled at the agents,
@@ -116,7 +115,7 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
   const std::string out = read_all(exec, 30s);
   EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
   EXPECT_NE(out.find("FAILED: interrupted by a signal"), std::string::npos) << out;
-  EXPECT_NE(out.find("makespan"), std::string::npos) << out;
+  EXPECT_NE(out.find("steps succeeded (no bound: the run did not complete)"), std::string::npos) << out;
   int cancels = 0;
   for (const auto& r : bt::read_trace(trace.string())) cancels += r.event == "cancel";
   EXPECT_GE(cancels, 1);
