@@ -46,23 +46,14 @@ std::vector<std::unique_ptr<test::ChildProcess>> sciroc_agents(const std::string
 
 struct ExecutorRun {
   int exit_code = -1;
-  std::vector<std::string> out;
-  std::string text() const {
-    std::string s;
-    for (const auto& l : out) s += l + "\n";
-    return s;
-  }
+  std::string out;
+  const std::string& text() const { return out; }
 };
 
 ExecutorRun executor(const std::vector<std::string>& args, std::chrono::seconds timeout = 90s) {
   test::ChildProcess p(kBin + "/parex-executor", args);
   ExecutorRun r;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    auto line = p.read_line(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
-    if (!line) break;
-    r.out.push_back(*line);
-  }
+  r.out = p.read_all(timeout);
   r.exit_code = p.wait_exit(5s).value_or(-1);
   return r;
 }

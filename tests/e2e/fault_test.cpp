@@ -22,16 +22,6 @@ const std::string kBin = PAREX_BIN_DIR;
 const fs::path kBidding = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "bidding";
 const fs::path kSciRoc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
 
-std::string read_all(test::ChildProcess& p, std::chrono::seconds timeout) {
-  std::string out;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    auto line = p.read_line(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
-    if (!line) break;
-    out += *line + "\n";
-  }
-  return out;
-}
 
 fs::path temp_file(const std::string& name) { return fs::temp_directory_path() / ("parex-fault-" + std::to_string(::getpid()) + "-" + name); }
 
@@ -52,7 +42,7 @@ TEST(AgentLoss, KilledAgentMidStepIsReplacedByRebidding) {
                            "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2", "--agent-timeout", "30",
                            "--trace", trace.string(), "--lease", "300", "-q"});
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string out = read_all(exec, 60s);
+  const std::string out = exec.read_all(60s);
   ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
   // the loss is noticed within the lease plus a margin (the whole run: well under 10 s)
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
@@ -79,7 +69,7 @@ TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
   test::ChildProcess exec(kBin + "/parex-executor",
                           {(kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(), (kBidding / "plan.plan").string(),
                            "--domain-id", std::to_string(d), "--wait-agents", "1", "--agent-timeout", "30", "--on-agent-loss", "fail", "--lease", "300", "-q"});
-  const std::string out = read_all(exec, 60s);
+  const std::string out = exec.read_all(60s);
   EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
   EXPECT_NE(out.find("agent zeta lost liveliness while running step 0 (move r home depot)"), std::string::npos) << out;
   EXPECT_NE(out.find("0 of 1 steps succeeded"), std::string::npos) << out;
@@ -112,7 +102,7 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
   ASSERT_TRUE(started);
   std::this_thread::sleep_for(300ms);
   kill(exec.pid(), SIGINT);
-  const std::string out = read_all(exec, 30s);
+  const std::string out = exec.read_all(30s);
   EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
   EXPECT_NE(out.find("FAILED: interrupted by a signal"), std::string::npos) << out;
   EXPECT_NE(out.find("steps succeeded (no bound: the run did not complete)"), std::string::npos) << out;

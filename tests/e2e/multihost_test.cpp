@@ -27,16 +27,6 @@ std::unique_ptr<test::ChildProcess> start_in(const test::NetnsRig& rig, int host
   return std::make_unique<test::ChildProcess>(program, args);
 }
 
-std::string read_all(test::ChildProcess& p, std::chrono::seconds timeout) {
-  std::string out;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    auto line = p.read_line(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
-    if (!line) break;
-    out += *line + "\n";
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -49,7 +39,7 @@ TEST(MultiHost, ExecutorOnFastDdsAndAgentOnCycloneDdsOnTwoHosts) {
   auto exec = start_in(*rig, 0, {kBin + "/parex-executor", (kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(),
                                  (kBidding / "plan.plan").string(), "--domain-id", "7", "--time-scale", "0.1", "--wait-agents", "1",
                                  "--agent-timeout", "30", "-q"});
-  const std::string out = read_all(*exec, 60s);
+  const std::string out = exec->read_all(60s);
   EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
 }
@@ -83,14 +73,14 @@ TEST(MultiHost, LinkCutWhileAStepRunsCompletesWithNothingRunTwice) {
   rig->cut(1);
   std::this_thread::sleep_for(3s);
   rig->restore(1);
-  const std::string out = read_all(*exec, 60s);
+  const std::string out = exec->read_all(60s);
   EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
   std::map<std::string, int> events;
   for (const auto& r : bt::read_trace(trace.string())) ++events[r.event];
   EXPECT_GE(events["rebid"], 1) << "the cut went unnoticed";
   EXPECT_EQ(events["end"], 1);
   kill(agent->pid(), SIGTERM);
-  const std::string agent_out = read_all(*agent, 10s);
+  const std::string agent_out = agent->read_all(10s);
   EXPECT_NE(agent_out.find("stopped after 1 step(s)"), std::string::npos) << agent_out;
   if (!HasFailure()) fs::remove(trace);
 }

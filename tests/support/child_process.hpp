@@ -21,6 +21,8 @@ class ChildProcess {
 
   // The next line of stdout, or nullopt when the timeout passes or the pipe closes.
   std::optional<std::string> read_line(std::chrono::milliseconds timeout);
+  // Every line until the output ends or the timeout passes, joined with newlines.
+  std::string read_all(std::chrono::milliseconds timeout);
   // Reads lines until one equals `expected`; false on timeout or end of output.
   bool wait_for_line(const std::string& expected, std::chrono::milliseconds timeout);
 

@@ -172,15 +172,7 @@ void DdsDispatcher::cancel(int step) {
     }
     return;
   }
-  bus::Call c;
-  c.run_id = options_.run_id;
-  c.step_id = step;
-  c.call_id = it->second.call_id;
-  c.kind = bus::CallKind::cancel;
-  c.action = it->second.call.action;
-  c.args = it->second.call.args;
-  c.target_agent = it->second.agent;
-  calls_->write(c);
+  calls_->write(assignment_call(step, it->second, bus::CallKind::cancel));
   it->second.finished = true;
 }
 
@@ -226,15 +218,7 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   }
   // Tell it to stop, should it still be there, and ask the others under a new call id:
   // whatever the lost agent reports later on the old call is ignored.
-  bus::Call c;
-  c.run_id = options_.run_id;
-  c.step_id = step;
-  c.call_id = a.call_id;
-  c.kind = bus::CallKind::cancel;
-  c.action = a.call.action;
-  c.args = a.call.args;
-  c.target_agent = a.agent;
-  calls_->write(c);
+  calls_->write(assignment_call(step, a, bus::CallKind::cancel));
   if (on_note) on_note({"rebid", step, a.agent, 0.0, now()});
   const bt::StepCall call = a.call;
   assigned_.erase(it);
@@ -306,12 +290,12 @@ void DdsDispatcher::close_window(const std::string& call_id) {
   assigned_[w.call.step] = std::move(a);
 }
 
-bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a) const {
+bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a, bus::CallKind kind) const {
   bus::Call c;
   c.run_id = options_.run_id;
   c.step_id = step;
   c.call_id = a.call_id;
-  c.kind = bus::CallKind::assign;
+  c.kind = kind;
   c.action = a.call.action;
   c.args = a.call.args;
   c.expected_duration = a.call.expected_duration;

@@ -112,7 +112,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void call_for_bids(const bt::StepCall& call, int attempt);
   void close_window(const std::string& call_id);
   void check_deadlines();
-  bus::Call assignment_call(int step, const Assignment& a) const;
+  // The call addressed to an assignment's agent: assign (again) or cancel.
+  bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
   // The agent running `step` is gone (lost liveliness or silent): rebid or fail, by policy.
   void lose(int step, const std::string& why);
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
