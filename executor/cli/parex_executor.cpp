@@ -22,7 +22,7 @@ using namespace parex;
 
 struct Flags {
   std::string domain, problem, plan, mode = "bt", builder = "compact", durations = "paper", trace_path;
-  std::string vendor = "fastdds", partition, on_agent_loss = "rebid";
+  std::string vendor = "fastdds", partition, on_agent_loss = "rebid", resume;
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
@@ -81,7 +81,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
 
 int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
   dispatch::DispatchOptions dopt;
-  dopt.run_id = bt::new_run_id();
+  dopt.run_id = f.resume.empty() ? bt::new_run_id() : f.resume;
   dopt.time_scale = f.time_scale;
   dopt.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
   dopt.bid_retries = f.bid_retries;
@@ -128,15 +128,30 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;  // flushed: a crash loses no event
   };
   const int total = static_cast<int>(loaded.ground.steps.size());
+  bt::RunOptions ro;
+  if (!f.resume.empty()) {
+    // Rebuild the run from what the agents reported on the (transient-local) status topic.
+    for (const auto& [step, st] : d.agent_reports(std::chrono::milliseconds(1500))) {
+      if (step < 0 || step >= total) continue;
+      if (st.state == bus::ActionState::succeeded) {
+        ro.resume_succeeded.push_back(step);
+      } else if (st.state == bus::ActionState::running || st.state == bus::ActionState::assigned) {
+        ro.resume_running.push_back(step);
+        const auto& gs = loaded.ground.steps[static_cast<std::size_t>(step)];
+        d.adopt({step, gs.action.schema->name, args_of(step), gs.duration}, st.call_id, st.agent_id);
+      }
+    }
+    fmt::print(stderr, "resuming run {}: {} step(s) done, {} adopted from their agents, {} to go\n", dopt.run_id,
+               ro.resume_succeeded.size(), ro.resume_running.size(), total - ro.resume_succeeded.size() - ro.resume_running.size());
+  }
   bus::PlanStatus plan_status;
   plan_status.run_id = dopt.run_id;
   plan_status.state = bus::PlanState::running;
   plan_status.steps_total = total;
   plan_status.start_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  d.begin(total);
+  d.begin(total, f.resume.empty());
   d.publish_plan(plan_status);
 
-  bt::RunOptions ro;
   ro.mode = bt::parse_mode(f.mode);
   ro.builder = f.builder;
   ro.overrun = f.overrun;
@@ -206,6 +221,8 @@ int main(int argc, char** argv) {
   dds->add_option("--wait-agents", f.wait_agents, "before starting, wait until this many agents answer")->check(CLI::Range(0, 1000));
   dds->add_option("--agent-timeout", f.agent_timeout, "seconds to wait for --wait-agents")->check(CLI::PositiveNumber)->capture_default_str();
   dds->add_option("--bid-timeout", f.bid_timeout, "seconds a call for bids stays open")->check(CLI::PositiveNumber)->capture_default_str();
+  dds->add_option("--resume", f.resume, "take over run RUN_ID after an executor crash: done steps are not run again, running ones are adopted")
+      ->check([](const std::string& v) { return v.size() <= 64 && !v.empty() ? std::string() : std::string("a run id of 1 to 64 characters"); });
   dds->add_option("--lease", f.lease_ms, "agents' liveliness lease, ms: give the agents' --lease; an agent silent on its step for this + 1 s is lost")
       ->check(CLI::Range(50, 600000))
       ->capture_default_str();

@@ -111,3 +111,41 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
   EXPECT_GE(cancels, 1);
   fs::remove(trace);
 }
+
+// Fault: SIGKILL of the executor mid-plan, then `--resume RUN_ID` in a new executor.
+// Expected: the plan completes; no step ran twice — checked on the agents' own tallies, which
+// must add up to the plan's 26 steps exactly.
+TEST(ExecutorCrash, ResumeCompletesThePlanWithNoStepRunTwice) {
+  const int d = test::domain::kResume;
+  std::vector<std::unique_ptr<test::ChildProcess>> fleet;
+  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
+    fleet.push_back(std::make_unique<test::ChildProcess>(
+        kBin + "/parex-agent", std::vector<std::string>{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id",
+                                                        std::to_string(d), "--time-scale", "0.2"}));
+  }
+  const std::string common = (kSciRoc / "domain.pddl").string() + " " + (kSciRoc / "problem-3.pddl").string() + " " +
+                             (kSciRoc / "plan-3.plan").string() + " --domain-id " + std::to_string(d) +
+                             " --time-scale 0.2 --wait-agents 4 --agent-timeout 30 -q";
+  // stderr joined to stdout: the run id is printed there first
+  test::ChildProcess first("/bin/sh", {"-c", "exec " + kBin + "/parex-executor " + common + " 2>&1"});
+  auto line = first.read_line(30s);
+  ASSERT_TRUE(line && line->rfind("run ", 0) == 0) << line.value_or("(nothing)");
+  const std::string run = line->substr(4);
+  std::this_thread::sleep_for(2500ms);  // the run takes ~6 s: part of it is done, part running
+  first.kill_hard();
+  test::ChildProcess second(kBin + "/parex-executor",
+                            {(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
+                             "--domain-id", std::to_string(d), "--time-scale", "0.2", "--wait-agents", "4", "--agent-timeout", "30",
+                             "--resume", run, "-q"});
+  const std::string out = second.read_all(60s);
+  ASSERT_EQ(second.wait_exit(10s).value_or(-1), 0) << out;
+  int total = 0;
+  for (auto& a : fleet) {
+    kill(a->pid(), SIGTERM);
+    const std::string said = a->read_all(10s);
+    const auto at = said.find("stopped after ");
+    ASSERT_NE(at, std::string::npos) << said;
+    total += std::stoi(said.substr(at + 14));
+  }
+  EXPECT_EQ(total, 26) << "steps were run twice or not at all";
+}

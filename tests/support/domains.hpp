@@ -24,5 +24,6 @@ inline constexpr int kDispatcherUnit = 68;
 inline constexpr int kAgentLossRebid = 70;
 inline constexpr int kAgentLossFail = 71;
 inline constexpr int kCancel = 72;
+inline constexpr int kResume = 73;
 
 }  // namespace parex::test::domain

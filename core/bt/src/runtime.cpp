@@ -266,8 +266,33 @@ bool Runtime::all_succeeded() const {
   return std::all_of(steps_.begin(), steps_.end(), [](const StepRecord& r) { return r.state == StepState::succeeded; });
 }
 
+void Runtime::resume() {
+  std::vector<char> succeeded(steps_.size(), 0), running(steps_.size(), 0);
+  for (int s : options_.resume_succeeded) succeeded[static_cast<std::size_t>(s)] = 1;
+  for (int s : options_.resume_running) running[static_cast<std::size_t>(s)] = 1;
+  // In graph order, so every effect lands on the state it had in the first run.
+  for (int v : graph_.topological_order()) {
+    const int s = graph::step_of(v);
+    const auto& step = plan_.steps[static_cast<std::size_t>(s)];
+    auto& r = steps_[static_cast<std::size_t>(s)];
+    if (!succeeded[static_cast<std::size_t>(s)] && !running[static_cast<std::size_t>(s)]) continue;
+    if (graph::at_of(v) == At::start) {
+      kb_.apply(step.action.start_effects, step.duration);
+      happened_[static_cast<std::size_t>(v)] = true;
+      r.state = StepState::running;
+      r.start = 0.0;
+    } else if (succeeded[static_cast<std::size_t>(s)]) {
+      kb_.apply(step.action.end_effects, step.duration);
+      happened_[static_cast<std::size_t>(v)] = true;
+      r.state = StepState::succeeded;
+      r.done = r.end = 0.0;
+    }
+  }
+}
+
 RunResult Runtime::run(const RunOptions& options) {
   options_ = options;
+  resume();
   Tree tree;
   if (options.mode == Mode::bt) {
     tree = build_tree(options.builder, graph_, options.paper_budget);

@@ -107,8 +107,33 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
   return true;
 }
 
-void DdsDispatcher::begin(int steps) {
+std::map<int, bus::ActionStatus> DdsDispatcher::agent_reports(std::chrono::milliseconds listen) {
+  const auto until = Clock::now() + listen;
+  while (Clock::now() < until) {
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, until, [&] { return !inbox_.empty(); });
+    std::deque<Item> items;
+    items.swap(inbox_);
+    lock.unlock();
+    for (const auto& i : items) process(i);
+  }
+  return reports_;
+}
+
+void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, const std::string& agent) {
+  Assignment a;
+  a.call = call;
+  a.call_id = call_id;
+  a.agent = agent;
+  a.acknowledged = true;
+  a.last = bus::ActionState::running;
+  a.last_heard = Clock::now();
+  assigned_[call.step] = std::move(a);
+}
+
+void DdsDispatcher::begin(int steps, bool announce) {
   t0_ = Clock::now();
+  if (!announce) return;
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
 }
 
@@ -305,6 +330,10 @@ bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a, bus::Cal
 
 void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   if (s.run_id != options_.run_id) return;
+  if (!s.agent_id.empty() && s.state >= bus::ActionState::assigned) {
+    auto [r, inserted] = reports_.try_emplace(s.step_id, s);
+    if (!inserted && static_cast<int>(s.state) > static_cast<int>(r->second.state)) r->second = s;
+  }
   auto it = assigned_.find(s.step_id);
   if (it == assigned_.end()) return;
   Assignment& a = it->second;

@@ -52,6 +52,11 @@ struct RunOptions {
   // A step whose agent is still working after its planned duration times this is cancelled
   // and fails the run; 0 turns the check off.
   double overrun = 0.0;
+  // Resuming a run: steps already succeeded (their effects are re-applied in graph order and
+  // they are not run again) and steps still running on an agent (adopted: START re-applied,
+  // the agent's reports awaited).
+  std::vector<int> resume_succeeded;
+  std::vector<int> resume_running;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
   std::function<void(const std::vector<StepRecord>&, double now)> on_progress;
 };
@@ -84,6 +89,7 @@ class Runtime {
   void cancel_running();
   void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "");
   bool all_succeeded() const;
+  void resume();
   bool end_edges_met(int step) const;
 
   const pddl::Task& task_;

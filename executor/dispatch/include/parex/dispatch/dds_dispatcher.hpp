@@ -61,11 +61,16 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Before a run: calls every agent until `count` have answered (so calls reach them, and
   // their bids reach us), within `timeout`. False on timeout.
   bool wait_for_agents(int count, std::chrono::milliseconds timeout);
-  // Starts the plan clock and announces the run's steps as PENDING.
-  void begin(int steps);
+  // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
+  void begin(int steps, bool announce = true);
   void publish_plan(const bus::PlanStatus& status);
   std::vector<AgentView> agents() const { return {agents_list().begin(), agents_list().end()}; }
   std::function<void(const DispatchNote&)> on_note;
+  // Resuming a run: what agents reported on the status topic (transient-local) for each step
+  // of this run, the most advanced sample per step, after listening for `listen`.
+  std::map<int, bus::ActionStatus> agent_reports(std::chrono::milliseconds listen);
+  // Takes over a step an agent is running (or has queued) for this run: its reports count.
+  void adopt(const bt::StepCall& call, const std::string& call_id, const std::string& agent);
   // Thread-safe: makes wait() return an abort event (a signal handler thread calls this).
   void interrupt(const std::string& why);
 
@@ -147,6 +152,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::deque<bt::StepEvent> ready_;
   std::uint64_t call_counter_ = 0;
   std::string ping_call_;
+  std::map<int, bus::ActionStatus> reports_;  // by step: agents' samples for this run
 };
 
 }  // namespace parex::dispatch
