@@ -1,6 +1,8 @@
 // Bidding, assignment and status tracking over the bus; the plan clock in wall time.
 #include "parex/dispatch/dds_dispatcher.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <thread>
@@ -261,8 +263,16 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
     return;
   }
   auto it = windows_.find(bid.call_id);
-  if (it == windows_.end() || it->second.call.step != bid.step_id) return;  // late, or for a closed call
-  if (!std::isfinite(bid.cost) || bid.cost < 0) return;
+  if (it == windows_.end() || it->second.call.step != bid.step_id) {
+    // late (the window closed) is normal; a call we never made is not
+    const bool ours = bid.call_id.rfind(options_.run_id.substr(0, 8) + "-", 0) == 0;
+    if (!ours) spdlog::warn("dropped a bid from {} for call '{}' (step {}), which this run never made", bid.agent_id, bid.call_id, bid.step_id);
+    return;
+  }
+  if (!std::isfinite(bid.cost) || bid.cost < 0) {
+    spdlog::warn("dropped a bid from {} with cost {} for step {}", bid.agent_id, bid.cost, bid.step_id);
+    return;
+  }
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
     refresh_agent_list();
@@ -335,11 +345,19 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
     if (!inserted && static_cast<int>(s.state) > static_cast<int>(r->second.state)) r->second = s;
   }
   auto it = assigned_.find(s.step_id);
+  // Not assigned (our own PENDING/BIDDING samples, or reports a resume reads): nothing to move.
   if (it == assigned_.end()) return;
   Assignment& a = it->second;
   // Only the assigned agent, on the assigned call, moves the step: anything else is a stray,
   // late or replayed sample.
-  if (s.call_id != a.call_id || s.agent_id != a.agent || a.finished) return;
+  if (s.call_id != a.call_id || s.agent_id != a.agent) {
+    if (!s.agent_id.empty() && s.agent_id != a.agent) {
+      spdlog::warn("dropped a status sample for step {} from {} on call '{}': the step is assigned to {} on '{}'", s.step_id, s.agent_id,
+                   s.call_id, a.agent, a.call_id);
+    }
+    return;
+  }
+  if (a.finished) return;
   a.last_heard = Clock::now();  // progress reports and repeats count as signs of life
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
