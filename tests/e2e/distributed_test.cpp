@@ -231,6 +231,26 @@ TEST(AtMostOnce, DuplicatedAndReplayedAssignmentsRunTheStepOnce) {
   bool stale_answered = false;
   for (const auto& s : statuses.samples()) stale_answered |= s.call_id == "call-replayed-0002" && s.state == bus::ActionState::succeeded;
   EXPECT_TRUE(stale_answered);
+  // Calls it cannot or must not act on: an action it cannot do, steps out of range, another
+  // agent's assignment. The agent ignores them and stays up.
+  bus::Call odd = assign;
+  odd.action = "teleport";
+  odd.call_id = "call-odd-0003";
+  calls->write(odd);
+  odd = assign;
+  odd.step_id = 2147483647;
+  odd.call_id = "call-odd-0004";
+  odd.kind = bus::CallKind::call_for_bids;
+  calls->write(odd);
+  odd.step_id = -2;
+  odd.kind = bus::CallKind::cancel;
+  calls->write(odd);
+  odd = assign;
+  odd.target_agent = "somebody-else-0001";
+  odd.step_id = 8;
+  odd.call_id = "call-odd-0005";
+  calls->write(odd);
+  std::this_thread::sleep_for(500ms);
   kill(worker->pid(), SIGTERM);
   std::string out;
   while (auto line = worker->read_line(10s)) out += *line;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <limits>
 #include <thread>
 
 #include "collector.hpp"
@@ -84,6 +85,24 @@ TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
     events.push_back(*e);
     // after the done, give duplicates a second to show up
     if (e->kind == bt::StepEvent::Kind::done) until = std::chrono::steady_clock::now() + 1s;
+  }
+  // Out-of-range and made-up samples: dropped, no event, no crash.
+  st("stale-call-id-0000", "scripted-agent-0001", bus::ActionState::succeeded);
+  bus::ActionStatus far;
+  far.run_id = run;
+  far.step_id = 2147483647;
+  far.state = bus::ActionState::succeeded;
+  far.agent_id = "scripted-agent-0001";
+  status->write(far);
+  far.step_id = -5;
+  status->write(far);
+  bids->write({run, 0, "never-made-call-0001", "scripted-agent-0001", 1.0});
+  bids->write({run, 0, call, "scripted-agent-0001", std::numeric_limits<double>::quiet_NaN()});
+  const auto quiet = std::chrono::steady_clock::now() + 1s;
+  while (std::chrono::steady_clock::now() < quiet) {
+    dispatcher.wake_at(dispatcher.now() + 0.1);
+    auto e = dispatcher.wait();
+    if (e && e->kind != bt::StepEvent::Kind::timer) events.push_back(*e);
   }
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].kind, bt::StepEvent::Kind::started);
