@@ -45,7 +45,7 @@ TEST(MultiHost, ExecutorOnFastDdsAndAgentOnCycloneDdsOnTwoHosts) {
 }
 
 // Fault: the link between the executor's host and the agent's is cut for 3 s while the agent
-// runs a 1 s step. Expected (pinned): the executor hears nothing for longer than its silence
+// runs a 2 s step. Expected (pinned): the executor hears nothing for longer than its silence
 // bound (lease + 1 s), calls for bids again, and when the link is back the agent answers and
 // reports the step it already finished under the new call instead of running it again — the
 // plan completes and the step ran exactly once.
@@ -55,9 +55,9 @@ TEST(MultiHost, LinkCutWhileAStepRunsCompletesWithNothingRunTwice) {
   if (!rig) GTEST_SKIP() << why;
   const fs::path trace = fs::temp_directory_path() / ("parex-linkcut-" + std::to_string(::getpid()) + ".jsonl");
   auto agent = start_in(*rig, 1, {kBin + "/parex-agent", "--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id",
-                                  "8", "--time-scale", "1"});
+                                  "8", "--time-scale", "2"});
   auto exec = start_in(*rig, 0, {kBin + "/parex-executor", (kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(),
-                                 (kBidding / "plan.plan").string(), "--domain-id", "8", "--time-scale", "1", "--wait-agents", "1",
+                                 (kBidding / "plan.plan").string(), "--domain-id", "8", "--time-scale", "2", "--wait-agents", "1",
                                  "--agent-timeout", "30", "--bid-timeout", "2", "--bid-retries", "5", "--trace", trace.string(), "-q"});
   // wait for the step to start, then cut
   const auto deadline = std::chrono::steady_clock::now() + 40s;
