@@ -11,6 +11,7 @@
 #include "child_process.hpp"
 #include "domains.hpp"
 #include "parex/bt/trace.hpp"
+#include "trace_wait.hpp"
 
 using namespace parex;
 using namespace std::chrono_literals;
@@ -91,15 +92,7 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
                            "--domain-id", std::to_string(d), "--time-scale", "0.2", "--wait-agents", "4", "--agent-timeout", "30",
                            "--trace", trace.string(), "-q"});
   // Wait until steps run (the trace shows starts), then interrupt.
-  const auto deadline = std::chrono::steady_clock::now() + 30s;
-  bool started = false;
-  while (!started && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(100ms);
-    if (fs::exists(trace)) {
-      for (const auto& r : bt::read_trace(trace.string())) started |= r.event == "start";
-    }
-  }
-  ASSERT_TRUE(started);
+  ASSERT_TRUE(test::wait_for_trace_event(trace, "start", 30s));
   std::this_thread::sleep_for(300ms);
   kill(exec.pid(), SIGINT);
   const std::string out = exec.read_all(30s);

@@ -12,6 +12,7 @@
 #include "child_process.hpp"
 #include "netns.hpp"
 #include "parex/bt/trace.hpp"
+#include "trace_wait.hpp"
 
 using namespace parex;
 using namespace std::chrono_literals;
@@ -60,15 +61,7 @@ TEST(MultiHost, LinkCutWhileAStepRunsCompletesWithNothingRunTwice) {
                                  (kBidding / "plan.plan").string(), "--domain-id", "8", "--time-scale", "2", "--wait-agents", "1",
                                  "--agent-timeout", "30", "--bid-timeout", "2", "--bid-retries", "5", "--trace", trace.string(), "-q"});
   // wait for the step to start, then cut
-  const auto deadline = std::chrono::steady_clock::now() + 40s;
-  bool started = false;
-  while (!started && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(50ms);
-    if (fs::exists(trace)) {
-      for (const auto& r : bt::read_trace(trace.string())) started |= r.event == "assign";
-    }
-  }
-  ASSERT_TRUE(started);
+  ASSERT_TRUE(test::wait_for_trace_event(trace, "assign", 40s));
   std::this_thread::sleep_for(300ms);
   rig->cut(1);
   std::this_thread::sleep_for(3s);
