@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "e2e_support.hpp"
 #include "collector.hpp"
 #include "domains.hpp"
 #include "parex/agents/fleet.hpp"
@@ -24,25 +25,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = PAREX_BIN_DIR;
-const fs::path kSciRoc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
-const fs::path kBidding = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "bidding";
-
-std::unique_ptr<test::ChildProcess> agent(const std::vector<std::string>& args) {
-  return std::make_unique<test::ChildProcess>(kBin + "/parex-agent", args);
-}
-
-std::vector<std::unique_ptr<test::ChildProcess>> sciroc_agents(const std::string& vendor, int domain, double scale,
-                                                               std::vector<std::string> extra = {}) {
-  std::vector<std::unique_ptr<test::ChildProcess>> out;
-  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
-    std::vector<std::string> args{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--dds", vendor,
-                                  "--domain-id", std::to_string(domain), "--time-scale", std::to_string(scale)};
-    args.insert(args.end(), extra.begin(), extra.end());
-    out.push_back(agent(args));
-  }
-  return out;
-}
+using test::agent;
+using test::kBidding;
+using test::kBin;
+using test::kSciRoc;
+using test::sciroc_agents;
 
 struct ExecutorRun {
   int exit_code = -1;

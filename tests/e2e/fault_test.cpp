@@ -11,7 +11,7 @@
 #include "child_process.hpp"
 #include "domains.hpp"
 #include "parex/bt/trace.hpp"
-#include "trace_wait.hpp"
+#include "e2e_support.hpp"
 
 using namespace parex;
 using namespace std::chrono_literals;
@@ -19,9 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = PAREX_BIN_DIR;
-const fs::path kBidding = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "bidding";
-const fs::path kSciRoc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+using test::kBin;
+using test::kBidding;
+using test::kSciRoc;
 
 
 fs::path temp_file(const std::string& name) { return fs::temp_directory_path() / ("parex-fault-" + std::to_string(::getpid()) + "-" + name); }
@@ -80,12 +80,7 @@ TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
 // the trace is written (with the cancel events) and the executor exits 1 with a summary.
 TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
   const int d = test::domain::kCancel;
-  std::vector<std::unique_ptr<test::ChildProcess>> fleet;
-  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
-    fleet.push_back(std::make_unique<test::ChildProcess>(
-        kBin + "/parex-agent", std::vector<std::string>{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id",
-                                                        std::to_string(d), "--time-scale", "0.2"}));
-  }
+  auto fleet = test::sciroc_agents("fastdds", d, 0.2);
   const auto trace = temp_file("cancel.jsonl");
   test::ChildProcess exec(kBin + "/parex-executor",
                           {(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
@@ -110,12 +105,7 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
 // must add up to the plan's 26 steps exactly.
 TEST(ExecutorCrash, ResumeCompletesThePlanWithNoStepRunTwice) {
   const int d = test::domain::kResume;
-  std::vector<std::unique_ptr<test::ChildProcess>> fleet;
-  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
-    fleet.push_back(std::make_unique<test::ChildProcess>(
-        kBin + "/parex-agent", std::vector<std::string>{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id",
-                                                        std::to_string(d), "--time-scale", "0.2"}));
-  }
+  auto fleet = test::sciroc_agents("fastdds", d, 0.2);
   const std::string common = (kSciRoc / "domain.pddl").string() + " " + (kSciRoc / "problem-3.pddl").string() + " " +
                              (kSciRoc / "plan-3.plan").string() + " --domain-id " + std::to_string(d) +
                              " --time-scale 0.2 --wait-agents 4 --agent-timeout 30 -q";

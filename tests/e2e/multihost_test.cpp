@@ -12,7 +12,7 @@
 #include "child_process.hpp"
 #include "netns.hpp"
 #include "parex/bt/trace.hpp"
-#include "trace_wait.hpp"
+#include "e2e_support.hpp"
 
 using namespace parex;
 using namespace std::chrono_literals;
@@ -20,8 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kBin = PAREX_BIN_DIR;
-const fs::path kBidding = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "bidding";
+using test::kBin;
+using test::kBidding;
 
 std::unique_ptr<test::ChildProcess> start_in(const test::NetnsRig& rig, int host, std::vector<std::string> argv) {
   auto [program, args] = rig.command(host, argv);
