@@ -209,6 +209,7 @@ class Builder {
 PlanGraph PlanGraph::build(const pddl::Task& task, const pddl::GroundPlan& plan, const GraphOptions& options) {
   pddl::CheckOptions check = options.check;
   check.strict = false;  // the order the default mode applies is the plan's intended order
+  check.compare_with_strict = false;  // its warnings are parex-plan check's business
   const pddl::CheckResult r = pddl::check_plan(task, plan, check);
   if (!r.valid) throw PlanGraphError("the plan is not valid, so it has no causal graph: " + r.violation->message);
 

@@ -425,7 +425,7 @@ class Checker {
 
 CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOptions& options) {
   CheckResult r = Checker(task, plan, options).run();
-  if (!options.strict && !options.replay_trace && r.valid) {
+  if (!options.strict && !options.replay_trace && options.compare_with_strict && r.valid) {
     // Say so when VAL would judge otherwise: the plan relies on the tolerance.
     CheckOptions strict = options;
     strict.strict = true;

@@ -26,6 +26,9 @@ struct CheckOptions {
   // Traces: happenings at equal times in the order of start_seq/end_seq, no rescue of rounding,
   // and every violation reported (the replay goes on after one).
   bool replay_trace = false;
+  // Default mode: replay a valid plan once more in strict mode, to warn when only the
+  // tolerance made it valid. Off where only the order is wanted (graph building).
+  bool compare_with_strict = true;
 };
 
 struct Violation {
