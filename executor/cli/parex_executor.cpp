@@ -12,6 +12,7 @@
 #include "parex/bt/trace.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/dispatch/plan_run.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/sim/simulation.hpp"
@@ -121,79 +122,54 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     for (auto o : loaded.ground.steps[static_cast<std::size_t>(step)].action.args) a.push_back(loaded.task.object_name(o));
     return a;
   };
-  std::mutex trace_mutex;
-  d.on_note = [&](const dispatch::DispatchNote& n) {
-    if (!trace || n.step < 0) return;
-    bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
-    *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;  // flushed: a crash loses no event
-  };
   const int total = static_cast<int>(loaded.ground.steps.size());
-  bt::RunOptions ro;
+  dispatch::PlanRunSettings rs;
+  rs.run_id = dopt.run_id;
   if (!f.resume.empty()) {
     // Rebuild the run from what the agents reported on the (transient-local) status topic.
     for (const auto& [step, st] : d.agent_reports(std::chrono::milliseconds(1500))) {
       if (step < 0 || step >= total) continue;
       if (st.state == bus::ActionState::succeeded) {
-        ro.resume_succeeded.push_back(step);
+        rs.run.resume_succeeded.push_back(step);
       } else if (st.state == bus::ActionState::running || st.state == bus::ActionState::assigned) {
-        ro.resume_running.push_back(step);
+        rs.run.resume_running.push_back(step);
         const auto& gs = loaded.ground.steps[static_cast<std::size_t>(step)];
         d.adopt({step, gs.action.schema->name, args_of(step), gs.duration}, st.call_id, st.agent_id);
       }
     }
     fmt::print(stderr, "resuming run {}: {} step(s) done, {} adopted from their agents, {} to go\n", dopt.run_id,
-               ro.resume_succeeded.size(), ro.resume_running.size(), total - ro.resume_succeeded.size() - ro.resume_running.size());
+               rs.run.resume_succeeded.size(), rs.run.resume_running.size(),
+               total - rs.run.resume_succeeded.size() - rs.run.resume_running.size());
   }
-  bus::PlanStatus plan_status;
-  plan_status.run_id = dopt.run_id;
-  plan_status.state = bus::PlanState::running;
-  plan_status.steps_total = total;
-  plan_status.start_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  d.begin(total, f.resume.empty());
-  d.publish_plan(plan_status);
-
-  ro.mode = bt::parse_mode(f.mode);
-  ro.builder = f.builder;
-  ro.overrun = f.overrun;
-  ro.on_trace = [&](const bt::TraceEvent& e) {
-    if (trace) *trace << bt::trace_line(dopt.run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << std::endl;
-  };
+  auto plans = b->writer<bus::PlanStatus>();
+  auto facts = b->writer<bus::KnowledgeState>();
+  rs.announce_steps = f.resume.empty();
+  rs.trace = trace;
+  rs.plans = plans.get();
+  rs.facts = facts.get();
+  rs.run.mode = bt::parse_mode(f.mode);
+  rs.run.builder = f.builder;
+  rs.run.overrun = f.overrun;
   const bool tty = isatty(STDERR_FILENO) && !f.quiet;
   auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-  int last_done = -1;
-  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
-    int done = 0, running = 0, failed = 0;
-    for (const auto& s : steps) {
-      done += s.state == bt::StepState::succeeded;
-      running += s.state == bt::StepState::running || s.state == bt::StepState::done;
-      failed += s.state == bt::StepState::failed;
-    }
-    if (done != last_done || running != plan_status.steps_running) {
-      plan_status.steps_succeeded = done;
-      plan_status.steps_running = running;
-      plan_status.steps_failed = failed;
-      d.publish_plan(plan_status);
-    }
+  rs.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
     const auto t = std::chrono::steady_clock::now();
-    if (tty && (t - last_print > std::chrono::milliseconds(100) || done == total)) {
-      fmt::print(stderr, "\r{} {}/{} steps done, {} running, {:.1f} plan s ({:.1f} s wall)   ", f.mode, done, total, running, now,
-                 now * f.time_scale);
-      last_print = t;
-    }
-    last_done = done;
+    const int done = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](const auto& s) { return s.state == bt::StepState::succeeded; }));
+    if (!tty || (t - last_print < std::chrono::milliseconds(100) && done != total)) return;
+    const int running = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](const auto& s) {
+      return s.state == bt::StepState::running || s.state == bt::StepState::done;
+    }));
+    fmt::print(stderr, "\r{} {}/{} steps done, {} running, {:.1f} plan s ({:.1f} s wall)   ", f.mode, done, total, running, now, now * f.time_scale);
+    last_print = t;
   };
-  bt::Runtime runtime(loaded.task, loaded.ground, g, d, d);
-  const bt::RunResult r = runtime.run(ro);
+  const dispatch::PlanRunOutcome out = dispatch::run_plan(d, loaded, g, rs);
   active = nullptr;
   if (tty) fmt::print(stderr, "\n");
-  plan_status.state = r.success ? bus::PlanState::succeeded : bus::PlanState::failed;
-  plan_status.end_time = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  plan_status.message = r.failure;
-  d.publish_plan(plan_status);
-  const auto m = bt::measure(g, r.steps);
+  const bt::RunResult& r = out.result;
+  const auto& m = out.metrics;
   if (!f.quiet) {
-    fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, ro.mode == bt::Mode::bt ? f.builder : "no tree", total,
-               f.vendor, f.domain_id, f.time_scale);
+    fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, rs.run.mode == bt::Mode::bt ? f.builder : "no tree",
+               total, f.vendor, f.domain_id, f.time_scale);
   }
   print_summary(m, r);
   return r.success ? 0 : 1;

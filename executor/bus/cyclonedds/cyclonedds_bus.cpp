@@ -182,6 +182,124 @@ template <> struct Wire<PlanStatus> {
   }
 };
 
+template <> struct Wire<PlanRequest> {
+  using type = parex_PlanRequest;
+  static const dds_topic_descriptor_t* desc() { return &parex_PlanRequest_desc; }
+  template <class F>
+  static void with_wire(const PlanRequest& s, F&& f) {
+    parex_PlanRequest w{};
+    put(w.request_id, s.request_id);
+    put(w.daemon, s.daemon);
+    put(w.client, s.client);
+    w.domain_name = borrow(s.domain_name);
+    w.domain = borrow(s.domain);
+    w.problem_name = borrow(s.problem_name);
+    w.problem = borrow(s.problem);
+    w.plan_name = borrow(s.plan_name);
+    w.plan = borrow(s.plan);
+    put(w.mode, s.mode);
+    put(w.builder, s.builder);
+    w.time_scale = s.time_scale;
+    w.deadline = s.deadline;
+    w.concurrent = s.concurrent;
+    f(&w);
+  }
+  static PlanRequest from(const parex_PlanRequest& w) {
+    auto str = [](const char* p) { return std::string(p ? p : ""); };
+    return PlanRequest{get(w.request_id), get(w.daemon), get(w.client), str(w.domain_name), str(w.domain),
+                       str(w.problem_name), str(w.problem), str(w.plan_name), str(w.plan), get(w.mode),
+                       get(w.builder), w.time_scale, w.deadline, w.concurrent};
+  }
+};
+
+template <> struct Wire<RequestReply> {
+  using type = parex_RequestReply;
+  static const dds_topic_descriptor_t* desc() { return &parex_RequestReply_desc; }
+  template <class F>
+  static void with_wire(const RequestReply& s, F&& f) {
+    parex_RequestReply w{};
+    put(w.request_id, s.request_id);
+    put(w.daemon, s.daemon);
+    w.accepted = s.accepted;
+    put(w.run_id, s.run_id);
+    w.message = borrow(s.message);
+    f(&w);
+  }
+  static RequestReply from(const parex_RequestReply& w) {
+    return RequestReply{get(w.request_id), get(w.daemon), w.accepted, get(w.run_id), w.message ? w.message : ""};
+  }
+};
+
+template <> struct Wire<RunControl> {
+  using type = parex_RunControl;
+  static const dds_topic_descriptor_t* desc() { return &parex_RunControl_desc; }
+  template <class F>
+  static void with_wire(const RunControl& s, F&& f) {
+    parex_RunControl w{};
+    put(w.request_id, s.request_id);
+    put(w.daemon, s.daemon);
+    put(w.run_id, s.run_id);
+    w.command = static_cast<int32_t>(s.command);
+    f(&w);
+  }
+  static RunControl from(const parex_RunControl& w) {
+    return RunControl{get(w.request_id), get(w.daemon), get(w.run_id), static_cast<ControlCommand>(w.command)};
+  }
+};
+
+template <> struct Wire<DaemonInfo> {
+  using type = parex_DaemonInfo;
+  static const dds_topic_descriptor_t* desc() { return &parex_DaemonInfo_desc; }
+  template <class F>
+  static void with_wire(const DaemonInfo& s, F&& f) {
+    parex_DaemonInfo w{};
+    put(w.name, s.name);
+    put(w.host, s.host);
+    w.pid = s.pid;
+    w.max_runs = s.max_runs;
+    StringSeqView running(s.running), queued(s.queued);
+    w.running = running.seq;
+    w.queued = queued.seq;
+    w.runs_finished = s.runs_finished;
+    w.started = s.started;
+    f(&w);
+  }
+  static DaemonInfo from(const parex_DaemonInfo& w) {
+    return DaemonInfo{get(w.name), get(w.host), w.pid, w.max_runs, get(w.running), get(w.queued), w.runs_finished, w.started};
+  }
+};
+
+template <> struct Wire<KnowledgeState> {
+  using type = parex_KnowledgeState;
+  static const dds_topic_descriptor_t* desc() { return &parex_KnowledgeState_desc; }
+  template <class F>
+  static void with_wire(const KnowledgeState& s, F&& f) {
+    parex_KnowledgeState w{};
+    put(w.run_id, s.run_id);
+    w.happenings = s.happenings;
+    w.plan_time = s.plan_time;
+    StringSeqView facts(s.facts);
+    w.facts = facts.seq;
+    std::vector<parex_FluentValue> fluents(s.fluents.size());
+    for (std::size_t i = 0; i < fluents.size(); ++i) {
+      fluents[i].name = borrow(s.fluents[i].name);
+      fluents[i].value = s.fluents[i].value;
+    }
+    w.fluents._maximum = w.fluents._length = static_cast<uint32_t>(fluents.size());
+    w.fluents._buffer = fluents.data();
+    w.fluents._release = false;
+    f(&w);
+  }
+  static KnowledgeState from(const parex_KnowledgeState& w) {
+    KnowledgeState s{get(w.run_id), w.happenings, w.plan_time, get(w.facts), {}};
+    for (uint32_t i = 0; i < w.fluents._length; ++i) {
+      const auto& v = w.fluents._buffer[i];
+      s.fluents.push_back(FluentValue{v.name ? v.name : "", v.value});
+    }
+    return s;
+  }
+};
+
 // --- QoS presets ---------------------------------------------------------------------------
 
 struct Qos {
@@ -281,7 +399,7 @@ class CycloneReader final : public Reader<T> {
       for (int i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
         T sample = Wire<T>::from(*static_cast<const typename Wire<T>::type*>(samples[i]));
-        self->losses_.record(handle_bytes(infos[i].publication_handle), sample);
+        if (self->handlers_.on_writer_lost) self->losses_.record(handle_bytes(infos[i].publication_handle), sample);
         if (self->handlers_.on_sample) self->handlers_.on_sample(sample);
       }
       dds_return_loan(reader, samples, n);
@@ -321,6 +439,11 @@ class CycloneBus final : public Bus {
     topics_[2] = make_topic(Wire<ActionStatus>::desc(), Topic<ActionStatus>::spec.name);
     topics_[3] = make_topic(Wire<AgentInfo>::desc(), Topic<AgentInfo>::spec.name);
     topics_[4] = make_topic(Wire<PlanStatus>::desc(), Topic<PlanStatus>::spec.name);
+    topics_[5] = make_topic(Wire<PlanRequest>::desc(), Topic<PlanRequest>::spec.name);
+    topics_[6] = make_topic(Wire<RequestReply>::desc(), Topic<RequestReply>::spec.name);
+    topics_[7] = make_topic(Wire<RunControl>::desc(), Topic<RunControl>::spec.name);
+    topics_[8] = make_topic(Wire<DaemonInfo>::desc(), Topic<DaemonInfo>::spec.name);
+    topics_[9] = make_topic(Wire<KnowledgeState>::desc(), Topic<KnowledgeState>::spec.name);
   }
   ~CycloneBus() override { dds_delete(participant_); }
 
@@ -333,18 +456,21 @@ class CycloneBus final : public Bus {
   std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) override { return writer<ActionStatus>(2); }
   std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) override { return writer<AgentInfo>(3); }
   std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) override { return writer<PlanStatus>(4); }
-
+  std::unique_ptr<Writer<PlanRequest>> make_writer(Tag<PlanRequest>) override { return writer<PlanRequest>(5); }
+  std::unique_ptr<Writer<RequestReply>> make_writer(Tag<RequestReply>) override { return writer<RequestReply>(6); }
+  std::unique_ptr<Writer<RunControl>> make_writer(Tag<RunControl>) override { return writer<RunControl>(7); }
+  std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(8); }
+  std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(9); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(0, std::move(h)); }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(1, std::move(h)); }
-  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override {
-    return reader<ActionStatus>(2, std::move(h));
-  }
-  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override {
-    return reader<AgentInfo>(3, std::move(h));
-  }
-  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override {
-    return reader<PlanStatus>(4, std::move(h));
-  }
+  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(2, std::move(h)); }
+  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(3, std::move(h)); }
+  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(4, std::move(h)); }
+  std::unique_ptr<Reader<PlanRequest>> make_reader(Tag<PlanRequest>, ReaderHandlers<PlanRequest> h) override { return reader<PlanRequest>(5, std::move(h)); }
+  std::unique_ptr<Reader<RequestReply>> make_reader(Tag<RequestReply>, ReaderHandlers<RequestReply> h) override { return reader<RequestReply>(6, std::move(h)); }
+  std::unique_ptr<Reader<RunControl>> make_reader(Tag<RunControl>, ReaderHandlers<RunControl> h) override { return reader<RunControl>(7, std::move(h)); }
+  std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo> h) override { return reader<DaemonInfo>(8, std::move(h)); }
+  std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState> h) override { return reader<KnowledgeState>(9, std::move(h)); }
 
  private:
   dds_entity_t make_topic(const dds_topic_descriptor_t* desc, const char* name) {
@@ -365,7 +491,7 @@ class CycloneBus final : public Bus {
   dds_entity_t participant_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t subscriber_ = 0;
-  dds_entity_t topics_[5] = {};
+  dds_entity_t topics_[10] = {};
 };
 
 }  // namespace

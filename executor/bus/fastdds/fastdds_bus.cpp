@@ -158,12 +158,96 @@ void from_wire(const parex::PlanStatus& w, PlanStatus& s) {
   s.message = w.message();
 }
 
+void to_wire(const PlanRequest& s, parex::PlanRequest& w) {
+  w.request_id(fixed(s.request_id));
+  w.daemon(fixed(s.daemon));
+  w.client(fixed(s.client));
+  w.domain_name(s.domain_name);
+  w.domain(s.domain);
+  w.problem_name(s.problem_name);
+  w.problem(s.problem);
+  w.plan_name(s.plan_name);
+  w.plan(s.plan);
+  w.mode(fixed(s.mode));
+  w.builder(fixed(s.builder));
+  w.time_scale(s.time_scale);
+  w.deadline(s.deadline);
+  w.concurrent(s.concurrent);
+}
+void from_wire(const parex::PlanRequest& w, PlanRequest& s) {
+  s = PlanRequest{w.request_id().to_string(), w.daemon().to_string(), w.client().to_string(), w.domain_name(), w.domain(),
+                  w.problem_name(), w.problem(), w.plan_name(), w.plan(), w.mode().to_string(), w.builder().to_string(),
+                  w.time_scale(), w.deadline(), w.concurrent()};
+}
+
+void to_wire(const RequestReply& s, parex::RequestReply& w) {
+  w.request_id(fixed(s.request_id));
+  w.daemon(fixed(s.daemon));
+  w.accepted(s.accepted);
+  w.run_id(fixed(s.run_id));
+  w.message(s.message);
+}
+void from_wire(const parex::RequestReply& w, RequestReply& s) {
+  s = RequestReply{w.request_id().to_string(), w.daemon().to_string(), w.accepted(), w.run_id().to_string(), w.message()};
+}
+
+void to_wire(const RunControl& s, parex::RunControl& w) {
+  w.request_id(fixed(s.request_id));
+  w.daemon(fixed(s.daemon));
+  w.run_id(fixed(s.run_id));
+  w.command(static_cast<int32_t>(s.command));
+}
+void from_wire(const parex::RunControl& w, RunControl& s) {
+  s = RunControl{w.request_id().to_string(), w.daemon().to_string(), w.run_id().to_string(),
+                 static_cast<ControlCommand>(w.command())};
+}
+
+void to_wire(const DaemonInfo& s, parex::DaemonInfo& w) {
+  w.name(fixed(s.name));
+  w.host(fixed(s.host));
+  w.pid(s.pid);
+  w.max_runs(s.max_runs);
+  w.running(s.running);
+  w.queued(s.queued);
+  w.runs_finished(s.runs_finished);
+  w.started(s.started);
+}
+void from_wire(const parex::DaemonInfo& w, DaemonInfo& s) {
+  s = DaemonInfo{w.name().to_string(), w.host().to_string(), w.pid(), w.max_runs(), w.running(), w.queued(),
+                 w.runs_finished(), w.started()};
+}
+
+void to_wire(const KnowledgeState& s, parex::KnowledgeState& w) {
+  w.run_id(fixed(s.run_id));
+  w.happenings(s.happenings);
+  w.plan_time(s.plan_time);
+  w.facts(s.facts);
+  std::vector<parex::FluentValue> fluents;
+  fluents.reserve(s.fluents.size());
+  for (const auto& f : s.fluents) {
+    parex::FluentValue v;
+    v.name(f.name);
+    v.value(f.value);
+    fluents.push_back(std::move(v));
+  }
+  w.fluents(std::move(fluents));
+}
+void from_wire(const parex::KnowledgeState& w, KnowledgeState& s) {
+  s = KnowledgeState{w.run_id().to_string(), w.happenings(), w.plan_time(), w.facts(), {}};
+  for (const auto& v : w.fluents()) s.fluents.push_back(FluentValue{v.name(), v.value()});
+}
+
 template <class T> struct Wire;
 template <> struct Wire<Call> { using type = parex::Call; using pubsub = parex::CallPubSubType; };
 template <> struct Wire<Bid> { using type = parex::Bid; using pubsub = parex::BidPubSubType; };
 template <> struct Wire<ActionStatus> { using type = parex::ActionStatus; using pubsub = parex::ActionStatusPubSubType; };
 template <> struct Wire<AgentInfo> { using type = parex::AgentInfo; using pubsub = parex::AgentInfoPubSubType; };
 template <> struct Wire<PlanStatus> { using type = parex::PlanStatus; using pubsub = parex::PlanStatusPubSubType; };
+template <> struct Wire<PlanRequest> { using type = parex::PlanRequest; using pubsub = parex::PlanRequestPubSubType; };
+template <> struct Wire<RequestReply> { using type = parex::RequestReply; using pubsub = parex::RequestReplyPubSubType; };
+template <> struct Wire<RunControl> { using type = parex::RunControl; using pubsub = parex::RunControlPubSubType; };
+template <> struct Wire<DaemonInfo> { using type = parex::DaemonInfo; using pubsub = parex::DaemonInfoPubSubType; };
+template <> struct Wire<KnowledgeState> { using type = parex::KnowledgeState; using pubsub = parex::KnowledgeStatePubSubType; };
 
 // --- QoS presets ---------------------------------------------------------------------------
 
@@ -272,7 +356,7 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
       if (!info.valid_data) continue;
       T sample;
       from_wire(wire, sample);
-      losses_.record(handle_bytes(info.publication_handle), sample);
+      if (handlers_.on_writer_lost) losses_.record(handle_bytes(info.publication_handle), sample);
       if (handlers_.on_sample) handlers_.on_sample(sample);
     }
   }
@@ -321,6 +405,11 @@ class FastBus final : public Bus {
     topic_for<ActionStatus>();
     topic_for<AgentInfo>();
     topic_for<PlanStatus>();
+    topic_for<PlanRequest>();
+    topic_for<RequestReply>();
+    topic_for<RunControl>();
+    topic_for<DaemonInfo>();
+    topic_for<KnowledgeState>();
   }
 
   ~FastBus() override {
@@ -337,18 +426,21 @@ class FastBus final : public Bus {
   std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) override { return writer<ActionStatus>(); }
   std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) override { return writer<AgentInfo>(); }
   std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) override { return writer<PlanStatus>(); }
-
+  std::unique_ptr<Writer<PlanRequest>> make_writer(Tag<PlanRequest>) override { return writer<PlanRequest>(); }
+  std::unique_ptr<Writer<RequestReply>> make_writer(Tag<RequestReply>) override { return writer<RequestReply>(); }
+  std::unique_ptr<Writer<RunControl>> make_writer(Tag<RunControl>) override { return writer<RunControl>(); }
+  std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(); }
+  std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(std::move(h)); }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
-  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override {
-    return reader<ActionStatus>(std::move(h));
-  }
-  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override {
-    return reader<AgentInfo>(std::move(h));
-  }
-  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override {
-    return reader<PlanStatus>(std::move(h));
-  }
+  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(std::move(h)); }
+  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(std::move(h)); }
+  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(std::move(h)); }
+  std::unique_ptr<Reader<PlanRequest>> make_reader(Tag<PlanRequest>, ReaderHandlers<PlanRequest> h) override { return reader<PlanRequest>(std::move(h)); }
+  std::unique_ptr<Reader<RequestReply>> make_reader(Tag<RequestReply>, ReaderHandlers<RequestReply> h) override { return reader<RequestReply>(std::move(h)); }
+  std::unique_ptr<Reader<RunControl>> make_reader(Tag<RunControl>, ReaderHandlers<RunControl> h) override { return reader<RunControl>(std::move(h)); }
+  std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo> h) override { return reader<DaemonInfo>(std::move(h)); }
+  std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState> h) override { return reader<KnowledgeState>(std::move(h)); }
 
  private:
   template <class T>

@@ -37,6 +37,13 @@ void check_id(const char* field, const std::string& value) {
   }
 }
 
+void check_text(const char* field, const std::string& value, std::size_t max) {
+  if (value.size() > max) {
+    throw BusError(std::string(field) + " is " + std::to_string(value.size()) + " bytes, over the wire bound of " +
+                   std::to_string(max));
+  }
+}
+
 }  // namespace
 
 void validate(const Call& s) {
@@ -66,10 +73,50 @@ void validate(const AgentInfo& s) {
 
 void validate(const PlanStatus& s) { check_id("plan.run_id", s.run_id); }
 
+void validate(const PlanRequest& s) {
+  check_id("request.request_id", s.request_id);
+  check_id("request.daemon", s.daemon);
+  check_id("request.client", s.client);
+  check_id("request.mode", s.mode);
+  check_id("request.builder", s.builder);
+  check_text("request.domain", s.domain, kTextMax);
+  check_text("request.problem", s.problem, kTextMax);
+  check_text("request.plan", s.plan, kTextMax);
+  check_text("request.domain_name", s.domain_name, 4096);
+  check_text("request.problem_name", s.problem_name, 4096);
+  check_text("request.plan_name", s.plan_name, 4096);
+}
+
+void validate(const RequestReply& s) {
+  check_id("reply.request_id", s.request_id);
+  check_id("reply.daemon", s.daemon);
+  check_id("reply.run_id", s.run_id);
+}
+
+void validate(const RunControl& s) {
+  check_id("control.request_id", s.request_id);
+  check_id("control.daemon", s.daemon);
+  check_id("control.run_id", s.run_id);
+}
+
+void validate(const DaemonInfo& s) {
+  check_id("daemon.name", s.name);
+  check_id("daemon.host", s.host);
+  for (const auto& r : s.running) check_id("daemon.running", r);
+  for (const auto& r : s.queued) check_id("daemon.queued", r);
+}
+
+void validate(const KnowledgeState& s) { check_id("facts.run_id", s.run_id); }
+
 std::string instance_key(const ActionStatus& s) { return s.run_id + "#" + std::to_string(s.step_id); }
 std::string instance_key(const AgentInfo& s) { return s.agent_id; }
 std::string instance_key(const PlanStatus& s) { return s.run_id; }
 std::string instance_key(const Call&) { return {}; }
 std::string instance_key(const Bid&) { return {}; }
+std::string instance_key(const PlanRequest&) { return {}; }
+std::string instance_key(const RequestReply& s) { return s.request_id; }
+std::string instance_key(const RunControl&) { return {}; }
+std::string instance_key(const DaemonInfo& s) { return s.name; }
+std::string instance_key(const KnowledgeState& s) { return s.run_id; }
 
 }  // namespace parex::bus

@@ -29,7 +29,6 @@ DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus)
   t0_ = Clock::now();
   calls_ = bus_.writer<bus::Call>();
   status_ = bus_.writer<bus::ActionStatus>();
-  plans_ = bus_.writer<bus::PlanStatus>();
   bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
   status_reader_ = bus_.reader<bus::ActionStatus>({[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
   agent_reader_ = bus_.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) { enqueue(AgentSeen{a}); },
@@ -139,7 +138,27 @@ void DdsDispatcher::begin(int steps, bool announce) {
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
 }
 
-void DdsDispatcher::publish_plan(const bus::PlanStatus& status) { plans_->write(status); }
+void DdsDispatcher::drain() {
+  std::deque<Item> items;
+  {
+    std::lock_guard lock(inbox_mutex_);
+    items.swap(inbox_);
+  }
+  for (const auto& i : items) process(i);
+}
+
+void DdsDispatcher::reset(const std::string& run_id) {
+  drain();
+  options_.run_id = run_id;
+  windows_.clear();
+  assigned_.clear();
+  timers_.clear();
+  ready_.clear();
+  reports_.clear();
+  call_counter_ = 0;
+  std::lock_guard lock(inbox_mutex_);
+  interrupted_.reset();
+}
 
 void DdsDispatcher::write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                                  const std::string& message) {

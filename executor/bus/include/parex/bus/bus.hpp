@@ -84,6 +84,11 @@ class Bus {
   virtual std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) = 0;
   virtual std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) = 0;
   virtual std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) = 0;
+  virtual std::unique_ptr<Writer<PlanRequest>> make_writer(Tag<PlanRequest>) = 0;
+  virtual std::unique_ptr<Writer<RequestReply>> make_writer(Tag<RequestReply>) = 0;
+  virtual std::unique_ptr<Writer<RunControl>> make_writer(Tag<RunControl>) = 0;
+  virtual std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) = 0;
+  virtual std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) = 0;
 
   virtual std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call>) = 0;
   virtual std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid>) = 0;
@@ -91,6 +96,11 @@ class Bus {
                                                             ReaderHandlers<ActionStatus>) = 0;
   virtual std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo>) = 0;
   virtual std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus>) = 0;
+  virtual std::unique_ptr<Reader<PlanRequest>> make_reader(Tag<PlanRequest>, ReaderHandlers<PlanRequest>) = 0;
+  virtual std::unique_ptr<Reader<RequestReply>> make_reader(Tag<RequestReply>, ReaderHandlers<RequestReply>) = 0;
+  virtual std::unique_ptr<Reader<RunControl>> make_reader(Tag<RunControl>, ReaderHandlers<RunControl>) = 0;
+  virtual std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo>) = 0;
+  virtual std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState>) = 0;
 };
 
 // Creates a participant of the given vendor. Readers and writers must be destroyed before
@@ -104,6 +114,11 @@ void validate(const Bid& sample);
 void validate(const ActionStatus& sample);
 void validate(const AgentInfo& sample);
 void validate(const PlanStatus& sample);
+void validate(const PlanRequest& sample);
+void validate(const RequestReply& sample);
+void validate(const RunControl& sample);
+void validate(const DaemonInfo& sample);
+void validate(const KnowledgeState& sample);
 
 // A key that identifies an instance of a keyed topic (for the backends' bookkeeping).
 std::string instance_key(const ActionStatus& sample);
@@ -111,5 +126,10 @@ std::string instance_key(const AgentInfo& sample);
 std::string instance_key(const PlanStatus& sample);
 std::string instance_key(const Call& sample);
 std::string instance_key(const Bid& sample);
+std::string instance_key(const PlanRequest& sample);
+std::string instance_key(const RequestReply& sample);
+std::string instance_key(const RunControl& sample);
+std::string instance_key(const DaemonInfo& sample);
+std::string instance_key(const KnowledgeState& sample);
 
 }  // namespace parex::bus

@@ -101,6 +101,82 @@ struct PlanStatus {
   bool operator==(const PlanStatus&) const = default;
 };
 
+// Plan texts in a PlanRequest: each at most this many bytes on the wire.
+inline constexpr std::size_t kTextMax = 4194304;
+
+// parex/request: a client asks a daemon to run a plan. Re-sent with the same request_id
+// until a reply comes; the daemon runs a request once, whatever is repeated.
+struct PlanRequest {
+  std::string request_id;
+  std::string daemon;
+  std::string client;
+  std::string domain_name, domain;
+  std::string problem_name, problem;
+  std::string plan_name, plan;
+  std::string mode;     // empty = bt
+  std::string builder;  // empty = compact
+  double time_scale = 0.0;  // 0 = the daemon's default
+  double deadline = 0.0;    // wall seconds since the epoch; 0 = none
+  bool concurrent = false;  // may run beside other runs
+
+  bool operator==(const PlanRequest&) const = default;
+};
+
+// parex/reply, keyed by request_id: the answer to a PlanRequest or a RunControl.
+struct RequestReply {
+  std::string request_id;
+  std::string daemon;
+  bool accepted = false;
+  std::string run_id;
+  std::string message;  // a rejection's located error
+
+  bool operator==(const RequestReply&) const = default;
+};
+
+enum class ControlCommand : std::int32_t { cancel = 0 };
+
+// parex/control: a client's command for one run.
+struct RunControl {
+  std::string request_id;
+  std::string daemon;
+  std::string run_id;
+  ControlCommand command = ControlCommand::cancel;
+
+  bool operator==(const RunControl&) const = default;
+};
+
+// parex/daemon, keyed by name, with a liveliness lease: a serving executor.
+struct DaemonInfo {
+  std::string name;
+  std::string host;
+  std::int32_t pid = 0;
+  std::int32_t max_runs = 1;
+  std::vector<std::string> running;
+  std::vector<std::string> queued;
+  std::int32_t runs_finished = 0;
+  double started = 0.0;
+
+  bool operator==(const DaemonInfo&) const = default;
+};
+
+struct FluentValue {
+  std::string name;
+  double value = 0.0;
+
+  bool operator==(const FluentValue&) const = default;
+};
+
+// parex/facts, keyed by run_id: the run's knowledge base after its latest happening.
+struct KnowledgeState {
+  std::string run_id;
+  std::int32_t happenings = 0;
+  double plan_time = 0.0;
+  std::vector<std::string> facts;
+  std::vector<FluentValue> fluents;
+
+  bool operator==(const KnowledgeState&) const = default;
+};
+
 // True when the capability covers the ground action: same name, same arity, and each
 // pattern "*" or equal to the argument.
 bool matches(const Capability& capability, const std::string& action, const std::vector<std::string>& args);

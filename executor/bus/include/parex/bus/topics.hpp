@@ -38,4 +38,25 @@ struct Topic<PlanStatus> {
   static constexpr TopicSpec spec{"parex/plan", Durability::transient_local, 1, false};
 };
 
+template <>
+struct Topic<PlanRequest> {
+  static constexpr TopicSpec spec{"parex/request", Durability::volatile_, 100, false};
+};
+template <>
+struct Topic<RequestReply> {
+  static constexpr TopicSpec spec{"parex/reply", Durability::transient_local, 1, false};
+};
+template <>
+struct Topic<RunControl> {
+  static constexpr TopicSpec spec{"parex/control", Durability::volatile_, 100, false};
+};
+template <>
+struct Topic<DaemonInfo> {
+  static constexpr TopicSpec spec{"parex/daemon", Durability::transient_local, 1, true};
+};
+template <>
+struct Topic<KnowledgeState> {
+  static constexpr TopicSpec spec{"parex/facts", Durability::transient_local, 1, false};
+};
+
 }  // namespace parex::bus

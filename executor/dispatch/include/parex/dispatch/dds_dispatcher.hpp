@@ -63,7 +63,12 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bool wait_for_agents(int count, std::chrono::milliseconds timeout);
   // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
   void begin(int steps, bool announce = true);
-  void publish_plan(const bus::PlanStatus& status);
+  // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
+  // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
+  void reset(const std::string& run_id);
+  // Between runs: handles what arrived (agents coming and going), without blocking.
+  void drain();
+  const std::string& run_id() const { return options_.run_id; }
   std::vector<AgentView> agents() const { return {agents_list().begin(), agents_list().end()}; }
   std::function<void(const DispatchNote&)> on_note;
   // Resuming a run: what agents reported on the status topic (transient-local) for each step
@@ -133,7 +138,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   DispatchOptions options_;
   std::unique_ptr<bus::Writer<bus::Call>> calls_;
   std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
-  std::unique_ptr<bus::Writer<bus::PlanStatus>> plans_;
   std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
   std::unique_ptr<bus::Reader<bus::ActionStatus>> status_reader_;
   std::unique_ptr<bus::Reader<bus::AgentInfo>> agent_reader_;

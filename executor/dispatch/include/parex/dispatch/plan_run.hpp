@@ -1,0 +1,52 @@
+// One plan run over DDS, as both the one-shot executor and the daemon run it: the runtime
+// driven by a DdsDispatcher, the run's progress published on parex/plan, its knowledge base
+// on parex/facts after every happening, and its trace written line by line.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "parex/bt/runtime.hpp"
+#include "parex/bt/trace.hpp"
+#include "parex/bus/bus.hpp"
+#include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/loader.hpp"
+
+namespace parex::dispatch {
+
+struct PlanRunSettings {
+  std::string run_id;
+  // mode, builder, overrun and the resume lists; run_plan sets on_trace and on_progress.
+  bt::RunOptions run;
+  bool announce_steps = true;  // false when resuming: the steps' samples are already out
+  std::ostream* trace = nullptr;
+  bus::Writer<bus::PlanStatus>* plans = nullptr;       // required
+  bus::Writer<bus::KnowledgeState>* facts = nullptr;   // optional
+  // Set (from any thread) before interrupting the dispatcher: the run then ends CANCELLED.
+  const std::atomic<bool>* cancel_requested = nullptr;
+  // Called on the run's thread after each event, with the steps and the plan time.
+  std::function<void(const std::vector<bt::StepRecord>&, double)> on_progress;
+  // Called once, when the first step is handed to the dispatcher (for latency figures).
+  std::function<void()> on_first_dispatch;
+};
+
+struct PlanRunOutcome {
+  bt::RunResult result;
+  bt::RunMetrics metrics;
+  bus::PlanStatus status;  // the final one, as published
+};
+
+PlanRunOutcome run_plan(DdsDispatcher& dispatcher, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,
+                        const PlanRunSettings& settings);
+
+// The knowledge base as parex/facts carries it: true facts as text, defined fluents.
+bus::KnowledgeState knowledge_state(const std::string& run_id, const pddl::Task& task, const pddl::KnowledgeBase& kb,
+                                    int happenings, double plan_time);
+
+double wall_seconds();  // since the epoch
+
+}  // namespace parex::dispatch

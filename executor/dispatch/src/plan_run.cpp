@@ -1,0 +1,95 @@
+// Runs one plan through the dispatcher and publishes what the rest of the fleet reads about it.
+#include "parex/dispatch/plan_run.hpp"
+
+#include <chrono>
+
+namespace parex::dispatch {
+
+double wall_seconds() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+bus::KnowledgeState knowledge_state(const std::string& run_id, const pddl::Task& task, const pddl::KnowledgeBase& kb,
+                                    int happenings, double plan_time) {
+  bus::KnowledgeState s;
+  s.run_id = run_id;
+  s.happenings = happenings;
+  s.plan_time = plan_time;
+  for (auto f : kb.true_facts()) s.facts.push_back(task.fact_name(f));
+  for (const auto& [f, v] : kb.fluent_values()) s.fluents.push_back({task.fluent_name(f), v});
+  return s;
+}
+
+PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const graph::PlanGraph& g, const PlanRunSettings& settings) {
+  const std::string& run_id = settings.run_id;
+  const int total = static_cast<int>(loaded.ground.steps.size());
+  auto args_of = [&](int step) {
+    std::vector<std::string> a;
+    for (auto o : loaded.ground.steps[static_cast<std::size_t>(step)].action.args) a.push_back(loaded.task.object_name(o));
+    return a;
+  };
+  std::ostream* trace = settings.trace;
+  d.on_note = [&](const DispatchNote& n) {
+    if (!trace || n.step < 0) return;
+    bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
+    *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;
+  };
+
+  bus::PlanStatus status;
+  status.run_id = run_id;
+  status.state = bus::PlanState::running;
+  status.steps_total = total;
+  status.start_time = wall_seconds();
+  d.begin(total, settings.announce_steps);
+  settings.plans->write(status);
+
+  bt::Runtime runtime(loaded.task, loaded.ground, g, d, d);
+  int happenings = 0;
+  if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, pddl::KnowledgeBase(loaded.task), 0, 0.0));
+
+  bt::RunOptions ro = settings.run;
+  bool dispatched = false;
+  ro.on_trace = [&](const bt::TraceEvent& e) {
+    if (trace) *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << std::endl;
+    if (e.event == "start" || e.event == "end") {
+      ++happenings;
+      if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, e.t));
+    }
+    // The runtime hands the step to the dispatcher right after its start event.
+    if (e.event == "start" && !dispatched) {
+      dispatched = true;
+      if (settings.on_first_dispatch) settings.on_first_dispatch();
+    }
+  };
+  int last_done = -1;
+  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
+    int done = 0, running = 0, failed = 0;
+    for (const auto& s : steps) {
+      done += s.state == bt::StepState::succeeded;
+      running += s.state == bt::StepState::running || s.state == bt::StepState::done;
+      failed += s.state == bt::StepState::failed;
+    }
+    if (done != last_done || running != status.steps_running) {
+      status.steps_succeeded = done;
+      status.steps_running = running;
+      status.steps_failed = failed;
+      settings.plans->write(status);
+    }
+    last_done = done;
+    if (settings.on_progress) settings.on_progress(steps, now);
+  };
+
+  PlanRunOutcome out;
+  out.result = runtime.run(ro);
+  d.on_note = nullptr;
+  const bool cancelled = settings.cancel_requested && settings.cancel_requested->load();
+  status.state = out.result.success ? bus::PlanState::succeeded : cancelled ? bus::PlanState::cancelled : bus::PlanState::failed;
+  status.end_time = wall_seconds();
+  status.steps_running = 0;
+  status.message = out.result.failure;
+  settings.plans->write(status);
+  if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, out.result.makespan));
+  out.metrics = bt::measure(g, out.result.steps);
+  out.status = status;
+  return out;
+}
+
+}  // namespace parex::dispatch
