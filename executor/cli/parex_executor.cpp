@@ -5,12 +5,14 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
 #include "parex/cli/signals.hpp"
+#include "parex/daemon/daemon.hpp"
 #include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/dispatch/plan_run.hpp"
 #include "parex/graph/plan_graph.hpp"
@@ -27,7 +29,10 @@ struct Flags {
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
-  bool sim = false, quiet = false;
+  bool sim = false, quiet = false, serve = false;
+  std::string name, trace_dir;
+  int max_runs = 1;
+  std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
 };
@@ -80,14 +85,19 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   return run.result.success ? 0 : 1;
 }
 
+dispatch::DispatchOptions dispatch_options(const Flags& f) {
+  dispatch::DispatchOptions o;
+  o.time_scale = f.time_scale;
+  o.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
+  o.bid_retries = f.bid_retries;
+  o.silence = std::chrono::milliseconds(f.lease_ms + 1000);
+  o.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
+  return o;
+}
+
 int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
-  dispatch::DispatchOptions dopt;
+  dispatch::DispatchOptions dopt = dispatch_options(f);
   dopt.run_id = f.resume.empty() ? bt::new_run_id() : f.resume;
-  dopt.time_scale = f.time_scale;
-  dopt.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
-  dopt.bid_retries = f.bid_retries;
-  dopt.silence = std::chrono::milliseconds(f.lease_ms + 1000);
-  dopt.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   // The run id goes to stderr first, also with --quiet: it is what --resume and the spy need.
   fmt::print(stderr, "run {}\n", dopt.run_id);
   std::fflush(stderr);
@@ -175,14 +185,69 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   return r.success ? 0 : 1;
 }
 
+// --serve: the daemon, until SIGINT/SIGTERM (running steps cancelled, queued runs answered).
+int serve(const Flags& f) {
+  std::atomic<daemon::Daemon*> active{nullptr};
+  cli::SignalWaiter signals([&](int count) {
+    if (count > 1) _exit(1);
+    if (auto* d = active.load()) d->stop();
+  });
+  daemon::DaemonOptions o;
+  if (f.name.empty()) {
+    char host[65] = {};
+    gethostname(host, sizeof host - 1);
+    o.name = host;
+  } else {
+    o.name = f.name;
+  }
+  o.max_runs = f.max_runs;
+  o.max_text = f.max_text;
+  o.time_scale = f.time_scale;
+  o.trace_dir = f.trace_dir;
+  o.wait_agents = f.wait_agents;
+  o.agent_timeout = std::chrono::milliseconds(static_cast<int>(f.agent_timeout * 1000));
+  o.dispatch = dispatch_options(f);
+  o.overrun = f.overrun;
+  if (!o.trace_dir.empty()) std::filesystem::create_directories(o.trace_dir);
+  bus::BusOptions bo;
+  bo.domain_id = f.domain_id;
+  bo.partition = f.partition;
+  bo.lease = std::chrono::milliseconds(f.lease_ms);
+  auto b = bus::make_bus(bus::parse_vendor(f.vendor), bo);
+  daemon::Daemon d(*b, o);
+  d.on_log = [](const std::string& line) {
+    fmt::print("{}\n", line);
+    std::fflush(stdout);
+  };
+  d.on_ready = [&] {
+    fmt::print("serving as {} on {} domain {}{}, up to {} run(s) at once\n", o.name, f.vendor, f.domain_id,
+               f.partition.empty() ? "" : " partition '" + f.partition + "'", f.max_runs);
+    std::fflush(stdout);
+  };
+  active = &d;
+  d.serve();
+  active = nullptr;
+  fmt::print("stopped\n");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"parex-executor: execute a PDDL temporal plan as early as its causal order allows"};
   Flags f;
-  app.add_option("DOMAIN", f.domain, "domain file")->required()->check(CLI::ExistingFile);
-  app.add_option("PROBLEM", f.problem, "problem file")->required()->check(CLI::ExistingFile);
-  app.add_option("PLAN", f.plan, "plan file")->required()->check(CLI::ExistingFile);
+  app.add_option("DOMAIN", f.domain, "domain file (not with --serve)")->check(CLI::ExistingFile);
+  app.add_option("PROBLEM", f.problem, "problem file")->check(CLI::ExistingFile);
+  app.add_option("PLAN", f.plan, "plan file")->check(CLI::ExistingFile);
+  auto* daemon_group = app.add_option_group("Daemon", "parex-executor --serve: take plan runs from parex-ctl or the client library");
+  daemon_group->add_flag("--serve", f.serve, "run as a daemon: accept plan requests over DDS until SIGTERM");
+  daemon_group->add_option("--name", f.name, "the daemon's name, which clients address (default: the host name)")
+      ->check([](const std::string& v) { return !v.empty() && v.size() <= 64 ? std::string() : std::string("a name of 1 to 64 characters"); });
+  daemon_group->add_option("--max-runs", f.max_runs, "runs at once, for requests that allow it (--concurrent)")->check(CLI::Range(1, 64))->capture_default_str();
+  daemon_group->add_option("--max-text", f.max_text, "largest domain, problem or plan text accepted, bytes")
+      ->check(CLI::Range(std::size_t{1}, parex::bus::kTextMax))
+      ->capture_default_str();
+  daemon_group->add_option("--trace-dir", f.trace_dir, "write each run's trace to DIR/RUN_ID.jsonl");
   app.add_option("--mode", f.mode, "bt (the behaviour tree), timestamp (plan times), sequential (plan order)")
       ->check(CLI::IsMember({"bt", "timestamp", "sequential"}))
       ->capture_default_str();
@@ -221,7 +286,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  if (f.serve != f.domain.empty() || (!f.serve && (f.problem.empty() || f.plan.empty()))) {
+    fmt::print(stderr, "parex-executor: error: {}\nRun with --help for more information.\n",
+               f.serve ? "--serve takes no DOMAIN PROBLEM PLAN: plans come from parex-ctl" : "expected DOMAIN PROBLEM PLAN (or --serve)");
+    return 2;
+  }
+  if (f.serve && f.sim) {
+    fmt::print(stderr, "parex-executor: error: --serve runs over DDS; --sim is for one plan\n");
+    return 2;
+  }
   try {
+    if (f.serve) return serve(f);
     pddl::LoadedPlan loaded = pddl::load_plan_files(f.domain, f.problem, f.plan);
     for (const auto& w : loaded.warnings) fmt::print(stderr, "{}\n", w.formatted());
     const graph::PlanGraph g = graph::PlanGraph::build(loaded.task, loaded.ground);

@@ -147,9 +147,9 @@ void DdsDispatcher::drain() {
   for (const auto& i : items) process(i);
 }
 
-void DdsDispatcher::reset(const std::string& run_id) {
+void DdsDispatcher::reset(DispatchOptions options) {
   drain();
-  options_.run_id = run_id;
+  options_ = std::move(options);
   windows_.clear();
   assigned_.clear();
   timers_.clear();

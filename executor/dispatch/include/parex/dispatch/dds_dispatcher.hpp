@@ -65,7 +65,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void begin(int steps, bool announce = true);
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
-  void reset(const std::string& run_id);
+  void reset(DispatchOptions options);
   // Between runs: handles what arrived (agents coming and going), without blocking.
   void drain();
   const std::string& run_id() const { return options_.run_id; }

@@ -1,0 +1,100 @@
+// The client of a serving executor (parex-executor --serve), for mission controllers and
+// parex-ctl: submit a plan, cancel a run, wait for it with feedback, read its status and its
+// knowledge base. Plain DDS through the parex bus; every wait is bounded by the options'
+// timeout unless a call says otherwise.
+//
+//   parex::client::Client c({.vendor = parex::bus::Vendor::cyclonedds, .domain_id = 7});
+//   const std::string run = c.submit(parex::client::Submission::from_files("d.pddl", "p.pddl", "plan.txt"));
+//   const parex::bus::PlanStatus end = c.wait(run, [](const parex::client::Feedback& f) { ... });
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "parex/bus/bus.hpp"
+
+namespace parex::client {
+
+// No daemon answered, a reply did not come in time, the daemon was lost, a file is unreadable.
+class ClientError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The daemon refused the request; what() is its located error (file:line:col).
+class Rejected : public ClientError {
+ public:
+  using ClientError::ClientError;
+};
+
+struct Submission {
+  std::string domain_name, domain;
+  std::string problem_name, problem;
+  std::string plan_name, plan;
+  std::string mode;         // bt (default), timestamp, sequential
+  std::string builder;      // compact (default), paper
+  double time_scale = 0.0;  // wall seconds per plan second; 0: the daemon's default
+  double deadline = 0.0;    // wall seconds since the epoch; 0: none
+  bool concurrent = false;  // may run beside other runs
+
+  // Reads the three files (their names go along, for the daemon's error messages).
+  static Submission from_files(const std::string& domain, const std::string& problem, const std::string& plan);
+};
+
+struct ClientOptions {
+  bus::Vendor vendor = bus::Vendor::fastdds;
+  int domain_id = 0;
+  std::string partition;
+  std::chrono::milliseconds lease{1000};
+  std::string daemon;                       // the daemon addressed; empty: the only one serving
+  std::chrono::milliseconds timeout{10000}; // finding the daemon, and each reply
+  std::string name;                         // how the daemon's log names us; empty: program@host:pid
+};
+
+// What wait() reports while a run goes on: the run's progress, or one step's new state.
+struct Feedback {
+  enum class Kind { plan, step };
+  Kind kind = Kind::plan;
+  bus::PlanStatus plan;
+  bus::ActionStatus step;
+};
+
+class Client {
+ public:
+  explicit Client(ClientOptions options);
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  // The live daemons of this domain and partition: waits up to the timeout for a first one,
+  // then `settle` for others. Empty when none answers.
+  std::vector<bus::DaemonInfo> daemons(std::chrono::milliseconds settle = std::chrono::milliseconds(300));
+  // Sends the plan; returns the new run id once the daemon accepted it.
+  std::string submit(const Submission& submission);
+  // Asks the daemon running (or queueing) the run to cancel it; returns its answer.
+  std::string cancel(const std::string& run_id);
+  // Blocks until the run ends (its final status), calling `feedback` on this thread. A zero
+  // timeout waits as long as the run takes; the daemon's loss ends the wait (ClientError).
+  bus::PlanStatus wait(const std::string& run_id, const std::function<void(const Feedback&)>& feedback = {},
+                       std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
+  // The run's latest status, waiting up to `wait` for one to arrive.
+  std::optional<bus::PlanStatus> status(const std::string& run_id, std::chrono::milliseconds wait);
+  // Every run the daemons of this partition published (after `settle`).
+  std::vector<bus::PlanStatus> runs(std::chrono::milliseconds settle = std::chrono::milliseconds(500));
+  // The run's published knowledge base, waiting up to `wait` for it.
+  std::optional<bus::KnowledgeState> facts(const std::string& run_id, std::chrono::milliseconds wait);
+
+  // The daemon requests go to (resolved by the first submit or cancel).
+  const std::string& daemon() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace parex::client

@@ -1,0 +1,229 @@
+// parex-ctl: the command-line client of a serving executor (parex-executor --serve), written on
+// the client library. Exit codes: 0 success, 1 the run failed or was cancelled, 2 bad input,
+// a rejected request, or no daemon answering within --timeout.
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "parex/client/client.hpp"
+#include "parex/pddl/loader.hpp"
+
+namespace {
+
+using namespace parex;
+
+struct Flags {
+  std::string vendor = "fastdds", partition, daemon;
+  int domain_id = 0;
+  double timeout = 10.0;
+  // submit
+  std::string domain, problem, plan, mode, builder;
+  double time_scale = 0.0, deadline = 0.0;
+  bool concurrent = false, wait = false, follow = false;
+  // cancel, status, facts
+  std::string run;
+  bool json = false;
+};
+
+client::ClientOptions options(const Flags& f) {
+  client::ClientOptions o;
+  o.vendor = bus::parse_vendor(f.vendor);
+  o.domain_id = f.domain_id;
+  o.partition = f.partition;
+  o.daemon = f.daemon;
+  o.timeout = std::chrono::milliseconds(static_cast<long>(f.timeout * 1000));
+  o.name = "parex-ctl";
+  return o;
+}
+
+double now_epoch() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+int exit_code(bus::PlanState s) { return s == bus::PlanState::succeeded ? 0 : 1; }
+
+std::string summary(const bus::PlanStatus& p) {
+  std::string s = fmt::format("run {} {}: {}/{} steps succeeded", p.run_id, bus::to_string(p.state), p.steps_succeeded, p.steps_total);
+  if (p.start_time > 0 && p.end_time > p.start_time) s += fmt::format(" in {:.2f} s", p.end_time - p.start_time);
+  if (!p.message.empty()) s += ": " + p.message.substr(0, p.message.find('\n'));
+  return s;
+}
+
+// The steps' texts from the local files, to name them while following (best effort: the
+// daemon is the one that checks the plan).
+std::map<int, std::string> step_texts(const Flags& f) {
+  std::map<int, std::string> out;
+  try {
+    const pddl::LoadedPlan loaded = pddl::load_plan_files(f.domain, f.problem, f.plan);
+    for (std::size_t i = 0; i < loaded.ground.steps.size(); ++i) out[static_cast<int>(i)] = loaded.ground.steps[i].text;
+  } catch (const std::exception&) {
+  }
+  return out;
+}
+
+int submit(const Flags& f) {
+  client::Submission s = client::Submission::from_files(f.domain, f.problem, f.plan);
+  s.mode = f.mode;
+  s.builder = f.builder;
+  s.time_scale = f.time_scale;
+  s.deadline = f.deadline > 0 ? now_epoch() + f.deadline : 0.0;
+  s.concurrent = f.concurrent;
+  client::Client c(options(f));
+  const std::string run = c.submit(s);
+  fmt::print("{}\n", run);
+  std::fflush(stdout);
+  if (!f.wait && !f.follow) return 0;
+  const auto texts = f.follow ? step_texts(f) : std::map<int, std::string>{};
+  const double t0 = now_epoch();
+  int last_done = -1, last_running = -1;
+  std::map<int, bus::ActionState> seen;
+  const bus::PlanStatus end = c.wait(run, [&](const client::Feedback& fb) {
+    if (!f.follow) return;
+    const double t = now_epoch() - t0;
+    if (fb.kind == client::Feedback::Kind::step) {
+      const auto& a = fb.step;
+      // only RUNNING and the ends: bidding and assignment are on the spy
+      if (a.state != bus::ActionState::running && !bus::is_terminal(a.state)) return;
+      auto [it, inserted] = seen.try_emplace(a.step_id, a.state);
+      if (!inserted && !bus::is_forward(it->second, a.state)) return;
+      it->second = a.state;
+      auto text = texts.find(a.step_id);
+      fmt::print("[{:7.2f} s] step {} {}{}{}\n", t, a.step_id, bus::to_string(a.state), a.agent_id.empty() ? "" : " on " + a.agent_id,
+                 text == texts.end() ? "" : ": " + text->second);
+    } else if (fb.plan.steps_succeeded != last_done || fb.plan.steps_running != last_running) {
+      last_done = fb.plan.steps_succeeded;
+      last_running = fb.plan.steps_running;
+      fmt::print("[{:7.2f} s] {} {}/{} steps done, {} running\n", t, bus::to_string(fb.plan.state), fb.plan.steps_succeeded,
+                 fb.plan.steps_total, fb.plan.steps_running);
+    }
+    std::fflush(stdout);
+  });
+  fmt::print("{}\n", summary(end));
+  return exit_code(end.state);
+}
+
+int cancel(const Flags& f) {
+  client::Client c(options(f));
+  const std::string answer = c.cancel(f.run);
+  fmt::print(stderr, "daemon {}: {}\n", c.daemon(), answer);
+  if (!f.wait) return 0;
+  const bus::PlanStatus end = c.wait(f.run, {}, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+  fmt::print("{}\n", summary(end));
+  return end.state == bus::PlanState::cancelled ? 0 : 1;
+}
+
+int status(const Flags& f) {
+  client::Client c(options(f));
+  if (!f.run.empty()) {
+    const auto p = c.status(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+    if (!p) {
+      fmt::print(stderr, "parex-ctl: error: no status of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id, f.timeout);
+      return 2;
+    }
+    fmt::print("{}\n", summary(*p));
+    return 0;
+  }
+  for (const auto& p : c.runs()) fmt::print("{}\n", summary(p));
+  return 0;
+}
+
+int list(const Flags& f) {
+  client::Client c(options(f));
+  const auto daemons = c.daemons();
+  if (daemons.empty()) {
+    fmt::print(stderr, "parex-ctl: error: no parex-executor --serve answered on {} domain {}{} within {:.1f} s\n", f.vendor, f.domain_id,
+               f.partition.empty() ? "" : " partition '" + f.partition + "'", f.timeout);
+    return 2;
+  }
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : " ") + x;
+    return s.empty() ? "-" : s;
+  };
+  for (const auto& d : daemons) {
+    fmt::print("daemon {} on {} (pid {}): up to {} run(s) at once, {} finished\n  running: {}\n  queued:  {}\n", d.name, d.host, d.pid,
+               d.max_runs, d.runs_finished, join(d.running), join(d.queued));
+  }
+  const auto runs = c.runs(std::chrono::milliseconds(200));
+  if (!runs.empty()) fmt::print("runs:\n");
+  for (const auto& p : runs) fmt::print("  {}\n", summary(p));
+  return 0;
+}
+
+int facts(const Flags& f) {
+  client::Client c(options(f));
+  const auto k = c.facts(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+  if (!k) {
+    fmt::print(stderr, "parex-ctl: error: no knowledge base of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id,
+               f.timeout);
+    return 2;
+  }
+  if (f.json) {
+    nlohmann::json j{{"run", k->run_id}, {"happenings", k->happenings}, {"plan_time", k->plan_time}, {"facts", k->facts}};
+    j["fluents"] = nlohmann::json::object();
+    for (const auto& v : k->fluents) j["fluents"][v.name] = v.value;
+    fmt::print("{}\n", j.dump(2));
+    return 0;
+  }
+  fmt::print("; run {} after {} happening(s), plan time {:.3f}\n", k->run_id, k->happenings, k->plan_time);
+  for (const auto& fact : k->facts) fmt::print("{}\n", fact);
+  for (const auto& v : k->fluents) fmt::print("(= {} {})\n", v.name, v.value);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"parex-ctl: submit, follow and cancel plan runs on a serving executor (parex-executor --serve)"};
+  app.require_subcommand(1);
+  Flags f;
+  app.add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  app.add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
+  app.add_option("--daemon", f.daemon, "the daemon to address (its --name); default: the only one serving");
+  app.add_option("--timeout", f.timeout, "seconds to wait for a daemon and for each answer")->check(CLI::PositiveNumber)->capture_default_str();
+
+  auto* sub = app.add_subcommand("submit", "send a plan; prints its run id");
+  sub->add_option("DOMAIN", f.domain, "domain file")->required()->check(CLI::ExistingFile);
+  sub->add_option("PROBLEM", f.problem, "problem file")->required()->check(CLI::ExistingFile);
+  sub->add_option("PLAN", f.plan, "plan file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--mode", f.mode, "bt (default), timestamp, sequential")->check(CLI::IsMember({"bt", "timestamp", "sequential"}));
+  sub->add_option("--builder", f.builder, "compact (default) or paper")->check(CLI::IsMember({"compact", "paper"}));
+  sub->add_option("--time-scale", f.time_scale, "wall seconds per plan second (default: the daemon's)")->check(CLI::PositiveNumber);
+  sub->add_option("--deadline", f.deadline, "seconds from now: cancel the run if it has not ended by then")->check(CLI::PositiveNumber);
+  sub->add_flag("--concurrent", f.concurrent, "the run may go on beside other runs (up to the daemon's --max-runs)");
+  sub->add_flag("--wait", f.wait, "wait for the run's end; exit 0 if it succeeded, 1 if not");
+  sub->add_flag("--follow", f.follow, "show the run's progress live; exit as --wait");
+
+  auto* can = app.add_subcommand("cancel", "cancel a queued or running run");
+  can->add_option("RUN", f.run, "run id")->required();
+  can->add_flag("--wait", f.wait, "wait until the run has ended");
+
+  auto* st = app.add_subcommand("status", "the state of one run, or of every run published");
+  st->add_option("RUN", f.run, "run id");
+
+  app.add_subcommand("list", "the daemons serving, and their runs");
+
+  auto* fa = app.add_subcommand("facts", "the knowledge base a run published (after its latest happening)");
+  fa->add_option("RUN", f.run, "run id")->required();
+  fa->add_flag("--json", f.json, "as JSON");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (sub->parsed()) return submit(f);
+    if (can->parsed()) return cancel(f);
+    if (st->parsed()) return status(f);
+    if (fa->parsed()) return facts(f);
+    return list(f);
+  } catch (const client::Rejected& e) {
+    fmt::print(stderr, "{}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "parex-ctl: error: {}\n", e.what());
+    return 2;
+  }
+}

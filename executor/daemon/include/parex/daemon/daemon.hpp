@@ -1,0 +1,66 @@
+// The executor as a daemon (parex-executor --serve): announces itself on parex/daemon, takes
+// plan requests from parex/request, checks them as `parex-plan check` does, answers on
+// parex/reply, and runs accepted plans as plan runs — queued, one at a time unless requests
+// allow running beside others (up to max_runs). Cancels come on parex/control. Feedback is
+// parex/plan, parex/status and parex/facts. DDS callbacks only enqueue; the queue and the
+// slots are owned by the thread in serve(); each running plan has a thread of its own.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "parex/bus/bus.hpp"
+#include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/loader.hpp"
+
+namespace parex::daemon {
+
+struct DaemonOptions {
+  std::string name;                     // what clients address; unique per partition
+  int max_runs = 1;                     // runs at once, when their requests allow it
+  std::size_t max_text = bus::kTextMax; // bytes of each of domain, problem and plan
+  double time_scale = 1.0;              // for requests that give none
+  std::string trace_dir;                // each run's trace as DIR/RUN_ID.jsonl; empty: none
+  int wait_agents = 0;                  // before each run, wait until this many agents answer
+  std::chrono::milliseconds agent_timeout{10000};
+  dispatch::DispatchOptions dispatch;   // bid timeout, retries, agent-loss policy (run_id unused)
+  double overrun = 0.0;
+};
+
+// A request as the daemon checked it: the loaded plan and its graph, or the error.
+struct CheckedRequest {
+  std::string error;  // empty when acceptable; otherwise what a user acts on (file:line:col)
+  std::unique_ptr<pddl::LoadedPlan> loaded;
+  std::unique_ptr<graph::PlanGraph> graph;  // refers to *loaded
+};
+
+// Checks a request as the daemon does before accepting it: sizes, mode and builder, then the
+// texts parsed, grounded and replayed as `parex-plan check` does.
+CheckedRequest check_request(const bus::PlanRequest& request, std::size_t max_text);
+
+class Daemon {
+ public:
+  Daemon(bus::Bus& bus, DaemonOptions options);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  // Serves until stop(); then cancels running steps, answers queued requests as cancelled,
+  // and returns once every run has ended.
+  void serve();
+  void stop();  // thread-safe
+
+  // One line per event worth a log (accepted, rejected, run ended): called on serve()'s thread.
+  std::function<void(const std::string&)> on_log;
+  // Set before serve(): called once the daemon listens.
+  std::function<void()> on_ready;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace parex::daemon

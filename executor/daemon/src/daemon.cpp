@@ -1,0 +1,436 @@
+// The serving executor: requests in, plan runs out. The queue, the replies and the slots
+// belong to the thread in serve(); a slot's thread owns its run until it reports Finished.
+#include "parex/daemon/daemon.hpp"
+
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <variant>
+
+#include "parex/bt/trace.hpp"
+#include "parex/dispatch/plan_run.hpp"
+
+namespace parex::daemon {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Received {
+  bus::PlanRequest request;
+  Clock::time_point at;
+};
+struct Finished {
+  std::size_t slot;
+};
+using Item = std::variant<Received, bus::RunControl, Finished>;
+
+struct Job {
+  std::string run_id;
+  bus::PlanRequest request;
+  CheckedRequest checked;
+  Clock::time_point received;
+};
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return std::string(buf).substr(0, bus::kIdMax);
+}
+
+// Replies already given, by request id: a repeated request gets the same answer and is not
+// run again. Bounded: the oldest are forgotten first.
+class ReplyBook {
+ public:
+  const bus::RequestReply* find(const std::string& id) const {
+    auto it = replies_.find(id);
+    return it == replies_.end() ? nullptr : &it->second;
+  }
+  void add(const bus::RequestReply& r) {
+    if (!replies_.emplace(r.request_id, r).second) return;
+    order_.push_back(r.request_id);
+    if (order_.size() > kKeep) {
+      replies_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+
+ private:
+  static constexpr std::size_t kKeep = 10000;
+  std::map<std::string, bus::RequestReply> replies_;
+  std::deque<std::string> order_;
+};
+
+}  // namespace
+
+class Daemon::Impl {
+ public:
+  Impl(Daemon& owner, bus::Bus& bus, DaemonOptions options) : owner_(owner), bus_(bus), options_(std::move(options)) {
+    started_ = dispatch::wall_seconds();
+    plans_ = bus_.writer<bus::PlanStatus>();
+    facts_ = bus_.writer<bus::KnowledgeState>();
+    replies_writer_ = bus_.writer<bus::RequestReply>();
+    info_ = bus_.writer<bus::DaemonInfo>();
+    for (int i = 0; i < std::max(1, options_.max_runs); ++i) {
+      auto slot = std::make_unique<Slot>();
+      dispatch::DispatchOptions o = options_.dispatch;
+      o.run_id = "idle-" + options_.name;
+      slot->dispatcher = std::make_unique<dispatch::DdsDispatcher>(bus_, o);
+      slots_.push_back(std::move(slot));
+    }
+    requests_ = bus_.reader<bus::PlanRequest>({[this](const bus::PlanRequest& r) { enqueue(Received{r, Clock::now()}); }, {}});
+    controls_ = bus_.reader<bus::RunControl>({[this](const bus::RunControl& c) { enqueue(c); }, {}});
+  }
+
+  ~Impl() {
+    controls_.reset();
+    requests_.reset();
+    for (auto& s : slots_) {
+      if (s->thread.joinable()) s->thread.join();
+    }
+  }
+
+  void stop() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+  }
+
+  void serve() {
+    publish_info();
+    if (owner_.on_ready) owner_.on_ready();
+    for (;;) {
+      std::deque<Item> items;
+      bool stopping = false;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait_for(lock, std::chrono::milliseconds(100), [&] { return !inbox_.empty() || stop_; });
+        items.swap(inbox_);
+        stopping = stop_;
+      }
+      for (auto& i : items) handle(std::move(i), stopping);
+      if (stopping) break;
+      check_deadlines();
+      schedule();
+      for (auto& s : slots_) {
+        if (!s->job) s->dispatcher->drain();
+      }
+    }
+    shutdown();
+  }
+
+ private:
+  struct Slot {
+    std::unique_ptr<dispatch::DdsDispatcher> dispatcher;
+    std::thread thread;
+    std::optional<Job> job;  // while a run occupies the slot
+    std::atomic<bool> cancel{false};
+    std::string cancel_reason;
+    dispatch::PlanRunOutcome outcome;
+    std::string early_failure;  // the run never started (agents missing)
+    double first_dispatch_ms = -1;
+  };
+
+  void enqueue(Item item) {
+    {
+      std::lock_guard lock(mutex_);
+      inbox_.push_back(std::move(item));
+    }
+    cv_.notify_one();
+  }
+
+  void log(const std::string& line) {
+    if (owner_.on_log) owner_.on_log(line);
+  }
+
+  void reply(const std::string& request_id, bool accepted, const std::string& run_id, const std::string& message) {
+    bus::RequestReply r{request_id, options_.name, accepted, run_id, message};
+    book_.add(r);
+    replies_writer_->write(r);
+  }
+
+  void publish_plan(const std::string& run_id, bus::PlanState state, int steps, const std::string& message) {
+    bus::PlanStatus p;
+    p.run_id = run_id;
+    p.state = state;
+    p.steps_total = steps;
+    if (state != bus::PlanState::pending) p.end_time = dispatch::wall_seconds();
+    p.message = message;
+    plans_->write(p);
+  }
+
+  void publish_info() {
+    bus::DaemonInfo d;
+    d.name = options_.name;
+    d.host = host_name();
+    d.pid = static_cast<std::int32_t>(getpid());
+    d.max_runs = static_cast<std::int32_t>(slots_.size());
+    for (const auto& s : slots_) {
+      if (s->job) d.running.push_back(s->job->run_id);
+    }
+    for (const auto& j : queue_) d.queued.push_back(j.run_id);
+    d.runs_finished = runs_finished_;
+    d.started = started_;
+    info_->write(d);
+  }
+
+  void handle(Item item, bool stopping) {
+    if (auto* r = std::get_if<Received>(&item)) {
+      on_request(r->request, r->at, stopping);
+    } else if (auto* c = std::get_if<bus::RunControl>(&item)) {
+      on_control(*c);
+    } else {
+      finish(std::get<Finished>(item).slot);
+    }
+  }
+
+  void on_request(const bus::PlanRequest& req, Clock::time_point at, bool stopping) {
+    if (req.daemon != options_.name) return;  // addressed to another daemon of this partition
+    if (const auto* earlier = book_.find(req.request_id)) {
+      replies_writer_->write(*earlier);  // a repeat: the same answer, nothing run again
+      return;
+    }
+    const auto fail = [&](const std::string& why) {
+      reply(req.request_id, false, "", why);
+      log(fmt::format("rejected request {} from {}: {}", req.request_id, req.client, first_line(why)));
+    };
+    if (stopping) return fail("daemon " + options_.name + " is stopping and takes no more requests");
+    if (req.deadline > 0 && req.deadline <= dispatch::wall_seconds()) return fail("the request's deadline passed before it arrived");
+    Job job{bt::new_run_id(), req, check_request(req, options_.max_text), at};
+    if (!job.checked.error.empty()) return fail(job.checked.error);
+    const int steps = static_cast<int>(job.checked.loaded->ground.steps.size());
+    const std::size_t ahead = queue_.size();
+    publish_plan(job.run_id, bus::PlanState::pending, steps, "");
+    reply(req.request_id, true, job.run_id, "");
+    log(fmt::format("accepted request {} from {}: run {}, {} steps{}", req.request_id, req.client, job.run_id, steps,
+                    ahead ? fmt::format(" (queued behind {})", ahead) : ""));
+    queue_.push_back(std::move(job));
+    publish_info();
+  }
+
+  void on_control(const bus::RunControl& c) {
+    if (c.daemon != options_.name) return;
+    if (const auto* earlier = book_.find(c.request_id)) {
+      replies_writer_->write(*earlier);
+      return;
+    }
+    for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+      if (it->run_id != c.run_id) continue;
+      publish_plan(c.run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
+                   "cancelled before it started (request " + c.request_id + ")");
+      queue_.erase(it);
+      finished_[c.run_id] = bus::PlanState::cancelled;
+      reply(c.request_id, true, c.run_id, "cancelled before it started");
+      log(fmt::format("run {} CANCELLED before it started (request {})", c.run_id, c.request_id));
+      publish_info();
+      return;
+    }
+    for (auto& s : slots_) {
+      if (!s->job || s->job->run_id != c.run_id) continue;
+      cancel_running(*s, "cancelled by request " + c.request_id + ": running steps cancelled");
+      reply(c.request_id, true, c.run_id, "cancelling: running steps are being cancelled");
+      log(fmt::format("cancelling run {} (request {})", c.run_id, c.request_id));
+      return;
+    }
+    auto done = finished_.find(c.run_id);
+    reply(c.request_id, false, c.run_id,
+          done != finished_.end() ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(done->second))
+                                  : fmt::format("daemon {} has no run {}", options_.name, c.run_id));
+  }
+
+  void cancel_running(Slot& s, const std::string& why) {
+    if (s.cancel.exchange(true)) return;
+    s.dispatcher->interrupt(why);
+  }
+
+  void check_deadlines() {
+    const double now = dispatch::wall_seconds();
+    for (auto it = queue_.begin(); it != queue_.end();) {
+      if (it->request.deadline > 0 && it->request.deadline <= now) {
+        publish_plan(it->run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
+                     "the deadline passed before the run could start");
+        finished_[it->run_id] = bus::PlanState::cancelled;
+        log(fmt::format("run {} CANCELLED: its deadline passed while queued", it->run_id));
+        it = queue_.erase(it);
+        publish_info();
+      } else {
+        ++it;
+      }
+    }
+    for (auto& s : slots_) {
+      if (s->job && s->job->request.deadline > 0 && s->job->request.deadline <= now) {
+        cancel_running(*s, "the run's deadline passed: running steps cancelled");
+      }
+    }
+  }
+
+  void schedule() {
+    while (!queue_.empty()) {
+      std::size_t running = 0;
+      bool all_concurrent = true;
+      Slot* idle = nullptr;
+      for (auto& s : slots_) {
+        if (s->job) {
+          ++running;
+          all_concurrent = all_concurrent && s->job->request.concurrent;
+        } else if (!idle) {
+          idle = s.get();
+        }
+      }
+      // First come, first served: the head of the queue waits for its turn, nothing overtakes it.
+      const bool may = running == 0 || (idle && queue_.front().request.concurrent && all_concurrent);
+      if (!may || !idle) return;
+      start(*idle, std::move(queue_.front()));
+      queue_.pop_front();
+      publish_info();
+    }
+  }
+
+  void start(Slot& s, Job job) {
+    s.job = std::move(job);
+    s.cancel = false;
+    s.early_failure.clear();
+    s.first_dispatch_ms = -1;
+    dispatch::DispatchOptions o = options_.dispatch;
+    o.run_id = s.job->run_id;
+    o.time_scale = s.job->request.time_scale > 0 ? s.job->request.time_scale : options_.time_scale;
+    s.dispatcher->reset(o);
+    const std::size_t index = index_of(s);
+    log(fmt::format("run {} started (request {})", s.job->run_id, s.job->request.request_id));
+    s.thread = std::thread([this, &s, index] {
+      run(s);
+      enqueue(Finished{index});
+    });
+  }
+
+  std::size_t index_of(const Slot& s) const {
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      if (slots_[i].get() == &s) return i;
+    }
+    return 0;
+  }
+
+  // On the slot's thread.
+  void run(Slot& s) {
+    const Job& job = *s.job;
+    std::ofstream trace;
+    if (!options_.trace_dir.empty()) {
+      trace.open(std::filesystem::path(options_.trace_dir) / (job.run_id + ".jsonl"));
+      if (!trace) log(fmt::format("run {}: cannot write its trace in {}", job.run_id, options_.trace_dir));
+    }
+    const auto& loaded = *job.checked.loaded;
+    const int steps = static_cast<int>(loaded.ground.steps.size());
+    if (options_.wait_agents > 0 && !s.dispatcher->wait_for_agents(options_.wait_agents, options_.agent_timeout)) {
+      s.early_failure = s.cancel ? "cancelled before it started"
+                                 : fmt::format("fewer than {} agent(s) answered within {} ms", options_.wait_agents,
+                                               options_.agent_timeout.count());
+      publish_plan(job.run_id, s.cancel ? bus::PlanState::cancelled : bus::PlanState::failed, steps, s.early_failure);
+      return;
+    }
+    dispatch::PlanRunSettings rs;
+    rs.run_id = job.run_id;
+    rs.run.mode = bt::parse_mode(job.request.mode.empty() ? "bt" : job.request.mode);
+    rs.run.builder = job.request.builder.empty() ? "compact" : job.request.builder;
+    rs.run.overrun = options_.overrun;
+    rs.trace = trace.is_open() ? &trace : nullptr;
+    rs.plans = plans_.get();
+    rs.facts = facts_.get();
+    rs.cancel_requested = &s.cancel;
+    const Clock::time_point received = job.received;
+    rs.on_first_dispatch = [&s, received] {
+      s.first_dispatch_ms = std::chrono::duration<double, std::milli>(Clock::now() - received).count();
+    };
+    s.outcome = dispatch::run_plan(*s.dispatcher, loaded, *job.checked.graph, rs);
+  }
+
+  void finish(std::size_t index) {
+    Slot& s = *slots_[index];
+    if (s.thread.joinable()) s.thread.join();
+    if (!s.job) return;
+    const std::string run_id = s.job->run_id;
+    bus::PlanState state = s.outcome.status.state;
+    if (!s.early_failure.empty()) {
+      state = s.cancel ? bus::PlanState::cancelled : bus::PlanState::failed;
+      log(fmt::format("run {} {}: {}", run_id, bus::to_string(state), s.early_failure));
+    } else {
+      const auto& r = s.outcome.result;
+      std::string line = fmt::format("run {} {}", run_id, bus::to_string(state));
+      if (r.success) line += fmt::format(": makespan {:.3f} plan s, ratio {:.4f}", s.outcome.metrics.makespan, s.outcome.metrics.ratio);
+      if (!r.success && !r.failure.empty()) line += ": " + first_line(r.failure);
+      if (s.first_dispatch_ms >= 0) line += fmt::format("; first dispatch {:.1f} ms after the request arrived", s.first_dispatch_ms);
+      log(line);
+    }
+    finished_[run_id] = state;
+    ++runs_finished_;
+    s.job.reset();
+    publish_info();
+  }
+
+  void shutdown() {
+    for (const auto& j : queue_) {
+      publish_plan(j.run_id, bus::PlanState::cancelled, static_cast<int>(j.checked.loaded->ground.steps.size()),
+                   "daemon " + options_.name + " stopped before the run started");
+      log(fmt::format("run {} CANCELLED: the daemon stopped before it started", j.run_id));
+    }
+    queue_.clear();
+    for (auto& s : slots_) {
+      if (s->job) cancel_running(*s, "daemon " + options_.name + " stopping: running steps cancelled");
+    }
+    for (std::size_t i = 0; i < slots_.size(); ++i) finish(i);
+    std::deque<Item> late;
+    {
+      std::lock_guard lock(mutex_);
+      late.swap(inbox_);
+    }
+    for (auto& i : late) {
+      if (auto* r = std::get_if<Received>(&i)) on_request(r->request, r->at, true);
+    }
+    publish_info();
+    // What was published last (final plan states, replies) reaches the readers before we go.
+    plans_->wait_for_acks(std::chrono::seconds(2));
+    replies_writer_->wait_for_acks(std::chrono::seconds(1));
+    info_->wait_for_acks(std::chrono::seconds(1));
+  }
+
+  Daemon& owner_;
+  bus::Bus& bus_;
+  DaemonOptions options_;
+  double started_ = 0;
+  std::unique_ptr<bus::Writer<bus::PlanStatus>> plans_;
+  std::unique_ptr<bus::Writer<bus::KnowledgeState>> facts_;
+  std::unique_ptr<bus::Writer<bus::RequestReply>> replies_writer_;
+  std::unique_ptr<bus::Writer<bus::DaemonInfo>> info_;
+  std::unique_ptr<bus::Reader<bus::PlanRequest>> requests_;
+  std::unique_ptr<bus::Reader<bus::RunControl>> controls_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+
+  std::mutex mutex_;  // guards inbox_ and stop_, the only state DDS threads and slots touch
+  std::condition_variable cv_;
+  std::deque<Item> inbox_;
+  bool stop_ = false;
+
+  std::deque<Job> queue_;
+  ReplyBook book_;
+  std::map<std::string, bus::PlanState> finished_;
+  int runs_finished_ = 0;
+};
+
+Daemon::Daemon(bus::Bus& bus, DaemonOptions options) : impl_(std::make_unique<Impl>(*this, bus, std::move(options))) {}
+Daemon::~Daemon() = default;
+void Daemon::serve() { impl_->serve(); }
+void Daemon::stop() { impl_->stop(); }
+
+}  // namespace parex::daemon

@@ -1,0 +1,67 @@
+// What a daemon checks before it accepts a plan request: the same as `parex-plan check`.
+#include <fmt/core.h>
+
+#include "parex/daemon/daemon.hpp"
+#include "parex/pddl/validator.hpp"
+
+namespace parex::daemon {
+
+namespace {
+
+std::string size_error(const std::string& what, const std::string& name, std::size_t size, std::size_t max) {
+  return fmt::format("{}: the {} text is {} bytes, over this daemon's limit of {} bytes (--max-text)", name.empty() ? what : name, what,
+                     size, max);
+}
+
+// Everything but the texts' contents.
+std::string check_fields(const bus::PlanRequest& r, std::size_t max_text) {
+  if (r.domain.size() > max_text) return size_error("domain", r.domain_name, r.domain.size(), max_text);
+  if (r.problem.size() > max_text) return size_error("problem", r.problem_name, r.problem.size(), max_text);
+  if (r.plan.size() > max_text) return size_error("plan", r.plan_name, r.plan.size(), max_text);
+  if (!r.mode.empty() && r.mode != "bt" && r.mode != "timestamp" && r.mode != "sequential") {
+    return "mode '" + r.mode + "': expected bt, timestamp or sequential";
+  }
+  if (!r.builder.empty() && r.builder != "compact" && r.builder != "paper") return "builder '" + r.builder + "': expected compact or paper";
+  if (!(r.time_scale >= 0) || r.time_scale > 1e6) {
+    return fmt::format("time scale {}: expected a positive number of wall seconds per plan second", r.time_scale);
+  }
+  return {};
+}
+
+std::string or_default(const std::string& name, const char* fallback) { return name.empty() ? fallback : name; }
+
+}  // namespace
+
+CheckedRequest check_request(const bus::PlanRequest& r, std::size_t max_text) {
+  CheckedRequest out;
+  out.error = check_fields(r, max_text);
+  if (!out.error.empty()) return out;
+  const std::string plan_name = or_default(r.plan_name, "plan");
+  try {
+    out.loaded = std::make_unique<pddl::LoadedPlan>(pddl::load_plan_texts(or_default(r.domain_name, "domain"), r.domain,
+                                                                         or_default(r.problem_name, "problem"), r.problem, plan_name, r.plan));
+    pddl::CheckOptions options;
+    options.compare_with_strict = false;
+    const pddl::CheckResult c = pddl::check_plan(out.loaded->task, out.loaded->ground, options);
+    if (!c.valid) {
+      const pddl::Violation& v = *c.violation;
+      out.error = v.kind == pddl::Violation::Kind::goal
+                      ? fmt::format("{}: the plan is INVALID: goal not reached at {:.3f}: {} is false", plan_name, v.time, v.condition)
+                      : fmt::format("{}:{}: the plan is INVALID: step {} {} at {:.3f}: {}{} ({})", plan_name, v.line, v.step, v.action,
+                                    v.time, pddl::to_string(v.kind), v.condition.empty() ? "" : " " + v.condition + " fails", v.message);
+    } else {
+      out.graph = std::make_unique<graph::PlanGraph>(graph::PlanGraph::build(out.loaded->task, out.loaded->ground));
+    }
+  } catch (const pddl::ParseError& e) {
+    out.error = e.formatted();
+  } catch (const std::exception& e) {
+    out.error = plan_name + ": error: " + e.what();
+  }
+  if (!out.error.empty()) {
+    out.graph.reset();
+    out.loaded.reset();
+  }
+  return out;
+}
+
+}  // namespace parex::daemon
