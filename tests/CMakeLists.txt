@@ -29,7 +29,7 @@ gtest_discover_tests(bus_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABEL
 
 # The benchmark itself runs in the suite on a few round trips: the real path, no figures asserted.
 add_test(NAME bench.dds_rtt_runs_all_four_pairs
-         COMMAND parex-bench dds-rtt --round-trips 20 --warmup 5 --domain-id 60)
+         COMMAND parex-bench dds-rtt --round-trips 20 --warmup 5 --domain-id 90)
 set_tests_properties(bench.dds_rtt_runs_all_four_pairs PROPERTIES
   TIMEOUT 120 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ +[0-9.]+"
@@ -99,10 +99,11 @@ add_test(NAME tools.executor_sim_exit_codes
 set_tests_properties(tools.executor_sim_exit_codes PROPERTIES TIMEOUT 60)
 
 # Multi-process end-to-end tests over DDS (agents, executor, spy as processes).
-add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_test.cpp e2e/bad_input_test.cpp e2e/multihost_test.cpp)
+add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_test.cpp e2e/bad_input_test.cpp e2e/multihost_test.cpp
+  e2e/daemon_test.cpp)
 target_link_libraries(e2e_tests PRIVATE parex_agents parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(e2e_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-add_dependencies(e2e_tests parex-agent parex-executor parex-spy parex-plan parex-bench)
+add_dependencies(e2e_tests parex-agent parex-executor parex-ctl parex-spy parex-plan parex-bench)
 set_target_properties(e2e_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS dds)
 

@@ -25,5 +25,13 @@ inline constexpr int kAgentLossRebid = 70;
 inline constexpr int kAgentLossFail = 71;
 inline constexpr int kCancel = 72;
 inline constexpr int kResume = 73;
+inline constexpr int kDaemonQueue = 74;
+inline constexpr int kDaemonCancel = 75;
+inline constexpr int kDaemonBadInput = 76;
+inline constexpr int kDaemonPartitions = 77;
+inline constexpr int kDaemonFacts = 78;
+inline constexpr int kDaemonSigterm = 79;
+inline constexpr int kDaemonClientLibrary = 80;
+// tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69.
 
 }  // namespace parex::test::domain

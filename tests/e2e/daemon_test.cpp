@@ -1,0 +1,334 @@
+// The daemon (parex-executor --serve) driven by parex-ctl, all as processes on loopback: each
+// test starts a daemon, the agents it needs and parex-ctl commands, bounds every wait, and
+// stops what it started (SIGTERM to the daemon, whose exit it checks; SIGKILL for the rest).
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "child_process.hpp"
+#include "collector.hpp"
+#include "domains.hpp"
+#include "e2e_support.hpp"
+#include "parex/bt/trace.hpp"
+#include "parex/pddl/knowledge_base.hpp"
+#include "parex/pddl/loader.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+using test::ChildProcess;
+using test::kBidding;
+using test::kBin;
+using test::kSciRoc;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("parex-daemon-" + std::to_string(::getpid()) + "-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// A daemon process, ready (it printed "serving as ...") when the constructor returns.
+struct DaemonProcess {
+  std::unique_ptr<ChildProcess> process;
+  std::vector<std::string> log;  // its stdout, read so far
+
+  DaemonProcess(const std::string& vendor, int domain, std::vector<std::string> extra) {
+    std::vector<std::string> args{"--serve", "--dds", vendor, "--domain-id", std::to_string(domain)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    process = std::make_unique<ChildProcess>(kBin + "/parex-executor", args);
+    while (auto line = process->read_line(30s)) {
+      log.push_back(*line);
+      if (line->rfind("serving as ", 0) == 0) return;
+    }
+    ADD_FAILURE() << "the daemon did not report serving within 30 s";
+  }
+  // SIGTERM; the exit status (-1 if it did not exit within the bound) and the rest of the log.
+  int stop() {
+    ::kill(process->pid(), SIGTERM);
+    const std::string rest = process->read_all(20s);
+    std::size_t start = 0;
+    while (start < rest.size()) {
+      const std::size_t end = rest.find('\n', start);
+      log.push_back(rest.substr(start, end == std::string::npos ? std::string::npos : end - start));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    return process->wait_exit(10s).value_or(-1);
+  }
+  // Index of the first log line that starts with `prefix`, or -1.
+  int line_of(const std::string& prefix) const {
+    for (std::size_t i = 0; i < log.size(); ++i) {
+      if (log[i].rfind(prefix, 0) == 0) return static_cast<int>(i);
+    }
+    return -1;
+  }
+};
+
+// parex-ctl with stderr merged into stdout.
+std::unique_ptr<ChildProcess> ctl_process(const std::vector<std::string>& args) {
+  std::vector<std::string> sh{"-c", "exec \"$0\" \"$@\" 2>&1", kBin + "/parex-ctl"};
+  sh.insert(sh.end(), args.begin(), args.end());
+  return std::make_unique<ChildProcess>("/bin/sh", sh);
+}
+
+struct CtlResult {
+  int code = -1;
+  std::string out;
+};
+
+CtlResult ctl(const std::vector<std::string>& args, std::chrono::seconds bound = 60s) {
+  auto p = ctl_process(args);
+  CtlResult r;
+  r.out = p->read_all(bound);
+  r.code = p->wait_exit(10s).value_or(-1);
+  return r;
+}
+
+std::vector<std::string> sciroc(int robots) {
+  const std::string n = std::to_string(robots);
+  return {(kSciRoc / "domain.pddl").string(), (kSciRoc / ("problem-" + n + ".pddl")).string(), (kSciRoc / ("plan-" + n + ".plan")).string()};
+}
+std::vector<std::string> bidding(const std::string& plan = (kBidding / "plan.plan").string()) {
+  return {(kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(), plan};
+}
+
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+std::unique_ptr<ChildProcess> zeta(const std::string& vendor, int domain) {
+  return test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--dds", vendor, "--domain-id", std::to_string(domain),
+                      "--time-scale", "0.05"});
+}
+
+}  // namespace
+
+// Three plans submitted back to back with `parex-ctl submit --wait` (each as soon as the one
+// before was accepted): all succeed, one at a time in submission order, each with its own run
+// id and trace. Daemon on Cyclone DDS; agents and parex-ctl on Fast DDS.
+TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
+  const int d = test::domain::kDaemonQueue;
+  const fs::path traces = temp_dir("queue");
+  auto agents = test::sciroc_agents("fastdds", d, 0.05);
+  DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.05", "--trace-dir", traces.string(), "--wait-agents", "4"});
+  std::vector<std::unique_ptr<ChildProcess>> clients;
+  std::vector<std::string> runs;
+  for (int robots : {1, 2, 3}) {
+    clients.push_back(ctl_process(concat({"--domain-id", std::to_string(d), "submit"}, concat(sciroc(robots), {"--wait"}))));
+    const auto run = clients.back()->read_line(30s);
+    ASSERT_TRUE(run.has_value()) << "submit " << robots << " printed no run id";
+    ASSERT_EQ(run->size(), 36u) << *run;  // a UUID, not an error
+    runs.push_back(*run);
+  }
+  EXPECT_EQ(std::set<std::string>(runs.begin(), runs.end()).size(), 3u);
+  for (std::size_t i = 0; i < clients.size(); ++i) {
+    const std::string out = clients[i]->read_all(120s);
+    EXPECT_EQ(clients[i]->wait_exit(10s).value_or(-1), 0) << out;
+    EXPECT_EQ(first_line(out).rfind("run " + runs[i] + " SUCCEEDED", 0), 0u) << out;
+  }
+  ASSERT_EQ(daemon.stop(), 0);
+  // one at a time, in the order submitted
+  int last = -1;
+  for (const auto& run : runs) {
+    const int started = daemon.line_of("run " + run + " started");
+    const int ended = daemon.line_of("run " + run + " SUCCEEDED");
+    ASSERT_GE(started, 0) << run;
+    EXPECT_GT(started, last) << run;
+    EXPECT_GT(ended, started) << run;
+    last = ended;
+  }
+  // each run's trace: every step started and ended once, under its own run id
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto records = bt::read_trace((traces / (runs[i] + ".jsonl")).string());
+    const pddl::LoadedPlan plan = pddl::load_plan_files(sciroc(static_cast<int>(i) + 1)[0], sciroc(static_cast<int>(i) + 1)[1],
+                                                        sciroc(static_cast<int>(i) + 1)[2]);
+    std::map<std::string, int> events;
+    for (const auto& r : records) {
+      EXPECT_EQ(r.run, runs[i]);
+      ++events[r.event];
+    }
+    EXPECT_EQ(events["start"], static_cast<int>(plan.ground.steps.size())) << runs[i];
+    EXPECT_EQ(events["end"], static_cast<int>(plan.ground.steps.size())) << runs[i];
+  }
+  fs::remove_all(traces);
+}
+
+// A run cancelled mid-plan: its running step is cancelled at the agent, the run ends
+// CANCELLED, and the daemon takes the next request. robot1 moves slowly (2 s per plan s).
+TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
+  const int d = test::domain::kDaemonCancel;
+  const fs::path traces = temp_dir("cancel");
+  auto b = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  test::Collector<bus::ActionStatus> statuses;
+  auto reader = b->reader<bus::ActionStatus>(statuses.handlers());
+  auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", "cyclonedds", "--domain-id",
+                             std::to_string(d), "--time-scale", "2"});
+  auto fast = zeta("cyclonedds", d);
+  DaemonProcess daemon("cyclonedds", d, {"--trace-dir", traces.string(), "--wait-agents", "2"});
+  const CtlResult submitted = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(sciroc(1), {"--time-scale", "2"})));
+  ASSERT_EQ(submitted.code, 0) << submitted.out;
+  const std::string run = first_line(submitted.out);
+  ASSERT_TRUE(test::wait_for_trace_event(traces / (run + ".jsonl"), "start", 30s));
+  const CtlResult cancelled = ctl({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "cancel", run, "--wait"});
+  EXPECT_EQ(cancelled.code, 0) << cancelled.out;
+  EXPECT_NE(cancelled.out.find("run " + run + " CANCELLED"), std::string::npos) << cancelled.out;
+  // the agent itself reported the step it was running as cancelled
+  auto by_agent = [&](const bus::ActionStatus& s) {
+    return s.run_id == run && s.agent_id == "robot1" && s.state == bus::ActionState::cancelled;
+  };
+  for (int i = 0; i < 100 && statuses.count_if(by_agent) == 0; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(statuses.count_if(by_agent), 1u);
+  EXPECT_EQ(statuses.count_if([&](const bus::ActionStatus& s) { return s.run_id == run && s.state == bus::ActionState::succeeded; }), 0u);
+  // the next request runs (a one-step plan zeta does quickly)
+  const CtlResult next = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(bidding(), {"--wait", "--time-scale", "0.05"})));
+  EXPECT_EQ(next.code, 0) << next.out;
+  EXPECT_NE(next.out.find("SUCCEEDED: 1/1 steps"), std::string::npos) << next.out;
+  reader.reset();
+  ASSERT_EQ(daemon.stop(), 0);
+  EXPECT_GE(daemon.line_of("run " + run + " CANCELLED"), 0);
+  fs::remove_all(traces);
+}
+
+// Malformed requests are rejected with their location and the daemon keeps serving: bad
+// PDDL, an unknown action, a plan that does not hold (VAL's check), a text over --max-text.
+TEST(Daemon, MalformedRequestsAreRejectedWithTheirLocationAndTheDaemonKeepsServing) {
+  const int d = test::domain::kDaemonBadInput;
+  const fs::path dir = temp_dir("bad");
+  auto fast = zeta("fastdds", d);
+  DaemonProcess daemon("fastdds", d, {"--max-text", "20000", "--wait-agents", "1"});
+  const std::vector<std::string> at{"--domain-id", std::to_string(d), "submit"};
+
+  std::ofstream(dir / "broken.pddl") << "(define (domain move)\n  (:requirements :durative-actions)\n  (:action\n";
+  const CtlResult broken = ctl(concat(at, {(dir / "broken.pddl").string(), bidding()[1], bidding()[2]}));
+  EXPECT_EQ(broken.code, 2) << broken.out;
+  EXPECT_NE(broken.out.find((dir / "broken.pddl").string() + ":3:3: error"), std::string::npos) << broken.out;
+
+  std::ofstream(dir / "unknown.plan") << "; one step\n0.000: (teleport r home depot)  [2.000]\n";
+  const CtlResult unknown = ctl(concat(at, bidding((dir / "unknown.plan").string())));
+  EXPECT_EQ(unknown.code, 2) << unknown.out;
+  EXPECT_NE(unknown.out.find((dir / "unknown.plan").string() + ":2:8: error: unknown action 'teleport'"), std::string::npos) << unknown.out;
+
+  std::ofstream(dir / "invalid.plan") << "0.000: (move r depot home)  [2.000]\n";
+  const CtlResult invalid = ctl(concat(at, bidding((dir / "invalid.plan").string())));
+  EXPECT_EQ(invalid.code, 2) << invalid.out;
+  EXPECT_NE(invalid.out.find((dir / "invalid.plan").string() + ":1: the plan is INVALID: step 0 (move r depot home)"), std::string::npos)
+      << invalid.out;
+
+  {
+    std::ofstream big(dir / "big.plan");
+    for (int i = 0; i < 400; ++i) big << "; padding padding padding padding padding padding padding\n";
+    big << "0.000: (move r home depot)  [2.000]\n";
+  }
+  const CtlResult oversize = ctl(concat(at, bidding((dir / "big.plan").string())));
+  EXPECT_EQ(oversize.code, 2) << oversize.out;
+  EXPECT_NE(oversize.out.find("big.plan: the plan text is"), std::string::npos) << oversize.out;
+  EXPECT_NE(oversize.out.find("over this daemon's limit of 20000 bytes (--max-text)"), std::string::npos) << oversize.out;
+
+  EXPECT_FALSE(daemon.process->wait_exit(0ms).has_value()) << "the daemon exited";
+  const CtlResult good = ctl(concat(at, concat(bidding(), {"--wait", "--time-scale", "0.05"})));
+  EXPECT_EQ(good.code, 0) << good.out;
+  ASSERT_EQ(daemon.stop(), 0);
+  int rejected = 0;
+  for (const auto& line : daemon.log) rejected += line.rfind("rejected request", 0) == 0;
+  EXPECT_EQ(rejected, 4);
+  fs::remove_all(dir);
+}
+
+// Two daemons in different partitions of one domain never see each other's requests.
+TEST(Daemon, DaemonsInDifferentPartitionsNeverSeeEachOthersRequests) {
+  const int d = test::domain::kDaemonPartitions;
+  DaemonProcess alpha("cyclonedds", d, {"--partition", "fleet-a", "--name", "alpha"});
+  DaemonProcess beta("fastdds", d, {"--partition", "fleet-b", "--name", "beta"});
+  const std::string id = std::to_string(d);
+  const CtlResult list_a = ctl({"--domain-id", id, "--partition", "fleet-a", "list"});
+  EXPECT_EQ(list_a.code, 0) << list_a.out;
+  EXPECT_NE(list_a.out.find("daemon alpha"), std::string::npos) << list_a.out;
+  EXPECT_EQ(list_a.out.find("beta"), std::string::npos) << list_a.out;
+  const CtlResult list_b = ctl({"--dds", "cyclonedds", "--domain-id", id, "--partition", "fleet-b", "list"});
+  EXPECT_NE(list_b.out.find("daemon beta"), std::string::npos) << list_b.out;
+  EXPECT_EQ(list_b.out.find("alpha"), std::string::npos) << list_b.out;
+  // addressed by name across the partition line: nobody answers
+  const CtlResult across = ctl(concat({"--domain-id", id, "--partition", "fleet-a", "--daemon", "beta", "--timeout", "3", "submit"}, bidding()));
+  EXPECT_EQ(across.code, 2) << across.out;
+  EXPECT_NE(across.out.find("no daemon named 'beta' answered"), std::string::npos) << across.out;
+  // a request in fleet-a reaches alpha only
+  const CtlResult sent = ctl(concat({"--domain-id", id, "--partition", "fleet-a", "submit"}, bidding()));
+  EXPECT_EQ(sent.code, 0) << sent.out;
+  ASSERT_EQ(alpha.stop(), 0);
+  ASSERT_EQ(beta.stop(), 0);
+  EXPECT_GE(alpha.line_of("accepted request"), 0);
+  EXPECT_EQ(beta.line_of("accepted request"), -1);
+  EXPECT_EQ(beta.line_of("rejected request"), -1);
+}
+
+// `parex-ctl facts` after a run shows every goal fact true: the knowledge base as the daemon
+// published it on parex/facts after the last happening.
+TEST(Daemon, FactsAfterARunShowTheGoalFactsTrue) {
+  const int d = test::domain::kDaemonFacts;
+  auto agents = test::sciroc_agents("cyclonedds", d, 0.05);
+  DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.05", "--wait-agents", "4"});
+  const std::string id = std::to_string(d);
+  const CtlResult run = ctl(concat({"--domain-id", id, "submit"}, concat(sciroc(2), {"--wait"})));
+  ASSERT_EQ(run.code, 0) << run.out;
+  const std::string run_id = first_line(run.out);
+  const CtlResult facts = ctl({"--dds", "cyclonedds", "--domain-id", id, "facts", run_id});
+  ASSERT_EQ(facts.code, 0) << facts.out;
+  const pddl::LoadedPlan plan = pddl::load_plan_files(sciroc(2)[0], sciroc(2)[1], sciroc(2)[2]);
+  pddl::ConditionReads goal;
+  pddl::collect_reads(plan.task.goal(), goal);
+  ASSERT_FALSE(goal.positive.empty());
+  std::set<std::string> shown;
+  std::istringstream lines(facts.out);
+  for (std::string line; std::getline(lines, line);) shown.insert(line);
+  for (auto f : goal.positive) EXPECT_TRUE(shown.count(plan.task.fact_name(f))) << plan.task.fact_name(f) << " missing in\n" << facts.out;
+  EXPECT_NE(facts.out.find("after " + std::to_string(2 * plan.ground.steps.size()) + " happening(s)"), std::string::npos) << facts.out;
+  ASSERT_EQ(daemon.stop(), 0);
+}
+
+// SIGTERM with one run going and one queued: the running step is cancelled at its agent, both
+// runs end CANCELLED on parex/plan, the daemon exits 0.
+TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
+  const int d = test::domain::kDaemonSigterm;
+  const fs::path traces = temp_dir("sigterm");
+  auto b = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
+  test::Collector<bus::PlanStatus> plans;
+  test::Collector<bus::ActionStatus> statuses;
+  auto plan_reader = b->reader<bus::PlanStatus>(plans.handlers());
+  auto status_reader = b->reader<bus::ActionStatus>(statuses.handlers());
+  auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--domain-id", std::to_string(d),
+                             "--time-scale", "2"});
+  DaemonProcess daemon("fastdds", d, {"--time-scale", "2", "--trace-dir", traces.string(), "--wait-agents", "1"});
+  const std::vector<std::string> at{"--domain-id", std::to_string(d), "submit"};
+  const CtlResult first = ctl(concat(at, sciroc(1)));
+  const CtlResult second = ctl(concat(at, sciroc(1)));
+  ASSERT_EQ(first.code, 0) << first.out;
+  ASSERT_EQ(second.code, 0) << second.out;
+  const std::string running = first_line(first.out), queued = first_line(second.out);
+  ASSERT_TRUE(test::wait_for_trace_event(traces / (running + ".jsonl"), "start", 30s));
+  ASSERT_EQ(daemon.stop(), 0);
+  auto ended = [&](const std::string& run) {
+    return [&, run](const bus::PlanStatus& p) { return p.run_id == run && p.state == bus::PlanState::cancelled; };
+  };
+  for (int i = 0; i < 50 && (plans.count_if(ended(running)) == 0 || plans.count_if(ended(queued)) == 0); ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(plans.count_if(ended(running)), 1u);
+  EXPECT_EQ(plans.count_if(ended(queued)), 1u);
+  auto step_cancelled = [&](const bus::ActionStatus& s) {
+    return s.run_id == running && s.agent_id == "robot1" && s.state == bus::ActionState::cancelled;
+  };
+  for (int i = 0; i < 50 && statuses.count_if(step_cancelled) == 0; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(statuses.count_if(step_cancelled), 1u);
+  EXPECT_GE(daemon.line_of("run " + queued + " CANCELLED: the daemon stopped before it started"), 0);
+  status_reader.reset();
+  plan_reader.reset();
+  fs::remove_all(traces);
+}
