@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dds_rtt.hpp"
+#include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "sciroc.hpp"
 
@@ -55,6 +56,13 @@ int main(int argc, char** argv) {
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
   dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
 
+  int daemon_samples = 50, daemon_domain = 77, daemon_robots = 4;
+  auto* daemon_cmd = app.add_subcommand("daemon", "request -> first dispatch through a serving executor (client library -> daemon -> "
+                                                  "first call for bids on the wire), all vendor pairs");
+  daemon_cmd->add_option("--samples", daemon_samples, "requests per pair")->check(CLI::Range(5, 100000))->capture_default_str();
+  daemon_cmd->add_option("--domain-id", daemon_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  daemon_cmd->add_option("--robots", daemon_robots, "SciRoc plan submitted: 1-4 robots")->check(CLI::Range(1, 4))->capture_default_str();
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -89,6 +97,23 @@ int main(int argc, char** argv) {
         const auto r = bench::measure_rtt(ex, ag, rtt);
         fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms\n", fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)),
                    dl.p50_ms, dl.p99_ms, r.median_us / 1000, r.p99_us / 1000);
+        std::fflush(stdout);
+      }
+      return 0;
+    }
+    if (*daemon_cmd) {
+      fmt::print("daemon: submit() -> first call for bids on the wire, SciRoc {} robot(s), {} requests per pair after 5 warm-up\n",
+                 daemon_robots, daemon_samples);
+      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>16}\n", "client -> daemon", "dispatch p50", "dispatch p99", "accepted p50", "in daemon p50");
+      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
+                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
+      for (auto [cl, dm] : pairs) {
+        fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(cl), bus::to_string(dm));
+        const auto r = bench::measure_daemon(cl, dm, daemon_domain, daemon_samples, PAREX_SOURCE_DIR "/configs/sciroc", daemon_robots);
+        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>13.3f} ms\n",
+                   fmt::format("{} -> {}", bus::to_string(cl), bus::to_string(dm)), r.dispatch_p50, r.dispatch_p99, r.accept_p50, r.inside_p50);
         std::fflush(stdout);
       }
       return 0;

@@ -303,6 +303,7 @@ class Daemon::Impl {
     s.job = std::move(job);
     s.cancel = false;
     s.early_failure.clear();
+    s.outcome = {};
     s.first_dispatch_ms = -1;
     dispatch::DispatchOptions o = options_.dispatch;
     o.run_id = s.job->run_id;
@@ -372,6 +373,11 @@ class Daemon::Impl {
       if (!r.success && !r.failure.empty()) line += ": " + first_line(r.failure);
       if (s.first_dispatch_ms >= 0) line += fmt::format("; first dispatch {:.1f} ms after the request arrived", s.first_dispatch_ms);
       log(line);
+    }
+    if (owner_.on_run_end) {
+      RunReport report{run_id, s.job->request.request_id, state, s.early_failure.empty() ? s.outcome.result.failure : s.early_failure,
+                       s.outcome.metrics.makespan, s.outcome.metrics.ratio, s.first_dispatch_ms};
+      owner_.on_run_end(report);
     }
     finished_[run_id] = state;
     ++runs_finished_;

@@ -134,6 +134,7 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
 
 void DdsDispatcher::begin(int steps, bool announce) {
   t0_ = Clock::now();
+  status_instances_ += static_cast<std::size_t>(steps);
   if (!announce) return;
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
 }
@@ -156,6 +157,13 @@ void DdsDispatcher::reset(DispatchOptions options) {
   ready_.clear();
   reports_.clear();
   call_counter_ = 0;
+  // The status writer keeps the last sample of every step of every run it wrote (transient
+  // local): a fresh writer bounds what a long-lived dispatcher holds. Old runs' steps then
+  // leave the topic; their final plan states stay on parex/plan.
+  if (status_instances_ > kMaxStatusInstances) {
+    status_ = bus_.writer<bus::ActionStatus>();
+    status_instances_ = 0;
+  }
   std::lock_guard lock(inbox_mutex_);
   interrupted_.reset();
 }

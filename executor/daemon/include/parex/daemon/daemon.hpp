@@ -41,6 +41,17 @@ struct CheckedRequest {
 // texts parsed, grounded and replayed as `parex-plan check` does.
 CheckedRequest check_request(const bus::PlanRequest& request, std::size_t max_text);
 
+// What the daemon reports when a run ends.
+struct RunReport {
+  std::string run_id;
+  std::string request_id;
+  bus::PlanState state = bus::PlanState::failed;
+  std::string message;
+  double makespan = 0.0;          // plan seconds
+  double ratio = 0.0;             // makespan over the critical-path bound (succeeded runs)
+  double first_dispatch_ms = -1;  // request received -> first step handed to the dispatcher
+};
+
 class Daemon {
  public:
   Daemon(bus::Bus& bus, DaemonOptions options);
@@ -55,6 +66,8 @@ class Daemon {
 
   // One line per event worth a log (accepted, rejected, run ended): called on serve()'s thread.
   std::function<void(const std::string&)> on_log;
+  // Called on serve()'s thread when a run has ended.
+  std::function<void(const RunReport&)> on_run_end;
   // Set before serve(): called once the daemon listens.
   std::function<void()> on_ready;
 

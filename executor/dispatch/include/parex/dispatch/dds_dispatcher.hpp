@@ -157,6 +157,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::uint64_t call_counter_ = 0;
   std::string ping_call_;
   std::map<int, bus::ActionStatus> reports_;  // by step: agents' samples for this run
+  static constexpr std::size_t kMaxStatusInstances = 20000;
+  std::size_t status_instances_ = 0;          // steps written since the status writer was made
 };
 
 }  // namespace parex::dispatch

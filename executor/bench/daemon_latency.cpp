@@ -1,0 +1,109 @@
+// parex-bench daemon: request -> first dispatch through a serving executor. The daemon runs in
+// this process (its own participant), the client library in another participant; a sample is
+// Client::submit() called -> the run's first call for bids seen on parex/call. No agent: the
+// call goes out whether anyone bids or not, and the run is cancelled before the next sample.
+#include "daemon_latency.hpp"
+
+#include <algorithm>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "parex/client/client.hpp"
+#include "parex/daemon/daemon.hpp"
+
+namespace parex::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(static_cast<double>(v.size()) * p))];
+}
+
+}  // namespace
+
+DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendor, int domain, int samples, const std::string& plan_dir,
+                             int robots) {
+  auto daemon_bus = bus::make_bus(daemon_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
+  daemon::DaemonOptions o;
+  o.name = "bench";
+  o.dispatch.bid_timeout = std::chrono::milliseconds(5000);
+  daemon::Daemon d(*daemon_bus, o);
+  std::mutex m;
+  std::condition_variable cv;
+  std::map<std::string, double> inside;  // run id -> the daemon's own request -> dispatch figure
+  d.on_run_end = [&](const daemon::RunReport& r) {
+    {
+      std::lock_guard lock(m);
+      inside[r.run_id] = r.first_dispatch_ms;
+    }
+    cv.notify_all();
+  };
+  std::thread server([&] { d.serve(); });
+  struct Stop {
+    daemon::Daemon& d;
+    std::thread& t;
+    ~Stop() {
+      d.stop();
+      t.join();
+    }
+  } stop{d, server};
+
+  client::ClientOptions co;
+  co.vendor = client_vendor;
+  co.domain_id = domain;
+  co.partition = "parex-bench-daemon";
+  co.timeout = std::chrono::milliseconds(20000);
+  client::Client c(co);
+  auto watch_bus = bus::make_bus(client_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
+  std::map<std::string, Clock::time_point> first_call;
+  auto calls = watch_bus->reader<bus::Call>({[&](const bus::Call& call) {
+                                               if (call.step_id < 0 || call.kind != bus::CallKind::call_for_bids) return;
+                                               {
+                                                 std::lock_guard lock(m);
+                                                 first_call.try_emplace(call.run_id, Clock::now());
+                                               }
+                                               cv.notify_all();
+                                             },
+                                             {}});
+  const std::string n = std::to_string(robots);
+  const client::Submission plan = client::Submission::from_files(plan_dir + "/domain.pddl", plan_dir + "/problem-" + n + ".pddl",
+                                                                 plan_dir + "/plan-" + n + ".plan");
+  DaemonLatency out;
+  std::vector<double> to_dispatch, to_accept, in_daemon;
+  const int warmup = 5;
+  for (int i = 0; i < samples + warmup; ++i) {
+    const auto t0 = Clock::now();
+    const std::string run = c.submit(plan);
+    const auto accepted = Clock::now();
+    std::unique_lock lock(m);
+    if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return first_call.count(run) > 0; })) {
+      throw std::runtime_error("daemon: no call for bids of run " + run + " within 20 s");
+    }
+    const auto dispatched = first_call.at(run);
+    lock.unlock();
+    c.cancel(run);
+    const bus::PlanStatus end = c.wait(run, {}, std::chrono::milliseconds(20000));
+    if (end.state != bus::PlanState::cancelled) throw std::runtime_error("daemon: run " + run + " ended " + bus::to_string(end.state));
+    lock.lock();
+    cv.wait_for(lock, std::chrono::seconds(5), [&] { return inside.count(run) > 0; });
+    if (i < warmup) continue;
+    to_dispatch.push_back(std::chrono::duration<double, std::milli>(dispatched - t0).count());
+    to_accept.push_back(std::chrono::duration<double, std::milli>(accepted - t0).count());
+    if (inside.count(run) && inside[run] >= 0) in_daemon.push_back(inside[run]);
+  }
+  out.samples = static_cast<int>(to_dispatch.size());
+  out.dispatch_p50 = percentile(to_dispatch, 0.5);
+  out.dispatch_p99 = percentile(to_dispatch, 0.99);
+  out.accept_p50 = percentile(to_accept, 0.5);
+  out.inside_p50 = in_daemon.empty() ? -1 : percentile(in_daemon, 0.5);
+  calls.reset();
+  return out;
+}
+
+}  // namespace parex::bench
