@@ -159,8 +159,9 @@ void DdsDispatcher::reset(DispatchOptions options) {
   call_counter_ = 0;
   // The status writer keeps the last sample of every step of every run it wrote (transient
   // local): a fresh writer bounds what a long-lived dispatcher holds. Old runs' steps then
-  // leave the topic; their final plan states stay on parex/plan.
-  if (status_instances_ > kMaxStatusInstances) {
+  // leave the topic (unregistering them would be the DDS way, but it is unreliable across
+  // vendors: DDS-NOTES fix 5); their final plan states stay on parex/plan.
+  if (status_instances_ > options_.max_status_instances) {
     status_ = bus_.writer<bus::ActionStatus>();
     status_instances_ = 0;
   }

@@ -109,3 +109,29 @@ TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
   EXPECT_EQ(events[1].kind, bt::StepEvent::Kind::done);
   EXPECT_EQ(events[1].agent, "scripted-agent-0001");
 }
+
+// A dispatcher reused for run after run keeps a bounded status history: past the bound, a
+// reset starts a fresh writer, and a late joiner sees only the runs written since.
+TEST(DdsDispatcher, ResetBoundsTheStatusHistoryKeptForLateJoiners) {
+  const int d = test::domain::kDispatcherReuse;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-aaaaaaaa-0001";
+  o.max_status_instances = 5;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  dispatcher.begin(4);  // 4 instances: under the bound, kept at the next reset
+  o.run_id = "run-bbbbbbbb-0002";
+  dispatcher.reset(o);
+  dispatcher.begin(4);  // 8: over the bound, so the next reset starts afresh
+  o.run_id = "run-cccccccc-0003";
+  dispatcher.reset(o);
+  dispatcher.begin(3);
+  auto late_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
+  test::Collector<bus::ActionStatus> seen;
+  auto reader = late_bus->reader<bus::ActionStatus>(seen.handlers());
+  ASSERT_TRUE(seen.wait_for(3, 20s));
+  std::this_thread::sleep_for(500ms);  // anything older would have come with the same burst
+  EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id == "run-cccccccc-0003"; }), 3u);
+  EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id != "run-cccccccc-0003"; }), 0u);
+  reader.reset();
+}

@@ -34,6 +34,9 @@ struct DispatchOptions {
   // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
   // matched to several writers reported a killed one only at the participant lease (~20 s).
   std::chrono::milliseconds silence{2000};
+  // A dispatcher reused for run after run (the daemon's) makes a fresh status writer at a
+  // reset once the one it has holds more step instances than this: a bounded history.
+  std::size_t max_status_instances = 20000;
 };
 
 struct AgentView {
@@ -157,7 +160,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::uint64_t call_counter_ = 0;
   std::string ping_call_;
   std::map<int, bus::ActionStatus> reports_;  // by step: agents' samples for this run
-  static constexpr std::size_t kMaxStatusInstances = 20000;
   std::size_t status_instances_ = 0;          // steps written since the status writer was made
 };
 
