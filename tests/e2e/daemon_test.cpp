@@ -136,6 +136,12 @@ TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
     EXPECT_EQ(clients[i]->wait_exit(10s).value_or(-1), 0) << out;
     EXPECT_EQ(first_line(out).rfind("run " + runs[i] + " SUCCEEDED", 0), 0u) << out;
   }
+  // status and list, from a client that joins afterwards (transient-local history)
+  const CtlResult all = ctl({"--domain-id", std::to_string(d), "status"});
+  EXPECT_EQ(all.code, 0) << all.out;
+  for (const auto& run : runs) EXPECT_NE(all.out.find("run " + run + " SUCCEEDED"), std::string::npos) << all.out;
+  const CtlResult list = ctl({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "list"});
+  EXPECT_NE(list.out.find("up to 1 run(s) at once, 3 finished"), std::string::npos) << list.out;
   ASSERT_EQ(daemon.stop(), 0);
   // one at a time, in the order submitted
   int last = -1;

@@ -112,7 +112,7 @@ class Client::Impl {
     std::unique_lock lock(mutex_);
     const auto deadline = Clock::now() + options_.timeout;
     cv_.wait_until(lock, deadline, [&] { return live_count() > 0; });
-    cv_.wait_for(lock, settle);
+    pause(lock, settle);
     std::vector<bus::DaemonInfo> out;
     for (const auto& [name, d] : daemons_) {
       if (d.alive) out.push_back(d.info);
@@ -218,7 +218,7 @@ class Client::Impl {
   std::vector<bus::PlanStatus> runs(std::chrono::milliseconds settle) {
     std::unique_lock lock(mutex_);
     cv_.wait_until(lock, Clock::now() + options_.timeout, [&] { return live_count() > 0; });
-    cv_.wait_for(lock, settle);
+    pause(lock, settle);
     std::vector<bus::PlanStatus> out;
     for (const auto& [id, p] : plans_) out.push_back(p);
     return out;
@@ -242,6 +242,12 @@ class Client::Impl {
       f();
     }
     cv_.notify_all();
+  }
+
+  // Lets samples in for `d` (a bare wait_for would return at the first one).
+  void pause(std::unique_lock<std::mutex>& lock, std::chrono::milliseconds d) {
+    const auto until = Clock::now() + d;
+    cv_.wait_until(lock, until, [&] { return Clock::now() >= until; });
   }
 
   int live_count() const {
@@ -294,7 +300,7 @@ class Client::Impl {
       throw Rejected(fmt::format("run {} already ended {}", run_id, bus::to_string(plans_.at(run_id).state)));
     }
     if (!run_id.empty()) return daemon_ = owner_of(run_id);
-    cv_.wait_for(lock, std::chrono::milliseconds(300));  // others answering a little later
+    pause(lock, std::chrono::milliseconds(300));  // others answering a little later
     std::vector<std::string> names;
     for (const auto& [name, d] : daemons_) {
       if (d.alive) names.push_back(name);
