@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "child_process.hpp"
+#include "domains.hpp"
 
 using namespace std::chrono_literals;
 using namespace parex;
@@ -22,6 +23,9 @@ struct BadCall {
   std::vector<std::string> args;
   const char* says;  // expected in the output (stdout and stderr, merged)
 };
+
+// ctest lists the cases by name, not by the parameter's bytes.
+void PrintTo(const BadCall& c, std::ostream* os) { *os << c.name; }
 
 class BadInput : public ::testing::TestWithParam<BadCall> {};
 
@@ -48,6 +52,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadCall{"executor_domain_out_of_range", "parex-executor", {"--domain-id", "300", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/plan-3.plan"}, "--domain-id"},
         BadCall{"executor_bad_loss_policy", "parex-executor", {"--on-agent-loss", "pray", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/plan-3.plan"}, "--on-agent-loss"},
         BadCall{"executor_bad_plan", "parex-executor", {"--sim", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/problem-3.pddl"}, "problem-3.pddl:2:9: error: unexpected '(' inside an action"},
+        BadCall{"executor_serve_with_files", "parex-executor", {"--serve", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/plan-3.plan"}, "--serve takes no DOMAIN PROBLEM PLAN"},
+        BadCall{"executor_no_files", "parex-executor", {}, "expected DOMAIN PROBLEM PLAN (or --serve)"},
+        BadCall{"executor_serve_sim", "parex-executor", {"--serve", "--sim"}, "--sim is for one plan"},
+        BadCall{"executor_serve_bad_max_runs", "parex-executor", {"--serve", "--max-runs", "0"}, "--max-runs"},
+        BadCall{"ctl_no_subcommand", "parex-ctl", {}, "subcommand"},
+        BadCall{"ctl_submit_missing_file", "parex-ctl", {"submit", kSciRoc + "/domain.pddl", "/nonexistent.pddl", kSciRoc + "/plan-3.plan"}, "/nonexistent.pddl"},
+        BadCall{"ctl_bad_deadline", "parex-ctl", {"submit", "--deadline", "-3", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/plan-3.plan"}, "--deadline"},
+        BadCall{"ctl_cancel_without_run", "parex-ctl", {"cancel"}, "RUN"},
+        BadCall{"ctl_no_daemon_answers", "parex-ctl", {"--dds", "cyclonedds", "--domain-id", std::to_string(test::domain::kCtlNoDaemon), "--timeout", "1", "list"}, "no parex-executor --serve answered on cyclonedds domain 88"},
         BadCall{"agent_no_id", "parex-agent", {"--can", "move * * *"}, "--id"},
         BadCall{"agent_no_capability", "parex-agent", {"--id", "r"}, "can do nothing"},
         BadCall{"agent_bad_probability", "parex-agent", {"--id", "r", "--can", "x", "--fail-prob", "2"}, "--fail-prob"},
@@ -68,7 +81,7 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Help, EveryCommandHasHelp) {
-  for (const char* program : {"parex-executor", "parex-agent", "parex-spy", "parex-plan", "parex-bench"}) {
+  for (const char* program : {"parex-executor", "parex-agent", "parex-spy", "parex-plan", "parex-bench", "parex-ctl"}) {
     test::ChildProcess p(kBin + "/" + program, {"--help"});
     std::string out;
     while (auto line = p.read_line(10s)) out += *line + "\n";
