@@ -32,6 +32,7 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
   auto daemon_bus = bus::make_bus(daemon_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
   daemon::DaemonOptions o;
   o.name = "bench";
+  o.name_check = std::chrono::milliseconds(0);  // a partition of its own
   o.dispatch.bid_timeout = std::chrono::milliseconds(5000);
   daemon::Daemon d(*daemon_bus, o);
   std::mutex m;

@@ -338,3 +338,30 @@ TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
   plan_reader.reset();
   fs::remove_all(traces);
 }
+
+// A second daemon of the same name in the same partition would accept every request too (and
+// run it twice): it refuses to start, exit 2, naming the first one.
+TEST(Daemon, ASecondDaemonOfTheSameNameRefusesToServe) {
+  const int d = test::domain::kDaemonNamesake;
+  DaemonProcess first("cyclonedds", d, {"--name", "kitchen"});
+  ChildProcess second("/bin/sh", {"-c", "exec \"$0\" \"$@\" 2>&1", kBin + "/parex-executor", "--serve", "--name", "kitchen", "--domain-id",
+                                  std::to_string(d)});
+  const std::string out = second.read_all(30s);
+  EXPECT_EQ(second.wait_exit(10s).value_or(-1), 2) << out;
+  EXPECT_NE(out.find("a daemon named 'kitchen' already serves here (pid " + std::to_string(first.process->pid())), std::string::npos) << out;
+  ASSERT_EQ(first.stop(), 0);
+}
+
+// A run that has not ended by its deadline is cancelled: its running step at the agent, the
+// run CANCELLED, the message naming the deadline.
+TEST(Daemon, ARunPastItsDeadlineIsCancelled) {
+  const int d = test::domain::kDaemonDeadline;
+  auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", "cyclonedds", "--domain-id",
+                             std::to_string(d), "--time-scale", "2"});
+  DaemonProcess daemon("cyclonedds", d, {"--time-scale", "2", "--wait-agents", "1"});
+  const CtlResult r = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(sciroc(1), {"--deadline", "2", "--wait"})));
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("CANCELLED"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("deadline passed"), std::string::npos) << r.out;
+  ASSERT_EQ(daemon.stop(), 0);
+}

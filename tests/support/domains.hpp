@@ -35,7 +35,9 @@ inline constexpr int kDaemonClientLibrary = 80;
 inline constexpr int kDaemonWireBase = 81;  // +0..3: (writer vendor, reader vendor)
 inline constexpr int kDaemonDuplicates = 85;
 inline constexpr int kDispatcherReuse = 87;
-inline constexpr int kCtlNoDaemon = 88;  // bad_input_test: parex-ctl with nobody serving
+inline constexpr int kCtlNoDaemon = 88;
+inline constexpr int kDaemonNamesake = 89;
+inline constexpr int kDaemonDeadline = 91;  // bad_input_test: parex-ctl with nobody serving
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

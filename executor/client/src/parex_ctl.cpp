@@ -3,6 +3,7 @@
 // a rejected request, or no daemon answering within --timeout.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <unistd.h>
 
 #include <map>
 #include <nlohmann/json.hpp>
@@ -34,7 +35,9 @@ client::ClientOptions options(const Flags& f) {
   o.partition = f.partition;
   o.daemon = f.daemon;
   o.timeout = std::chrono::milliseconds(static_cast<long>(f.timeout * 1000));
-  o.name = "parex-ctl";
+  char host[64] = {};
+  gethostname(host, sizeof host - 1);
+  o.name = fmt::format("parex-ctl@{}:{}", host, getpid()).substr(0, parex::bus::kIdMax);
   return o;
 }
 

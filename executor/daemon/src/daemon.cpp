@@ -110,6 +110,7 @@ class Daemon::Impl {
   }
 
   void serve() {
+    refuse_a_namesake();
     publish_info();
     if (owner_.on_ready) owner_.on_ready();
     for (;;) {
@@ -143,6 +144,30 @@ class Daemon::Impl {
     std::string early_failure;  // the run never started (agents missing)
     double first_dispatch_ms = -1;
   };
+
+  // Two daemons of one name in a partition would both accept every request: run it twice.
+  void refuse_a_namesake() {
+    std::mutex m;
+    std::condition_variable cv;
+    std::optional<bus::DaemonInfo> other;
+    const std::string host = host_name();
+    const auto pid = static_cast<std::int32_t>(getpid());
+    auto reader = bus_.reader<bus::DaemonInfo>({[&](const bus::DaemonInfo& d) {
+                                                  if (d.name != options_.name || (d.host == host && d.pid == pid)) return;
+                                                  {
+                                                    std::lock_guard lock(m);
+                                                    other = d;
+                                                  }
+                                                  cv.notify_all();
+                                                },
+                                                {}});
+    std::unique_lock lock(m);
+    cv.wait_for(lock, options_.name_check, [&] { return other.has_value(); });
+    if (other) {
+      throw DaemonError(fmt::format("a daemon named '{}' already serves here (pid {} on {}): give this one another --name", options_.name,
+                                    other->pid, other->host));
+    }
+  }
 
   void enqueue(Item item) {
     {
@@ -312,7 +337,13 @@ class Daemon::Impl {
     const std::size_t index = index_of(s);
     log(fmt::format("run {} started (request {})", s.job->run_id, s.job->request.request_id));
     s.thread = std::thread([this, &s, index] {
-      run(s);
+      try {
+        run(s);
+      } catch (const std::exception& e) {
+        // A bus or trace error ends this run, never the daemon.
+        s.early_failure = std::string("the daemon could not go on with the run: ") + e.what();
+        publish_plan(s.job->run_id, bus::PlanState::failed, 0, s.early_failure);
+      }
       enqueue(Finished{index});
     });
   }

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "parex/bus/bus.hpp"
@@ -28,6 +29,14 @@ struct DaemonOptions {
   std::chrono::milliseconds agent_timeout{10000};
   dispatch::DispatchOptions dispatch;   // bid timeout, retries, agent-loss policy (run_id unused)
   double overrun = 0.0;
+  // Before serving: how long to listen for a live daemon of the same name (then refuse).
+  std::chrono::milliseconds name_check{1500};
+};
+
+// The daemon cannot serve (its name is taken in this partition).
+class DaemonError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 // A request as the daemon checked it: the loaded plan and its graph, or the error.
@@ -60,7 +69,8 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   // Serves until stop(); then cancels running steps, answers queued requests as cancelled,
-  // and returns once every run has ended.
+  // and returns once every run has ended. Throws DaemonError, before serving, when a live
+  // daemon of the same name answers within name_check.
   void serve();
   void stop();  // thread-safe
 
