@@ -1,5 +1,5 @@
-// parex-spy: the live fleet on a DDS domain — agents with their capabilities and state, plan
-// runs, every step's state, the latest calls and bids. Refreshes in place on a terminal;
+// parex-spy: the live fleet on a DDS domain — agents with their capabilities and state, serving
+// executors, plan runs, every step's state, the latest calls and bids. Refreshes in place on a terminal;
 // --once prints one snapshot after a discovery wait; --json for scripts. Works on either vendor.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -20,6 +20,7 @@ using namespace parex;
 
 struct Snapshot {
   std::map<std::string, std::pair<bus::AgentInfo, bool>> agents;  // id -> info, alive
+  std::map<std::string, std::pair<bus::DaemonInfo, bool>> daemons;  // name -> info, alive
   std::map<std::string, bus::PlanStatus> plans;
   std::map<std::pair<std::string, int>, bus::ActionStatus> steps;
   std::deque<bus::Call> calls;
@@ -37,6 +38,14 @@ class Spy {
                                           std::lock_guard l(m_);
                                           s_.agents[a.agent_id].second = false;
                                         }});
+    daemons_ = b.reader<bus::DaemonInfo>({[this](const bus::DaemonInfo& d) {
+                                            std::lock_guard l(m_);
+                                            s_.daemons[d.name] = {d, true};
+                                          },
+                                          [this](const bus::DaemonInfo& d) {
+                                            std::lock_guard l(m_);
+                                            s_.daemons[d.name].second = false;
+                                          }});
     plans_ = b.reader<bus::PlanStatus>({[this](const bus::PlanStatus& p) {
                                           std::lock_guard l(m_);
                                           s_.plans[p.run_id] = p;
@@ -63,6 +72,7 @@ class Spy {
                                 {}});
   }
   ~Spy() {
+    daemons_.reset();
     agents_.reset();
     plans_.reset();
     steps_.reset();
@@ -78,6 +88,7 @@ class Spy {
   std::mutex m_;
   Snapshot s_;
   std::unique_ptr<bus::Reader<bus::AgentInfo>> agents_;
+  std::unique_ptr<bus::Reader<bus::DaemonInfo>> daemons_;
   std::unique_ptr<bus::Reader<bus::PlanStatus>> plans_;
   std::unique_ptr<bus::Reader<bus::ActionStatus>> steps_;
   std::unique_ptr<bus::Reader<bus::Call>> calls_;
@@ -98,6 +109,11 @@ std::string to_json(const Snapshot& s) {
     for (const auto& c : a.first.capabilities) caps.push_back(bus::to_string(c));
     j["agents"].push_back({{"id", id}, {"state", bus::to_string(a.first.state)}, {"alive", a.second}, {"run", a.first.run_id},
                            {"step", a.first.current_step}, {"capabilities", caps}});
+  }
+  j["daemons"] = nlohmann::ordered_json::array();
+  for (const auto& [name, d] : s.daemons) {
+    j["daemons"].push_back({{"name", name}, {"alive", d.second}, {"host", d.first.host}, {"pid", d.first.pid}, {"max_runs", d.first.max_runs},
+                            {"running", d.first.running}, {"queued", d.first.queued}, {"finished", d.first.runs_finished}});
   }
   j["runs"] = nlohmann::ordered_json::array();
   for (const auto& [id, p] : s.plans) {
@@ -123,6 +139,11 @@ std::string to_text(const Snapshot& s) {
   std::string o = fmt::format("agents ({})\n", s.agents.size());
   for (const auto& [id, a] : s.agents) {
     o += fmt::format("  {:<16} {:<8} {:<5} {}\n", id, bus::to_string(a.first.state), a.second ? "alive" : "LOST", caps_text(a.first));
+  }
+  if (!s.daemons.empty()) o += fmt::format("daemons ({})\n", s.daemons.size());
+  for (const auto& [name, d] : s.daemons) {
+    o += fmt::format("  {:<16} {:<5} {} pid {}: {} running, {} queued, {} finished\n", name, d.second ? "alive" : "LOST", d.first.host,
+                     d.first.pid, d.first.running.size(), d.first.queued.size(), d.first.runs_finished);
   }
   o += fmt::format("plan runs ({})\n", s.plans.size());
   for (const auto& [id, p] : s.plans) {

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "child_process.hpp"
@@ -298,6 +299,13 @@ TEST(Daemon, FactsAfterARunShowTheGoalFactsTrue) {
   for (std::string line; std::getline(lines, line);) shown.insert(line);
   for (auto f : goal.positive) EXPECT_TRUE(shown.count(plan.task.fact_name(f))) << plan.task.fact_name(f) << " missing in\n" << facts.out;
   EXPECT_NE(facts.out.find("after " + std::to_string(2 * plan.ground.steps.size()) + " happening(s)"), std::string::npos) << facts.out;
+  // the spy shows the daemon, alive, with its one finished run
+  ChildProcess spy(kBin + "/parex-spy", {"--once", "--json", "--dds", "cyclonedds", "--domain-id", id, "--wait", "1"});
+  const auto view = nlohmann::json::parse(spy.read_all(20s));
+  ASSERT_EQ(view["daemons"].size(), 1u) << view.dump();
+  EXPECT_TRUE(view["daemons"][0]["alive"].get<bool>());
+  EXPECT_EQ(view["daemons"][0]["finished"].get<int>(), 1);
+  EXPECT_EQ(spy.wait_exit(5s).value_or(-1), 0);
   ASSERT_EQ(daemon.stop(), 0);
 }
 
