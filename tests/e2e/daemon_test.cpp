@@ -207,12 +207,13 @@ TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
 }
 
 // Malformed requests are rejected with their location and the daemon keeps serving: bad
-// PDDL, an unknown action, a plan that does not hold (VAL's check), a text over --max-text.
+// PDDL, an unknown action, a plan that does not hold (VAL's check), a text over --max-text;
+// then a run that fails (no capable agent), and still the next request runs.
 TEST(Daemon, MalformedRequestsAreRejectedWithTheirLocationAndTheDaemonKeepsServing) {
   const int d = test::domain::kDaemonBadInput;
   const fs::path dir = temp_dir("bad");
   auto fast = zeta("fastdds", d);
-  DaemonProcess daemon("fastdds", d, {"--max-text", "20000", "--wait-agents", "1"});
+  DaemonProcess daemon("fastdds", d, {"--max-text", "20000", "--wait-agents", "1", "--bid-timeout", "0.3", "--bid-retries", "0"});
   const std::vector<std::string> at{"--domain-id", std::to_string(d), "submit"};
 
   std::ofstream(dir / "broken.pddl") << "(define (domain move)\n  (:requirements :durative-actions)\n  (:action\n";
@@ -240,6 +241,12 @@ TEST(Daemon, MalformedRequestsAreRejectedWithTheirLocationAndTheDaemonKeepsServi
   EXPECT_EQ(oversize.code, 2) << oversize.out;
   EXPECT_NE(oversize.out.find("big.plan: the plan text is"), std::string::npos) << oversize.out;
   EXPECT_NE(oversize.out.find("over this daemon's limit of 20000 bytes (--max-text)"), std::string::npos) << oversize.out;
+
+  // accepted, but no agent here can ask for orders (zeta only moves): the run fails, the daemon goes on
+  const CtlResult failing = ctl(concat(at, concat(sciroc(1), {"--wait"})));
+  EXPECT_EQ(failing.code, 1) << failing.out;
+  EXPECT_NE(failing.out.find("FAILED"), std::string::npos) << failing.out;
+  EXPECT_NE(failing.out.find("no agent bid for (ask_order robot1 table_a)"), std::string::npos) << failing.out;
 
   EXPECT_FALSE(daemon.process->wait_exit(0ms).has_value()) << "the daemon exited";
   const CtlResult good = ctl(concat(at, concat(bidding(), {"--wait", "--time-scale", "0.05"})));
