@@ -1,13 +1,15 @@
 // parex-ctl: the command-line client of a serving executor (parex-executor --serve), written on
-// the client library. Exit codes: 0 success, 1 the run failed or was cancelled, 2 bad input,
-// a rejected request, or no daemon answering within --timeout.
+// the client library. Exit codes: 0 success, 1 the run failed or was cancelled (or Ctrl-C
+// stopped following it), 2 bad input, a rejected request, or no daemon answering in --timeout.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <unistd.h>
 
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "parex/cli/signals.hpp"
 #include "parex/client/client.hpp"
 #include "parex/pddl/loader.hpp"
 
@@ -71,8 +73,27 @@ int submit(const Flags& f) {
   s.time_scale = f.time_scale;
   s.deadline = f.deadline > 0 ? now_epoch() + f.deadline : 0.0;
   s.concurrent = f.concurrent;
+  // Ctrl-C stops following, not the run: it belongs to the daemon (others may be watching).
+  // The waiter comes first, so that the DDS threads inherit the blocked signals.
+  std::mutex run_mutex;
+  std::string run;
+  cli::SignalWaiter signals([&](int) {
+    std::lock_guard lock(run_mutex);
+    std::fflush(stdout);
+    if (run.empty()) {
+      fmt::print(stderr, "\nparex-ctl: interrupted before the daemon answered\n");
+    } else {
+      fmt::print(stderr, "\nparex-ctl: stopped following run {}; it goes on (parex-ctl cancel {} stops it)\n", run, run);
+    }
+    std::fflush(stderr);
+    _exit(1);
+  });
   client::Client c(options(f));
-  const std::string run = c.submit(s);
+  {
+    const std::string accepted = c.submit(s);
+    std::lock_guard lock(run_mutex);
+    run = accepted;
+  }
   fmt::print("{}\n", run);
   std::fflush(stdout);
   if (!f.wait && !f.follow) return 0;

@@ -49,26 +49,28 @@ std::string host_name() {
   return std::string(buf).substr(0, bus::kIdMax);
 }
 
-// Replies already given, by request id: a repeated request gets the same answer and is not
-// run again. Bounded: the oldest are forgotten first.
-class ReplyBook {
+// The latest entries by key, bounded: the oldest are forgotten first. The daemon keeps the
+// replies it gave (a repeated request gets the same answer and is not run again) and how its
+// recent runs ended.
+template <class V>
+class RecentBook {
  public:
-  const bus::RequestReply* find(const std::string& id) const {
-    auto it = replies_.find(id);
-    return it == replies_.end() ? nullptr : &it->second;
+  const V* find(const std::string& key) const {
+    auto it = entries_.find(key);
+    return it == entries_.end() ? nullptr : &it->second;
   }
-  void add(const bus::RequestReply& r) {
-    if (!replies_.emplace(r.request_id, r).second) return;
-    order_.push_back(r.request_id);
+  void add(const std::string& key, const V& value) {
+    if (!entries_.emplace(key, value).second) return;
+    order_.push_back(key);
     if (order_.size() > kKeep) {
-      replies_.erase(order_.front());
+      entries_.erase(order_.front());
       order_.pop_front();
     }
   }
 
  private:
   static constexpr std::size_t kKeep = 10000;
-  std::map<std::string, bus::RequestReply> replies_;
+  std::map<std::string, V> entries_;
   std::deque<std::string> order_;
 };
 
@@ -183,7 +185,7 @@ class Daemon::Impl {
 
   void reply(const std::string& request_id, bool accepted, const std::string& run_id, const std::string& message) {
     bus::RequestReply r{request_id, options_.name, accepted, run_id, message};
-    book_.add(r);
+    book_.add(r.request_id, r);
     replies_writer_->write(r);
   }
 
@@ -257,7 +259,7 @@ class Daemon::Impl {
       publish_plan(c.run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
                    "cancelled before it started (request " + c.request_id + ")");
       queue_.erase(it);
-      finished_[c.run_id] = bus::PlanState::cancelled;
+      finished_.add(c.run_id, bus::PlanState::cancelled);
       reply(c.request_id, true, c.run_id, "cancelled before it started");
       log(fmt::format("run {} CANCELLED before it started (request {})", c.run_id, c.request_id));
       publish_info();
@@ -270,9 +272,9 @@ class Daemon::Impl {
       log(fmt::format("cancelling run {} (request {})", c.run_id, c.request_id));
       return;
     }
-    auto done = finished_.find(c.run_id);
+    const bus::PlanState* done = finished_.find(c.run_id);
     reply(c.request_id, false, c.run_id,
-          done != finished_.end() ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(done->second))
+          done ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(*done))
                                   : fmt::format("daemon {} has no run {}", options_.name, c.run_id));
   }
 
@@ -287,7 +289,7 @@ class Daemon::Impl {
       if (it->request.deadline > 0 && it->request.deadline <= now) {
         publish_plan(it->run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
                      "the deadline passed before the run could start");
-        finished_[it->run_id] = bus::PlanState::cancelled;
+        finished_.add(it->run_id, bus::PlanState::cancelled);
         log(fmt::format("run {} CANCELLED: its deadline passed while queued", it->run_id));
         it = queue_.erase(it);
         publish_info();
@@ -410,7 +412,7 @@ class Daemon::Impl {
                        s.outcome.metrics.makespan, s.outcome.metrics.ratio, s.first_dispatch_ms};
       owner_.on_run_end(report);
     }
-    finished_[run_id] = state;
+    finished_.add(run_id, state);
     ++runs_finished_;
     s.job.reset();
     publish_info();
@@ -460,8 +462,8 @@ class Daemon::Impl {
   bool stop_ = false;
 
   std::deque<Job> queue_;
-  ReplyBook book_;
-  std::map<std::string, bus::PlanState> finished_;
+  RecentBook<bus::RequestReply> book_;
+  RecentBook<bus::PlanState> finished_;
   int runs_finished_ = 0;
 };
 
