@@ -125,7 +125,11 @@ TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
   std::vector<std::unique_ptr<ChildProcess>> clients;
   std::vector<std::string> runs;
   for (int robots : {1, 2, 3}) {
-    clients.push_back(ctl_process(concat({"--domain-id", std::to_string(d), "submit"}, concat(sciroc(robots), {"--wait"}))));
+    // the second in sequential mode (checked in its trace below), the third with the paper's builder
+    std::vector<std::string> extra{"--wait"};
+    if (robots == 2) extra = {"--wait", "--mode", "sequential"};
+    if (robots == 3) extra = {"--wait", "--builder", "paper"};
+    clients.push_back(ctl_process(concat({"--domain-id", std::to_string(d), "submit"}, concat(sciroc(robots), extra))));
     const auto run = clients.back()->read_line(30s);
     ASSERT_TRUE(run.has_value()) << "submit " << robots << " printed no run id";
     ASSERT_EQ(run->size(), 36u) << *run;  // a UUID, not an error
@@ -166,6 +170,19 @@ TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
     }
     EXPECT_EQ(events["start"], static_cast<int>(plan.ground.steps.size())) << runs[i];
     EXPECT_EQ(events["end"], static_cast<int>(plan.ground.steps.size())) << runs[i];
+    // steps at once: sequential mode never overlaps; the tree (bt) does, with two or three robots
+    std::set<int> open;
+    std::size_t most = 0;
+    for (const auto& r : records) {
+      if (r.event == "start") open.insert(r.step);
+      if (r.event == "end") open.erase(r.step);
+      most = std::max(most, open.size());
+    }
+    if (i == 1) {
+      EXPECT_EQ(most, 1u) << "the request's --mode sequential did not reach the run";
+    } else if (i == 2) {
+      EXPECT_GT(most, 1u);
+    }
   }
   fs::remove_all(traces);
 }
