@@ -96,7 +96,7 @@ TEST(ClientLibrary, ConcurrentRequestsOverlapAnExclusiveOneWaitsAndFeedbackArriv
 }
 
 TEST(ClientLibrary, NoDaemonIsAClearErrorWithinTheTimeout) {
-  client::Client c(at(bus::Vendor::cyclonedds, test::domain::kDaemonClientLibrary + 10, 1500ms));
+  client::Client c(at(bus::Vendor::cyclonedds, test::domain::kClientNoDaemon, 1500ms));
   const auto t0 = std::chrono::steady_clock::now();
   try {
     c.submit(bidding_plan(0.5, false));
@@ -108,13 +108,18 @@ TEST(ClientLibrary, NoDaemonIsAClearErrorWithinTheTimeout) {
 }
 
 // The daemon SIGKILLed while a client waits on its run: the wait ends with an error naming the
-// daemon, within its liveliness lease and a margin, instead of hanging.
-TEST(ClientLibrary, WaitEndsWithAnErrorWhenTheDaemonIsLost) {
-  const int d = test::domain::kDaemonClientLibrary + 1;
-  auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--dds", "cyclonedds", "--domain-id",
+// daemon, within its liveliness lease and a margin, instead of hanging. Client and daemon on
+// one vendor, then on the other.
+class DaemonLoss : public ::testing::TestWithParam<bus::Vendor> {};
+
+TEST_P(DaemonLoss, WaitEndsWithAnErrorWhenTheDaemonIsLost) {
+  const bus::Vendor vendor = GetParam();
+  const std::string name = bus::to_string(vendor);
+  const int d = test::domain::kDaemonLossBase + (vendor == bus::Vendor::fastdds ? 1 : 0);
+  auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--dds", name, "--domain-id",
                            std::to_string(d), "--time-scale", "20"});
-  auto daemon = start_daemon("cyclonedds", d, {"--lease", "500", "--wait-agents", "1"});
-  client::ClientOptions o = at(bus::Vendor::cyclonedds, d);
+  auto daemon = start_daemon(name, d, {"--lease", "500", "--wait-agents", "1"});
+  client::ClientOptions o = at(vendor, d);
   o.lease = 500ms;
   client::Client c(o);
   const std::string run = c.submit(bidding_plan(20, false));
@@ -129,9 +134,14 @@ TEST(ClientLibrary, WaitEndsWithAnErrorWhenTheDaemonIsLost) {
   } catch (const client::ClientError& e) {
     EXPECT_NE(std::string(e.what()).find("daemon d1 was lost"), std::string::npos) << e.what();
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 15s);
+  const auto took = std::chrono::steady_clock::now() - t0;
+  EXPECT_LT(took, 15s);
+  std::cerr << name << ": the loss ended the wait after " << std::chrono::duration_cast<std::chrono::milliseconds>(took).count() << " ms\n";
   killer.join();
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, DaemonLoss, ::testing::Values(bus::Vendor::cyclonedds, bus::Vendor::fastdds),
+                         [](const auto& info) { return std::string(bus::to_string(info.param)); });
 
 // The same request written three times on the wire (as a client re-sends it when a reply is
 // slow) is answered three times with one run id and run once.

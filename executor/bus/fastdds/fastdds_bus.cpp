@@ -286,6 +286,11 @@ class FastWriter final : public Writer<T> {
     apply_common(q, Topic<T>::spec, lease);
     // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
     q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
+    // A heartbeat piggybacked on every fragment of a large sample announces it before it is
+    // complete; Cyclone DDS 0.10 then acknowledged it early and dropped it once reassembled
+    // (samples of ~100 kB and more from Fast DDS to Cyclone were lost in about half the runs).
+    // Periodic heartbeats only.
+    q.reliable_writer_qos().disable_heartbeat_piggyback = true;
     // DDS-NOTES fix 4: XCDR1 only; fastcdr 1.0 cannot encode XCDR2.
     q.representation().m_value.clear();
     q.representation().m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
@@ -385,6 +390,12 @@ class FastBus final : public Bus {
     dds::DomainParticipantQos pq;
     factory->get_default_participant_qos(pq);
     pq.name("parex");
+    // Fast DDS 2.9 readers miss a killed writer's lost liveliness when its participant has other
+    // endpoints, and notice only when the remote participant's lease (20 s by default) expires:
+    // a participant lease of a few bus leases bounds that. Announcements: 4 per lease.
+    const auto participant_lease = std::max<std::chrono::milliseconds>(options.lease * 4, std::chrono::milliseconds(2000));
+    pq.wire_protocol().builtin.discovery_config.leaseDuration = to_duration(participant_lease);
+    pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = to_duration(participant_lease / 4);
     participant_ = factory->create_participant(options.domain_id, pq);
     if (!participant_) throw BusError("Fast DDS: cannot create a participant on domain " + std::to_string(options.domain_id));
 
