@@ -91,6 +91,16 @@ class Client::Impl {
                                                     });
                                                   },
                                                   {}});
+    // Made now, not in wait(): matched with the agents' writers before a run starts, so no
+    // step's report is missed. Samples of runs nobody waits for are dropped on arrival.
+    step_reader_ = bus_->reader<bus::ActionStatus>({[this](const bus::ActionStatus& a) {
+                                                      update([&] {
+                                                        if (!watching_.empty() && a.run_id == watching_) {
+                                                          feedback_.push_back({Feedback::Kind::step, {}, a});
+                                                        }
+                                                      });
+                                                    },
+                                                    {}});
     facts_reader_ = bus_->reader<bus::KnowledgeState>({[this](const bus::KnowledgeState& k) {
                                                          update([&] {
                                                            auto [it, inserted] = facts_.try_emplace(k.run_id, k);
@@ -162,19 +172,10 @@ class Client::Impl {
     std::unique_lock lock(mutex_);
     watching_ = run_id;
     feedback_.clear();
-    if (feedback && !step_reader_) {
-      lock.unlock();
-      step_reader_ = bus_->reader<bus::ActionStatus>({[this](const bus::ActionStatus& a) {
-                                                        update([&] {
-                                                          if (a.run_id == watching_) feedback_.push_back({Feedback::Kind::step, {}, a});
-                                                        });
-                                                      },
-                                                      {}});
-      lock.lock();
-    }
     const bool bounded = timeout.count() > 0;
     const auto deadline = Clock::now() + timeout;
     std::string owner = daemon_;
+    bool grace_given = false;
     for (;;) {
       while (!feedback_.empty()) {
         Feedback f = std::move(feedback_.front());
@@ -187,6 +188,13 @@ class Client::Impl {
       }
       auto it = plans_.find(run_id);
       if (it != plans_.end() && terminal(it->second.state)) {
+        // The steps' last reports come from the agents, the run's end from the daemon: they
+        // may arrive in either order. A moment for the former before returning.
+        if (feedback && !grace_given) {
+          grace_given = true;
+          pause(lock, std::chrono::milliseconds(200));
+          continue;
+        }
         watching_.clear();
         return it->second;
       }
