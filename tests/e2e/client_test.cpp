@@ -54,13 +54,15 @@ client::ClientOptions at(bus::Vendor vendor, int domain, std::chrono::millisecon
 // wait() reports the step's states and the run's progress on the caller's thread.
 TEST(ClientLibrary, ConcurrentRequestsOverlapAnExclusiveOneWaitsAndFeedbackArrives) {
   const int d = test::domain::kDaemonClientLibrary;
+  // each step takes 2 s: long enough for the second request to start while the first runs,
+  // even on a loaded machine
   auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id", std::to_string(d), "--time-scale",
-                           "0.5", "--concurrency", "2"});
+                           "2", "--concurrency", "2"});
   auto daemon = start_daemon("fastdds", d, {"--max-runs", "2", "--wait-agents", "1"});
   client::Client c(at(bus::Vendor::fastdds, d));
-  const std::string a = c.submit(bidding_plan(0.5, true));
-  const std::string b = c.submit(bidding_plan(0.5, true));
-  const std::string x = c.submit(bidding_plan(0.5, false));
+  const std::string a = c.submit(bidding_plan(2, true));
+  const std::string b = c.submit(bidding_plan(2, true));
+  const std::string x = c.submit(bidding_plan(2, false));
   EXPECT_EQ(c.daemon(), "d1");
   std::vector<bus::ActionState> states;
   int plan_updates = 0;
