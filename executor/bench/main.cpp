@@ -22,6 +22,13 @@ std::string self_exe() {
 
 }  // namespace
 
+// Every (first, second) vendor pair the transport benchmarks measure, same-vendor first.
+const std::pair<parex::bus::Vendor, parex::bus::Vendor> kVendorPairs[] = {
+    {parex::bus::Vendor::fastdds, parex::bus::Vendor::fastdds},
+    {parex::bus::Vendor::cyclonedds, parex::bus::Vendor::cyclonedds},
+    {parex::bus::Vendor::fastdds, parex::bus::Vendor::cyclonedds},
+    {parex::bus::Vendor::cyclonedds, parex::bus::Vendor::fastdds}};
+
 int main(int argc, char** argv) {
   using namespace parex;
   CLI::App app{"parex-bench: benchmarks of parex (SciRoc experiment, DDS round trips, BT build, plan checking)"};
@@ -87,11 +94,7 @@ int main(int argc, char** argv) {
       rtt.domain_id = dispatch_domain;
       fmt::print("dispatch latency (call for bids -> RUNNING seen), {} dispatches per pair, beside the status ping-pong\n", dispatch_samples);
       fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14}\n", "executor -> agent", "dispatch p50", "dispatch p99", "rtt p50", "rtt p99");
-      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
-      for (auto [ex, ag] : pairs) {
+      for (auto [ex, ag] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
         const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin);
         const auto r = bench::measure_rtt(ex, ag, rtt);
@@ -105,11 +108,7 @@ int main(int argc, char** argv) {
       fmt::print("daemon: submit() -> first call for bids on the wire, SciRoc {} robot(s), {} requests per pair after 5 warm-up\n",
                  daemon_robots, daemon_samples);
       fmt::print("{:<26} {:>14} {:>14} {:>14} {:>16}\n", "client -> daemon", "dispatch p50", "dispatch p99", "accepted p50", "in daemon p50");
-      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
-      for (auto [cl, dm] : pairs) {
+      for (auto [cl, dm] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(cl), bus::to_string(dm));
         const auto r = bench::measure_daemon(cl, dm, daemon_domain, daemon_samples, PAREX_SOURCE_DIR "/configs/sciroc", daemon_robots);
         fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>13.3f} ms\n",
@@ -132,14 +131,10 @@ int main(int argc, char** argv) {
     }
     if (*rtt_cmd) {
       rtt.self_exe = self_exe();
-      const std::pair<bus::Vendor, bus::Vendor> pairs[] = {{bus::Vendor::fastdds, bus::Vendor::fastdds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::fastdds, bus::Vendor::cyclonedds},
-                                                           {bus::Vendor::cyclonedds, bus::Vendor::fastdds}};
       fmt::print("dds-rtt: status sample ping-pong, {} round trips after {} warm-up, domain {}\n", rtt.round_trips,
                  rtt.warmup, rtt.domain_id);
       fmt::print("{:<26} {:>12} {:>12}\n", "pinger -> echo", "median us", "p99 us");
-      for (auto [ping, echo] : pairs) {
+      for (auto [ping, echo] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ping), bus::to_string(echo));
         const auto r = bench::measure_rtt(ping, echo, rtt);
         fmt::print("{:<26} {:>12.1f} {:>12.1f}\n",
