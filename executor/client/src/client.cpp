@@ -276,6 +276,12 @@ class Client::Impl {
     return {};
   }
 
+  // Fast DDS matches a liveliness writer only if its lease is not longer than the reader's.
+  std::string lease_hint() const {
+    if (options_.vendor != bus::Vendor::fastdds) return {};
+    return fmt::format(" (on Fast DDS a daemon whose --lease is longer than this client's {} ms is not seen)", options_.lease.count());
+  }
+
   std::string where() const {
     return fmt::format("{} domain {}{}", bus::to_string(options_.vendor), options_.domain_id,
                        options_.partition.empty() ? "" : " partition '" + options_.partition + "'");
@@ -300,7 +306,8 @@ class Client::Impl {
     };
     if (!cv_.wait_until(lock, deadline, [&] { return live_count() > 0 && (run_id.empty() || !owner_of(run_id).empty() || ended()); })) {
       if (live_count() == 0) {
-        throw ClientError(fmt::format("no parex-executor --serve answered on {} within {:.1f} s", where(), options_.timeout.count() / 1000.0));
+        throw ClientError(fmt::format("no parex-executor --serve answered on {} within {:.1f} s{}", where(), options_.timeout.count() / 1000.0,
+                                      lease_hint()));
       }
       throw ClientError(fmt::format("no daemon on {} has run {} queued or running", where(), run_id));
     }

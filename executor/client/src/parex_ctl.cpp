@@ -19,7 +19,7 @@ using namespace parex;
 
 struct Flags {
   std::string vendor = "fastdds", partition, daemon;
-  int domain_id = 0;
+  int domain_id = 0, lease_ms = 1000;
   double timeout = 10.0;
   // submit
   std::string domain, problem, plan, mode, builder;
@@ -36,6 +36,7 @@ client::ClientOptions options(const Flags& f) {
   o.domain_id = f.domain_id;
   o.partition = f.partition;
   o.daemon = f.daemon;
+  o.lease = std::chrono::milliseconds(f.lease_ms);
   o.timeout = std::chrono::milliseconds(static_cast<long>(f.timeout * 1000));
   char host[64] = {};
   gethostname(host, sizeof host - 1);
@@ -155,8 +156,9 @@ int list(const Flags& f) {
   client::Client c(options(f));
   const auto daemons = c.daemons();
   if (daemons.empty()) {
-    fmt::print(stderr, "parex-ctl: error: no parex-executor --serve answered on {} domain {}{} within {:.1f} s\n", f.vendor, f.domain_id,
-               f.partition.empty() ? "" : " partition '" + f.partition + "'", f.timeout);
+    fmt::print(stderr, "parex-ctl: error: no parex-executor --serve answered on {} domain {}{} within {:.1f} s{}\n", f.vendor, f.domain_id,
+               f.partition.empty() ? "" : " partition '" + f.partition + "'", f.timeout,
+               f.vendor == "fastdds" ? fmt::format(" (on Fast DDS a daemon whose --lease is longer than --lease {} is not seen)", f.lease_ms) : "");
     return 2;
   }
   auto join = [](const std::vector<std::string>& v) {
@@ -205,6 +207,9 @@ int main(int argc, char** argv) {
   app.add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
   app.add_option("--daemon", f.daemon, "the daemon to address (its --name); default: the only one serving");
+  app.add_option("--lease", f.lease_ms, "the daemon's --lease, ms (Fast DDS matches only writers whose lease is not longer)")
+      ->check(CLI::Range(50, 600000))
+      ->capture_default_str();
   app.add_option("--timeout", f.timeout, "seconds to wait for a daemon and for each answer")->check(CLI::PositiveNumber)->capture_default_str();
 
   auto* sub = app.add_subcommand("submit", "send a plan; prints its run id");
