@@ -211,7 +211,7 @@ PlanGraph PlanGraph::build(const pddl::Task& task, const pddl::GroundPlan& plan,
   check.strict = false;  // the order the default mode applies is the plan's intended order
   check.compare_with_strict = false;  // its warnings are parex-plan check's business
   const pddl::CheckResult r = pddl::check_plan(task, plan, check);
-  if (!r.valid) throw PlanGraphError("the plan is not valid, so it has no causal graph: " + r.violation->message);
+  if (!r.valid) throw PlanGraphError("the plan is not valid, so it has no causal graph: " + r.violation->message, *r.violation);
 
   Builder b(task, plan);
   b.replay(r.order);

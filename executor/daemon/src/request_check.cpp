@@ -40,17 +40,17 @@ CheckedRequest check_request(const bus::PlanRequest& r, std::size_t max_text) {
   try {
     out.loaded = std::make_unique<pddl::LoadedPlan>(pddl::load_plan_texts(or_default(r.domain_name, "domain"), r.domain,
                                                                          or_default(r.problem_name, "problem"), r.problem, plan_name, r.plan));
-    pddl::CheckOptions options;
-    options.compare_with_strict = false;
-    const pddl::CheckResult c = pddl::check_plan(out.loaded->task, out.loaded->ground, options);
-    if (!c.valid) {
-      const pddl::Violation& v = *c.violation;
+    // Graph building replays the plan as `parex-plan check` does and throws on the first violation.
+    out.graph = std::make_unique<graph::PlanGraph>(graph::PlanGraph::build(out.loaded->task, out.loaded->ground));
+  } catch (const graph::PlanGraphError& e) {
+    if (!e.violation()) {
+      out.error = plan_name + ": error: " + e.what();
+    } else {
+      const pddl::Violation& v = *e.violation();
       out.error = v.kind == pddl::Violation::Kind::goal
                       ? fmt::format("{}: the plan is INVALID: goal not reached at {:.3f}: {} is false", plan_name, v.time, v.condition)
                       : fmt::format("{}:{}: the plan is INVALID: step {} {} at {:.3f}: {}{} ({})", plan_name, v.line, v.step, v.action,
                                     v.time, pddl::to_string(v.kind), v.condition.empty() ? "" : " " + v.condition + " fails", v.message);
-    } else {
-      out.graph = std::make_unique<graph::PlanGraph>(graph::PlanGraph::build(out.loaded->task, out.loaded->ground));
     }
   } catch (const pddl::ParseError& e) {
     out.error = e.formatted();

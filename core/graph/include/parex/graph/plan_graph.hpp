@@ -46,6 +46,12 @@ struct StepInfo {
 class PlanGraphError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  PlanGraphError(const std::string& what, pddl::Violation violation) : std::runtime_error(what), violation_(std::move(violation)) {}
+  // Set when the plan is not valid: the checker's first violation.
+  const std::optional<pddl::Violation>& violation() const { return violation_; }
+
+ private:
+  std::optional<pddl::Violation> violation_;
 };
 
 struct GraphOptions {
