@@ -15,6 +15,11 @@
 using namespace parex;
 using namespace std::chrono_literals;
 
+namespace parex::bus {
+// ctest lists the vendor cases by name.
+inline void PrintTo(Vendor v, std::ostream* os) { *os << to_string(v); }
+}  // namespace parex::bus
+
 namespace {
 
 using test::ChildProcess;
