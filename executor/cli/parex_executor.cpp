@@ -85,6 +85,15 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   return run.result.success ? 0 : 1;
 }
 
+// The participant every DDS mode uses: --dds, --domain-id, --partition, --lease.
+std::unique_ptr<bus::Bus> make_bus(const Flags& f) {
+  bus::BusOptions bo;
+  bo.domain_id = f.domain_id;
+  bo.partition = f.partition;
+  bo.lease = std::chrono::milliseconds(f.lease_ms);
+  return bus::make_bus(bus::parse_vendor(f.vendor), bo);
+}
+
 dispatch::DispatchOptions dispatch_options(const Flags& f) {
   dispatch::DispatchOptions o;
   o.time_scale = f.time_scale;
@@ -108,11 +117,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     if (auto* d = active.load()) d->interrupt("interrupted by a signal: running steps cancelled");
   });
 
-  bus::BusOptions bo;
-  bo.domain_id = f.domain_id;
-  bo.partition = f.partition;
-  bo.lease = std::chrono::milliseconds(f.lease_ms);
-  auto b = bus::make_bus(bus::parse_vendor(f.vendor), bo);
+  auto b = make_bus(f);
   dispatch::DdsDispatcher d(*b, dopt);
   active = &d;
   if (f.wait_agents > 0) {
@@ -209,11 +214,7 @@ int serve(const Flags& f) {
   o.dispatch = dispatch_options(f);
   o.overrun = f.overrun;
   if (!o.trace_dir.empty()) std::filesystem::create_directories(o.trace_dir);
-  bus::BusOptions bo;
-  bo.domain_id = f.domain_id;
-  bo.partition = f.partition;
-  bo.lease = std::chrono::milliseconds(f.lease_ms);
-  auto b = bus::make_bus(bus::parse_vendor(f.vendor), bo);
+  auto b = make_bus(f);
   daemon::Daemon d(*b, o);
   d.on_log = [](const std::string& line) {
     fmt::print("{}\n", line);
