@@ -7,7 +7,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
@@ -167,14 +166,11 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   rs.run.overrun = f.overrun;
   const bool tty = isatty(STDERR_FILENO) && !f.quiet;
   auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-  rs.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
+  rs.on_progress = [&](const bus::PlanStatus& p, double now) {
     const auto t = std::chrono::steady_clock::now();
-    const int done = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](const auto& s) { return s.state == bt::StepState::succeeded; }));
-    if (!tty || (t - last_print < std::chrono::milliseconds(100) && done != total)) return;
-    const int running = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](const auto& s) {
-      return s.state == bt::StepState::running || s.state == bt::StepState::done;
-    }));
-    fmt::print(stderr, "\r{} {}/{} steps done, {} running, {:.1f} plan s ({:.1f} s wall)   ", f.mode, done, total, running, now, now * f.time_scale);
+    if (!tty || (t - last_print < std::chrono::milliseconds(100) && p.steps_succeeded != total)) return;
+    fmt::print(stderr, "\r{} {}/{} steps done, {} running, {:.1f} plan s ({:.1f} s wall)   ", f.mode, p.steps_succeeded, total, p.steps_running, now,
+               now * f.time_scale);
     last_print = t;
   };
   const dispatch::PlanRunOutcome out = dispatch::run_plan(d, loaded, g, rs);

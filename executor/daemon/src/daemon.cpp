@@ -308,13 +308,13 @@ class Daemon::Impl {
     while (!queue_.empty()) {
       std::size_t running = 0;
       bool all_concurrent = true;
-      Slot* idle = nullptr;
-      for (auto& s : slots_) {
-        if (s->job) {
+      std::optional<std::size_t> idle;
+      for (std::size_t i = 0; i < slots_.size(); ++i) {
+        if (slots_[i]->job) {
           ++running;
-          all_concurrent = all_concurrent && s->job->request.concurrent;
+          all_concurrent = all_concurrent && slots_[i]->job->request.concurrent;
         } else if (!idle) {
-          idle = s.get();
+          idle = i;
         }
       }
       // First come, first served: the head of the queue waits for its turn, nothing overtakes it.
@@ -326,7 +326,8 @@ class Daemon::Impl {
     }
   }
 
-  void start(Slot& s, Job job) {
+  void start(std::size_t index, Job job) {
+    Slot& s = *slots_[index];
     s.job = std::move(job);
     s.cancel = false;
     s.early_failure.clear();
@@ -336,7 +337,6 @@ class Daemon::Impl {
     o.run_id = s.job->run_id;
     o.time_scale = s.job->request.time_scale > 0 ? s.job->request.time_scale : options_.time_scale;
     s.dispatcher->reset(o);
-    const std::size_t index = index_of(s);
     log(fmt::format("run {} started (request {})", s.job->run_id, s.job->request.request_id));
     s.thread = std::thread([this, &s, index] {
       try {
@@ -348,13 +348,6 @@ class Daemon::Impl {
       }
       enqueue(Finished{index});
     });
-  }
-
-  std::size_t index_of(const Slot& s) const {
-    for (std::size_t i = 0; i < slots_.size(); ++i) {
-      if (slots_[i].get() == &s) return i;
-    }
-    return 0;
   }
 
   // On the slot's thread.

@@ -1,5 +1,6 @@
 // Bidding, assignment and status tracking over the bus; the plan clock in wall time.
 #include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/dispatch/plan_run.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -12,10 +13,6 @@ namespace parex::dispatch {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double wall_epoch() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 std::string describe(const bt::StepCall& c) {
   std::string s = "(" + c.action;
@@ -177,7 +174,7 @@ void DdsDispatcher::write_status(int step, bus::ActionState state, const std::st
   s.call_id = call_id;
   s.state = state;
   s.agent_id = agent;
-  s.start_time = wall_epoch();
+  s.start_time = wall_seconds();
   s.message = message;
   status_->write(s);
 }

@@ -74,7 +74,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
       settings.plans->write(status);
     }
     last_done = done;
-    if (settings.on_progress) settings.on_progress(steps, now);
+    if (settings.on_progress) settings.on_progress(status, now);
   };
 
   PlanRunOutcome out;

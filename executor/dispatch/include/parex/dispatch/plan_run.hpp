@@ -28,8 +28,8 @@ struct PlanRunSettings {
   bus::Writer<bus::KnowledgeState>* facts = nullptr;   // optional
   // Set (from any thread) before interrupting the dispatcher: the run then ends CANCELLED.
   const std::atomic<bool>* cancel_requested = nullptr;
-  // Called on the run's thread after each event, with the steps and the plan time.
-  std::function<void(const std::vector<bt::StepRecord>&, double)> on_progress;
+  // Called on the run's thread after each event, with the run's counts and the plan time.
+  std::function<void(const bus::PlanStatus&, double)> on_progress;
   // Called once, when the first step is handed to the dispatcher (for latency figures).
   std::function<void()> on_first_dispatch;
 };
