@@ -30,10 +30,9 @@ int run_check(const std::string& domain, const std::string& problem, const std::
   }
   const Violation& v = *r.violation;
   if (v.kind == Violation::Kind::goal) {
-    fmt::print("INVALID: goal not reached at {:.3f}: {} is false\n", v.time, v.condition);
+    fmt::print("INVALID: {}\n", describe(v));
   } else {
-    fmt::print("INVALID: {}:{}: step {} {} at {:.3f}: {}{}\n", plan, v.line, v.step, v.action, v.time, to_string(v.kind),
-               v.condition.empty() ? "" : " " + v.condition + " fails");
+    fmt::print("INVALID: {}:{}: {}\n", plan, v.line, describe(v));
   }
   if (!quiet) fmt::print("  {}\n", v.message);
   return 1;

@@ -33,6 +33,12 @@ const char* to_string(Violation::Kind kind) {
   return "?";
 }
 
+std::string describe(const Violation& v) {
+  if (v.kind == Violation::Kind::goal) return "goal not reached at " + format_time(v.time) + ": " + v.condition + " is false";
+  return "step " + std::to_string(v.step) + " " + v.action + " at " + format_time(v.time) + ": " + to_string(v.kind) +
+         (v.condition.empty() ? "" : " " + v.condition + " fails");
+}
+
 namespace {
 
 struct Happening {

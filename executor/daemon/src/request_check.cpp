@@ -48,9 +48,8 @@ CheckedRequest check_request(const bus::PlanRequest& r, std::size_t max_text) {
     } else {
       const pddl::Violation& v = *e.violation();
       out.error = v.kind == pddl::Violation::Kind::goal
-                      ? fmt::format("{}: the plan is INVALID: goal not reached at {:.3f}: {} is false", plan_name, v.time, v.condition)
-                      : fmt::format("{}:{}: the plan is INVALID: step {} {} at {:.3f}: {}{} ({})", plan_name, v.line, v.step, v.action,
-                                    v.time, pddl::to_string(v.kind), v.condition.empty() ? "" : " " + v.condition + " fails", v.message);
+                      ? fmt::format("{}: the plan is INVALID: {}", plan_name, pddl::describe(v))
+                      : fmt::format("{}:{}: the plan is INVALID: {} ({})", plan_name, v.line, pddl::describe(v), v.message);
     }
   } catch (const pddl::ParseError& e) {
     out.error = e.formatted();

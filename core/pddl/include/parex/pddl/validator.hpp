@@ -64,6 +64,9 @@ struct CheckResult {
 CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOptions& options = {});
 
 const char* to_string(Violation::Kind kind);
+// One line: "step 3 (move r a b) at 2.001: at-start condition (at r a) fails", or
+// "goal not reached at 12.000: (served t1) is false"; without the plan line and message.
+std::string describe(const Violation& violation);
 
 // Plan seconds as messages print them: three decimals, as planners write plans.
 std::string format_time(double t);
