@@ -75,7 +75,7 @@ else()
 endif()
 
 # core/graph and core/bt
-add_executable(graph_bt_tests core/graph/graph_test.cpp core/bt/builders_test.cpp core/bt/runtime_test.cpp)
+add_executable(graph_bt_tests core/graph/graph_test.cpp core/bt/builders_test.cpp core/bt/runtime_test.cpp core/bt/metrics_test.cpp)
 target_link_libraries(graph_bt_tests PRIVATE parex_sim parex_bt tinyxml2::tinyxml2 GTest::gtest_main parex_warnings)
 target_compile_definitions(graph_bt_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(graph_bt_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)

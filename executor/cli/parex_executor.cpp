@@ -122,11 +122,17 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   if (f.wait_agents > 0) {
     if (!f.quiet) fmt::print(stderr, "waiting for {} agent(s) on {} domain {} ...\n", f.wait_agents, f.vendor, f.domain_id);
     if (!d.wait_for_agents(f.wait_agents, std::chrono::milliseconds(static_cast<int>(f.agent_timeout * 1000)))) {
+      // One copy of the list: the message counts and names the same agents.
+      const std::vector<dispatch::AgentView> agents = d.agents();
       std::string seen;
-      for (const auto& a : d.agents()) seen += (seen.empty() ? "" : ", ") + a.id + (a.answered_ping ? "" : " (silent)");
-      fmt::print(stderr, "parex-executor: error: only {} of {} agent(s) answered within {:.1f} s{}{}\n",
-                 std::count_if(d.agents().begin(), d.agents().end(), [](const auto& a) { return a.answered_ping; }), f.wait_agents,
-                 f.agent_timeout, seen.empty() ? "" : ": ", seen);
+      int ready = 0;
+      for (const auto& a : agents) {
+        const bool answered = a.alive && a.answered_ping && !a.capabilities.empty();
+        ready += answered;
+        seen += (seen.empty() ? "" : ", ") + a.id + (answered ? "" : !a.alive ? " (lost)" : a.answered_ping ? " (no capabilities yet)" : " (silent)");
+      }
+      fmt::print(stderr, "parex-executor: error: only {} of {} agent(s) answered within {:.1f} s{}{}\n", ready, f.wait_agents, f.agent_timeout,
+                 seen.empty() ? "" : ": ", seen);
       active = nullptr;
       return 1;
     }

@@ -132,3 +132,31 @@ TEST(ExecutorCrash, ResumeCompletesThePlanWithNoStepRunTwice) {
   }
   EXPECT_EQ(total, 26) << "steps were run twice or not at all";
 }
+
+// Fault: fewer agents than --wait-agents asks for (three started, one SIGKILLed before the
+// executor starts). Expected: exit 1 within the agent timeout plus a bounded margin, with the
+// one-line error that counts and names the agents seen — never a crash (issue 12: the message
+// once iterated two different copies of the agent list and died with SIGSEGV).
+class TooFewAgents : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(TooFewAgents, ExecutorExitsOneNamingTheAgentsSeen) {
+  const std::string vendor = GetParam();
+  const int d = vendor == "fastdds" ? test::domain::kTooFewAgentsFast : test::domain::kTooFewAgentsCyclone;
+  auto fleet = test::sciroc_agents(vendor, d, 0.1);
+  fleet[2]->kill_hard();  // robot3: gone before the executor's first ping
+  const std::string cmd = kBin + "/parex-executor " + (kSciRoc / "domain.pddl").string() + " " + (kSciRoc / "problem-3.pddl").string() +
+                          " " + (kSciRoc / "plan-3.plan").string() + " --dds " + vendor + " --domain-id " + std::to_string(d) +
+                          " --wait-agents 4 --agent-timeout 6 -q";
+  const auto t0 = std::chrono::steady_clock::now();
+  test::ChildProcess exec("/bin/sh", {"-c", "exec " + cmd + " 2>&1"});  // the error goes to stderr
+  const std::string out = exec.read_all(30s);
+  const auto code = exec.wait_exit(10s);
+  ASSERT_TRUE(code.has_value()) << "the executor did not exit\n" << out;
+  EXPECT_EQ(*code, 1) << out;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 6s + 10s) << out;
+  EXPECT_NE(out.find("parex-executor: error: only 3 of 4 agent(s) answered within 6.0 s: "), std::string::npos) << out;
+  for (const char* id : {"robot1", "robot2", "diners"}) EXPECT_NE(out.find(id), std::string::npos) << id << " not named\n" << out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, TooFewAgents, ::testing::Values("fastdds", "cyclonedds"),
+                         [](const auto& info) { return info.param; });

@@ -40,6 +40,8 @@ inline constexpr int kDaemonNamesake = 89;
 inline constexpr int kDaemonDeadline = 91;
 inline constexpr int kDaemonLossBase = 92;  // +0 Cyclone DDS, +1 Fast DDS
 inline constexpr int kClientNoDaemon = 94;  // bad_input_test: parex-ctl with nobody serving
+inline constexpr int kTooFewAgentsFast = 95;
+inline constexpr int kTooFewAgentsCyclone = 96;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -281,6 +281,7 @@ void Runtime::resume() {
       happened_[static_cast<std::size_t>(v)] = true;
       r.state = StepState::running;
       r.start = 0.0;
+      r.resumed = true;
     } else if (succeeded[static_cast<std::size_t>(s)]) {
       kb_.apply(step.action.end_effects, step.duration);
       happened_[static_cast<std::size_t>(v)] = true;

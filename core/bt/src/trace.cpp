@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <fstream>
 #include <map>
 #include <random>
@@ -130,23 +131,29 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
 
 RunMetrics measure(const graph::PlanGraph& g, const std::vector<StepRecord>& steps) {
   RunMetrics m;
+  // The concurrency sweep: +1 at a step's START, -1 when its work is done. A step with no
+  // span in this run (one a resumed run found already done: START and done both at 0) adds
+  // nothing; +1 sorts before -1 at one instant, so the count never goes below zero.
   std::vector<std::pair<double, int>> changes;
   for (std::size_t s = 0; s < steps.size(); ++s) {
     const auto& r = steps[s];
     const double done = r.done >= 0 ? r.done : r.end;
-    m.realised.push_back(r.start >= 0 && done >= 0 ? done - r.start : g.steps()[s].duration);
+    const bool ran = r.start >= 0 && done >= 0;
+    // A step that had succeeded before a resumed run began took no time in it.
+    m.realised.push_back(ran ? done - r.start : r.resumed ? 0.0 : g.steps()[s].duration);
     m.makespan = std::max({m.makespan, r.end, done});
-    if (r.start >= 0 && done >= 0) {
+    if (ran && done > r.start) {
       changes.emplace_back(r.start, +1);
       changes.emplace_back(done, -1);
     }
   }
   m.bound = graph::critical_path(g, m.realised).bound;
   m.ratio = m.bound > 0 ? m.makespan / m.bound : 1.0;
-  std::sort(changes.begin(), changes.end(), [](auto a, auto b) { return a.first != b.first ? a.first < b.first : a.second < b.second; });
+  std::sort(changes.begin(), changes.end(), [](auto a, auto b) { return a.first != b.first ? a.first < b.first : a.second > b.second; });
   double last = 0.0;
   int running = 0;
   for (auto [t, d] : changes) {
+    assert(running >= 0);
     m.share[std::min(running, 3)] += t - last;
     last = t;
     running += d;

@@ -67,9 +67,11 @@ void DdsDispatcher::wake_at(double t) {
   if (t > now()) timers_.insert(t);
 }
 
-void DdsDispatcher::refresh_agent_list() {
-  agent_list_cache_.clear();
-  for (const auto& [id, a] : agents_) agent_list_cache_.push_back(a);
+std::vector<AgentView> DdsDispatcher::agents() const {
+  std::vector<AgentView> out;
+  out.reserve(agents_.size());
+  for (const auto& [id, a] : agents_) out.push_back(a);
+  return out;
 }
 
 bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout) {
@@ -101,7 +103,6 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
     lock.unlock();
     for (const auto& i : items) process(i);
   }
-  refresh_agent_list();
   return true;
 }
 
@@ -239,11 +240,9 @@ void DdsDispatcher::process(const Item& item) {
     a.capabilities = seen->info.capabilities;
     a.state = seen->info.state;
     a.alive = true;
-    refresh_agent_list();
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
-    refresh_agent_list();
     std::vector<int> steps;
     for (const auto& [step, a] : assigned_) {
       if (a.agent == lost->id && !a.finished) steps.push_back(step);
@@ -263,7 +262,6 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   // its bid until it announces itself again.
   if (auto ag = agents_.find(a.agent); ag != agents_.end()) ag->second.alive = false;
   for (auto& [id, w] : windows_) w.expected.erase(a.agent);
-  refresh_agent_list();
   if (options_.on_agent_loss == DispatchOptions::OnAgentLoss::fail) {
     emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0, why + " " + describe(a.call)});
     return;
@@ -300,7 +298,6 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   }
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
-    refresh_agent_list();
   }
   it->second.bids[bid.agent_id] = bid.cost;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});

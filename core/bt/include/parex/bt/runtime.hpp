@@ -34,6 +34,9 @@ struct StepRecord {
   double done = -1;   // the agent reported the work done
   double end = -1;    // END happening applied (after the hold)
   std::string agent;
+  // Taken over from a crashed run: its START (and, if it had succeeded, its END) happened
+  // before this run began, so both are recorded at time 0.
+  bool resumed = false;
 };
 
 // One line of the JSON Lines trace (see trace.hpp for the writer).

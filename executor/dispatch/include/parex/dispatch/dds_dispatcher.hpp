@@ -72,7 +72,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Between runs: handles what arrived (agents coming and going), without blocking.
   void drain();
   const std::string& run_id() const { return options_.run_id; }
-  std::vector<AgentView> agents() const { return {agents_list().begin(), agents_list().end()}; }
+  // The agents seen so far, by id (a copy: keep it in a variable before iterating).
+  std::vector<AgentView> agents() const;
   std::function<void(const DispatchNote&)> on_note;
   // Resuming a run: what agents reported on the status topic (transient-local) for each step
   // of this run, the most advanced sample per step, after listening for `listen`.
@@ -133,8 +134,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
   std::string new_call_id();
-  const std::vector<AgentView>& agents_list() const { return agent_list_cache_; }
-  void refresh_agent_list();
   void emit(bt::StepEvent e);
 
   bus::Bus& bus_;
@@ -152,7 +151,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
 
   std::chrono::steady_clock::time_point t0_;
   std::map<std::string, AgentView> agents_;
-  std::vector<AgentView> agent_list_cache_;
   std::map<std::string, BidWindow> windows_;  // by call id
   std::map<int, Assignment> assigned_;        // by step
   std::set<double> timers_;                   // plan times
