@@ -13,6 +13,13 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(PAREX_BUILD_TESTS "Build the tests" ON)
 option(PAREX_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" ON)
+# AddressSanitizer and UndefinedBehaviorSanitizer on everything built here (scripts/test-sanitized):
+# any undefined behaviour ends the process. The suppressions (tests/sanitizers/) name vendor frames.
+option(PAREX_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(PAREX_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
@@ -29,8 +36,11 @@ find_package(Threads REQUIRED)
 # Warnings as errors on our own code only: generated and third-party code is compiled
 # without them (see parex_warnings below, applied per target).
 add_library(parex_warnings INTERFACE)
-# -Wno-restrict: GCC 12 reports false positives on std::string concatenation at -O3 (GCC bug 105329).
-target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror -Wno-restrict)
+target_compile_options(parex_warnings INTERFACE -Wall -Wextra -Werror)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false positives on std::string concatenation at -O3 (GCC bug 105329).
+  target_compile_options(parex_warnings INTERFACE -Wno-restrict)
+endif()
 
 add_subdirectory(idl)
 add_subdirectory(core)

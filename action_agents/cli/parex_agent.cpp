@@ -76,20 +76,19 @@ int main(int argc, char** argv) {
       fmt::print(stderr, "parex-agent: error: --id is longer than {} characters\n", bus::kIdMax);
       return 2;
     }
-    std::atomic<agents::Agent*> active{nullptr};
-    cli::SignalWaiter signals([&](int) {
-      if (auto* a = active.load()) a->stop();
-    });
+    cli::SignalTarget<agents::Agent> active;
+    cli::SignalWaiter signals([&](int) { active.with([](agents::Agent& a) { a.stop(); }); });
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
     bo.lease = std::chrono::milliseconds(lease_ms);
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     agents::Agent agent(*b, options, agents::simulated_performers(work));
-    active = &agent;
-    fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", id, vendor, domain, options.capabilities.size());
-    agent.run();
-    active = nullptr;
+    {
+      const cli::SignalTarget<agents::Agent>::Bound bound(active, agent);
+      fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", id, vendor, domain, options.capabilities.size());
+      agent.run();
+    }
     fmt::print("parex-agent {}: stopped after {} step(s)\n", id, agent.completed());
     return 0;
   } catch (const std::exception& e) {

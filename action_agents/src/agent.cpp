@@ -58,6 +58,7 @@ void Agent::announce() {
   info.capabilities = options_.capabilities;
   const bool busy = !work_.empty();
   info.state = busy ? bus::AgentState::busy : bus::AgentState::idle;
+  info.concurrency = options_.concurrency;
   if (busy) {
     info.run_id = work_.front().call.run_id;
     info.current_step = work_.front().call.step_id;
@@ -90,7 +91,7 @@ double Agent::backlog() const {
   return total / std::max(1, options_.concurrency);
 }
 
-void Agent::report(const Work& w, bus::ActionState state, double progress, const std::string& message) {
+void Agent::report(const Work& w, bus::ActionState state, double progress, const std::string& message, double work_time) {
   bus::ActionStatus s;
   s.run_id = w.call.run_id;
   s.step_id = w.call.step_id;
@@ -102,6 +103,7 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
   if (state == bus::ActionState::succeeded || state == bus::ActionState::failed || state == bus::ActionState::cancelled) {
     s.end_time = s.start_time;
   }
+  s.work_time = work_time;
   s.message = message;
   status_->write(s);
 }
@@ -136,7 +138,8 @@ void Agent::accept(const bus::Call& c) {
     if (auto f = finished_.find({c.run_id, c.step_id}); f != finished_.end()) {
       Work done;
       done.call = c;
-      report(done, f->second.succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, 1.0, f->second.message);
+      report(done, f->second.succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, 1.0, f->second.message,
+             f->second.work_time.value_or(0.0) * options_.time_scale);
     }
     return;
   }
@@ -187,9 +190,13 @@ void Agent::poll_work() {
     }
     double progress = 0.0;
     if (auto outcome = it->performer->poll(progress)) {
+      const double worked = outcome->work_time ? *outcome->work_time * options_.time_scale
+                                               : std::chrono::duration<double>(Clock::now() - it->started).count();
       report(*it, outcome->succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, outcome->succeeded ? 1.0 : progress,
-             outcome->message);
-      finished_[{it->call.run_id, it->call.step_id}] = *outcome;
+             outcome->message, worked);
+      Outcome kept = *outcome;
+      kept.work_time = worked / options_.time_scale;  // for a repeated final report
+      finished_[{it->call.run_id, it->call.step_id}] = kept;
       ++completed_;
       it = work_.erase(it);
       announce();
@@ -280,8 +287,8 @@ class SimulatedPerformer final : public Performer {
     const double elapsed = std::chrono::duration<double>(Clock::now() - started_).count() / cfg_.time_scale;
     progress = realised_ > 0 ? std::min(1.0, elapsed / realised_) : 1.0;
     if (elapsed < realised_) return std::nullopt;
-    if (fails_) return Outcome{false, "simulated failure"};
-    return Outcome{true, ""};
+    if (fails_) return Outcome{false, "simulated failure", realised_};
+    return Outcome{true, "", realised_};
   }
   void cancel() override {}
 

@@ -45,8 +45,9 @@ void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
     fmt::print("FAILED: {}\n", r.failure);
     return;
   }
-  fmt::print("makespan {:.3f}  bound {:.3f}  ratio {:.4f}  busy idle/1/2/3+ {:.0f}%/{:.0f}%/{:.0f}%/{:.0f}%\n", m.makespan, m.bound, m.ratio,
-             100 * m.share[0], 100 * m.share[1], 100 * m.share[2], 100 * m.share[3]);
+  // The bound is made of the agents' own working times: the overhead is dispatch, queueing and the wire.
+  fmt::print("makespan {:.3f}  bound {:.3f}  ratio {:.4f}  overhead {:.3f} plan s  busy idle/1/2/3+ {:.0f}%/{:.0f}%/{:.0f}%/{:.0f}%\n", m.makespan,
+             m.bound, m.ratio, m.overhead, 100 * m.share[0], 100 * m.share[1], 100 * m.share[2], 100 * m.share[3]);
 }
 
 int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
@@ -110,15 +111,15 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   fmt::print(stderr, "run {}\n", dopt.run_id);
   std::fflush(stderr);
 
-  std::atomic<dispatch::DdsDispatcher*> active{nullptr};
+  cli::SignalTarget<dispatch::DdsDispatcher> active;
   cli::SignalWaiter signals([&](int count) {
     if (count > 1) _exit(1);  // a second signal exits at once
-    if (auto* d = active.load()) d->interrupt("interrupted by a signal: running steps cancelled");
+    active.with([](dispatch::DdsDispatcher& d) { d.interrupt("interrupted by a signal: running steps cancelled"); });
   });
 
   auto b = make_bus(f);
   dispatch::DdsDispatcher d(*b, dopt);
-  active = &d;
+  const cli::SignalTarget<dispatch::DdsDispatcher>::Bound bound(active, d);
   if (f.wait_agents > 0) {
     if (!f.quiet) fmt::print(stderr, "waiting for {} agent(s) on {} domain {} ...\n", f.wait_agents, f.vendor, f.domain_id);
     if (!d.wait_for_agents(f.wait_agents, std::chrono::milliseconds(static_cast<int>(f.agent_timeout * 1000)))) {
@@ -133,7 +134,6 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
       }
       fmt::print(stderr, "parex-executor: error: only {} of {} agent(s) answered within {:.1f} s{}{}\n", ready, f.wait_agents, f.agent_timeout,
                  seen.empty() ? "" : ": ", seen);
-      active = nullptr;
       return 1;
     }
   }
@@ -180,7 +180,6 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     last_print = t;
   };
   const dispatch::PlanRunOutcome out = dispatch::run_plan(d, loaded, g, rs);
-  active = nullptr;
   if (tty) fmt::print(stderr, "\n");
   const bt::RunResult& r = out.result;
   const auto& m = out.metrics;
@@ -194,10 +193,10 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
 
 // --serve: the daemon, until SIGINT/SIGTERM (running steps cancelled, queued runs answered).
 int serve(const Flags& f) {
-  std::atomic<daemon::Daemon*> active{nullptr};
+  cli::SignalTarget<daemon::Daemon> active;
   cli::SignalWaiter signals([&](int count) {
     if (count > 1) _exit(1);
-    if (auto* d = active.load()) d->stop();
+    active.with([](daemon::Daemon& d) { d.stop(); });
   });
   daemon::DaemonOptions o;
   if (f.name.empty()) {
@@ -227,9 +226,10 @@ int serve(const Flags& f) {
                f.partition.empty() ? "" : " partition '" + f.partition + "'", f.max_runs);
     std::fflush(stdout);
   };
-  active = &d;
-  d.serve();
-  active = nullptr;
+  {
+    const cli::SignalTarget<daemon::Daemon>::Bound bound(active, d);
+    d.serve();
+  }
   fmt::print("stopped\n");
   return 0;
 }

@@ -62,10 +62,10 @@ inline std::vector<bus::Bid> sample_bids() {
 inline std::vector<bus::ActionStatus> sample_statuses() {
   using bus::ActionState;
   return {
-      {kRunId, 0, "call-0000000000001", ActionState::running, "robot1", 0.5, 1700000000.25, 0.0, ""},
-      {kRunId, 1, "call-0000000000002", ActionState::succeeded, "robot2", 1.0, 1.0, 2.0, kUtf8},
-      {kRunId, 2, "call-0000000000003", ActionState::failed, bound_id('g'), 0.0, 0.0, 0.0, std::string(70000, 'x')},
-      {"0a1b2c3d-4e5f-6071-8293-a4b5c6d7e8f9", 0, "", ActionState::pending, "", 0.0, 0.0, 0.0, "pending"},
+      {kRunId, 0, "call-0000000000001", ActionState::running, "robot1", 0.5, 1700000000.25, 0.0, 0.0, ""},
+      {kRunId, 1, "call-0000000000002", ActionState::succeeded, "robot2", 1.0, 1.0, 2.0, 0.987654321, kUtf8},
+      {kRunId, 2, "call-0000000000003", ActionState::failed, bound_id('g'), 0.0, 0.0, 0.0, 1e-9, std::string(70000, 'x')},
+      {"0a1b2c3d-4e5f-6071-8293-a4b5c6d7e8f9", 0, "", ActionState::pending, "", 0.0, 0.0, 0.0, 86400.5, "pending"},
   };
 }
 
@@ -74,10 +74,10 @@ inline std::vector<bus::AgentInfo> sample_agents() {
   std::vector<bus::Capability> many;
   for (int i = 0; i < 100; ++i) many.push_back({"action" + std::to_string(i), {"*", "robot1"}});
   return {
-      {"agent-robot-0000001", {{"move", {"robot1", "*", "*"}}, {"serve", {"robot1", "*"}}}, AgentState::idle, "", -1},
-      {"agent-robot-0000002", {}, AgentState::busy, kRunId, 3},
-      {"agent-" + kUtf8 + "-0003", many, AgentState::offline, "", -1},
-      {bound_id('z'), {{"", {}}, {kUtf8, {kUtf8, ""}}}, AgentState::idle, bound_id('r'), 2147483647},
+      {"agent-robot-0000001", {{"move", {"robot1", "*", "*"}}, {"serve", {"robot1", "*"}}}, AgentState::idle, "", -1, 1},
+      {"agent-robot-0000002", {}, AgentState::busy, kRunId, 3, 4},
+      {"agent-" + kUtf8 + "-0003", many, AgentState::offline, "", -1, 0},
+      {bound_id('z'), {{"", {}}, {kUtf8, {kUtf8, ""}}}, AgentState::idle, bound_id('r'), 2147483647, 2147483647},
   };
 }
 

@@ -63,8 +63,8 @@ Runtime::Runtime(const pddl::Task& task, const pddl::GroundPlan& plan, const gra
   });
 }
 
-void Runtime::trace(const char* event, int step, const std::string& agent, const std::string& message) {
-  if (options_.on_trace) options_.on_trace(TraceEvent{event, step, loop_.now(), agent, message});
+void Runtime::trace(const char* event, int step, const std::string& agent, const std::string& message, double work) {
+  if (options_.on_trace) options_.on_trace(TraceEvent{event, step, loop_.now(), agent, message, work});
 }
 
 void Runtime::fail(int step, const std::string& why) {
@@ -249,8 +249,9 @@ void Runtime::handle(const StepEvent& e) {
       if (r.state != StepState::running) return;  // late or duplicated: states only move forward
       r.state = StepState::done;
       r.done = loop_.now();
+      r.work = e.work;
       changed_ = true;
-      trace("done", e.step, r.agent);
+      trace("done", e.step, r.agent, "", e.work);
       break;
     case StepEvent::Kind::failed:
       if (r.state != StepState::running) return;

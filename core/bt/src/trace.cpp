@@ -38,6 +38,7 @@ std::string trace_line(const std::string& run_id, const TraceEvent& e, const pdd
   j["plan_duration"] = step.duration;
   j["t"] = e.t;
   if (!e.message.empty()) j["message"] = e.message;
+  if (e.work >= 0) j["work"] = e.work;
   if (cost) j["cost"] = *cost;
   return j.dump();
 }
@@ -62,6 +63,7 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       r.agent = j.value("agent", "");
       r.t = j.at("t").get<double>();
       r.message = j.value("message", "");
+      r.work = j.value("work", -1.0);
       r.line = line;
       out.push_back(std::move(r));
     } catch (const std::exception& e) {
@@ -139,8 +141,12 @@ RunMetrics measure(const graph::PlanGraph& g, const std::vector<StepRecord>& ste
     const auto& r = steps[s];
     const double done = r.done >= 0 ? r.done : r.end;
     const bool ran = r.start >= 0 && done >= 0;
-    // A step that had succeeded before a resumed run began took no time in it.
-    m.realised.push_back(ran ? done - r.start : r.resumed ? 0.0 : g.steps()[s].duration);
+    // The agent's own working time; for a step adopted by a resumed run, only the part of it
+    // inside this run; a step that had succeeded before a resumed run began took none of it.
+    double realised = g.steps()[s].duration;
+    if (ran) realised = r.work >= 0 ? (r.resumed ? std::min(r.work, done - r.start) : r.work) : done - r.start;
+    else if (r.resumed) realised = 0.0;
+    m.realised.push_back(realised);
     m.makespan = std::max({m.makespan, r.end, done});
     if (ran && done > r.start) {
       changes.emplace_back(r.start, +1);
@@ -149,6 +155,7 @@ RunMetrics measure(const graph::PlanGraph& g, const std::vector<StepRecord>& ste
   }
   m.bound = graph::critical_path(g, m.realised).bound;
   m.ratio = m.bound > 0 ? m.makespan / m.bound : 1.0;
+  m.overhead = m.makespan - m.bound;
   std::sort(changes.begin(), changes.end(), [](auto a, auto b) { return a.first != b.first ? a.first < b.first : a.second > b.second; });
   double last = 0.0;
   int running = 0;

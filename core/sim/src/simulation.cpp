@@ -50,6 +50,7 @@ void SimulatedFleet::start(const bt::StepCall& call) {
   }
   const double d = call.step < static_cast<int>(durations_.size()) ? durations_[static_cast<std::size_t>(call.step)] : call.expected_duration;
   e.time = now_ + (e.kind == bt::StepEvent::Kind::failed ? d / 2 : d);
+  if (e.kind == bt::StepEvent::Kind::done) e.work = d;
   queue_.push({e.time, seq_++, e});
 }
 

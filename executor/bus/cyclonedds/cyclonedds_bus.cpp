@@ -111,12 +111,13 @@ template <> struct Wire<ActionStatus> {
     w.progress = s.progress;
     w.start_time = s.start_time;
     w.end_time = s.end_time;
+    w.work_time = s.work_time;
     w.message = borrow(s.message);
     f(&w);
   }
   static ActionStatus from(const parex_ActionStatus& w) {
     return ActionStatus{get(w.run_id), w.step_id, get(w.call_id), static_cast<ActionState>(w.state),
-                        get(w.agent_id), w.progress, w.start_time, w.end_time,
+                        get(w.agent_id), w.progress, w.start_time, w.end_time, w.work_time,
                         w.message ? w.message : ""};
   }
 };
@@ -142,6 +143,7 @@ template <> struct Wire<AgentInfo> {
     w.state = static_cast<int32_t>(s.state);
     put(w.run_id, s.run_id);
     w.current_step = s.current_step;
+    w.concurrency = s.concurrency;
     f(&w);
   }
   static AgentInfo from(const parex_AgentInfo& w) {
@@ -154,6 +156,7 @@ template <> struct Wire<AgentInfo> {
     s.state = static_cast<AgentState>(w.state);
     s.run_id = get(w.run_id);
     s.current_step = w.current_step;
+    s.concurrency = w.concurrency;
     return s;
   }
 };

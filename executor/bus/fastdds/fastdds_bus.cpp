@@ -96,6 +96,7 @@ void to_wire(const ActionStatus& s, parex::ActionStatus& w) {
   w.progress(s.progress);
   w.start_time(s.start_time);
   w.end_time(s.end_time);
+  w.work_time(s.work_time);
   w.message(s.message);
 }
 void from_wire(const parex::ActionStatus& w, ActionStatus& s) {
@@ -107,6 +108,7 @@ void from_wire(const parex::ActionStatus& w, ActionStatus& s) {
   s.progress = w.progress();
   s.start_time = w.start_time();
   s.end_time = w.end_time();
+  s.work_time = w.work_time();
   s.message = w.message();
 }
 
@@ -123,6 +125,7 @@ void to_wire(const AgentInfo& s, parex::AgentInfo& w) {
   w.state(static_cast<int32_t>(s.state));
   w.run_id(fixed(s.run_id));
   w.current_step(s.current_step);
+  w.concurrency(s.concurrency);
 }
 void from_wire(const parex::AgentInfo& w, AgentInfo& s) {
   s.agent_id = w.agent_id().to_string();
@@ -133,6 +136,7 @@ void from_wire(const parex::AgentInfo& w, AgentInfo& s) {
   s.state = static_cast<AgentState>(w.state());
   s.run_id = w.run_id().to_string();
   s.current_step = w.current_step();
+  s.concurrency = w.concurrency();
 }
 
 void to_wire(const PlanStatus& s, parex::PlanStatus& w) {

@@ -352,16 +352,7 @@ class Client::Impl {
   }
 
   ClientOptions options_;
-  std::unique_ptr<bus::Bus> bus_;
-  std::unique_ptr<bus::Writer<bus::PlanRequest>> requests_;
-  std::unique_ptr<bus::Writer<bus::RunControl>> controls_;
-  std::unique_ptr<bus::Reader<bus::DaemonInfo>> daemon_reader_;
-  std::unique_ptr<bus::Reader<bus::RequestReply>> reply_reader_;
-  std::unique_ptr<bus::Reader<bus::PlanStatus>> plan_reader_;
-  std::unique_ptr<bus::Reader<bus::KnowledgeState>> facts_reader_;
-  std::unique_ptr<bus::Reader<bus::ActionStatus>> step_reader_;
-
-  std::mutex mutex_;  // guards everything below; DDS callbacks take it only to store a sample
+  std::mutex mutex_;  // guards the maps below; DDS callbacks take it only to store a sample
   std::condition_variable cv_;
   std::map<std::string, DaemonSeen> daemons_;
   std::map<std::string, bus::RequestReply> replies_;
@@ -370,6 +361,16 @@ class Client::Impl {
   std::string watching_;
   std::deque<Feedback> feedback_;
   std::string daemon_;
+  // The readers after what their callbacks touch (destroyed first, also if the constructor
+  // throws), the bus before them.
+  std::unique_ptr<bus::Bus> bus_;
+  std::unique_ptr<bus::Writer<bus::PlanRequest>> requests_;
+  std::unique_ptr<bus::Writer<bus::RunControl>> controls_;
+  std::unique_ptr<bus::Reader<bus::DaemonInfo>> daemon_reader_;
+  std::unique_ptr<bus::Reader<bus::RequestReply>> reply_reader_;
+  std::unique_ptr<bus::Reader<bus::PlanStatus>> plan_reader_;
+  std::unique_ptr<bus::Reader<bus::KnowledgeState>> facts_reader_;
+  std::unique_ptr<bus::Reader<bus::ActionStatus>> step_reader_;
 };
 
 Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}

@@ -395,7 +395,10 @@ class Daemon::Impl {
     } else {
       const auto& r = s.outcome.result;
       std::string line = fmt::format("run {} {}", run_id, bus::to_string(state));
-      if (r.success) line += fmt::format(": makespan {:.3f} plan s, ratio {:.4f}", s.outcome.metrics.makespan, s.outcome.metrics.ratio);
+      if (r.success) {
+        line += fmt::format(": makespan {:.3f} plan s, ratio {:.4f}, overhead {:.3f} plan s", s.outcome.metrics.makespan,
+                            s.outcome.metrics.ratio, s.outcome.metrics.overhead);
+      }
       if (!r.success && !r.failure.empty()) line += ": " + first_line(r.failure);
       if (s.first_dispatch_ms >= 0) line += fmt::format("; first dispatch {:.1f} ms after the request arrived", s.first_dispatch_ms);
       log(line);
@@ -441,6 +444,11 @@ class Daemon::Impl {
   bus::Bus& bus_;
   DaemonOptions options_;
   double started_ = 0;
+  std::mutex mutex_;  // guards inbox_ and stop_, the only state DDS threads and slots touch
+  std::condition_variable cv_;
+  std::deque<Item> inbox_;
+  bool stop_ = false;
+  // Endpoints after the inbox their callbacks fill: destroyed first.
   std::unique_ptr<bus::Writer<bus::PlanStatus>> plans_;
   std::unique_ptr<bus::Writer<bus::KnowledgeState>> facts_;
   std::unique_ptr<bus::Writer<bus::RequestReply>> replies_writer_;
@@ -448,11 +456,6 @@ class Daemon::Impl {
   std::unique_ptr<bus::Reader<bus::PlanRequest>> requests_;
   std::unique_ptr<bus::Reader<bus::RunControl>> controls_;
   std::vector<std::unique_ptr<Slot>> slots_;
-
-  std::mutex mutex_;  // guards inbox_ and stop_, the only state DDS threads and slots touch
-  std::condition_variable cv_;
-  std::deque<Item> inbox_;
-  bool stop_ = false;
 
   std::deque<Job> queue_;
   RecentBook<bus::RequestReply> book_;

@@ -20,6 +20,33 @@ std::string describe(const bt::StepCall& c) {
   return s + ")";
 }
 
+// Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
+// agents whose ids sort first as strings).
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      std::size_t iz = i, jz = j;  // skip leading zeros
+      while (iz + 1 < ie && a[iz] == '0') ++iz;
+      while (jz + 1 < je && b[jz] == '0') ++jz;
+      if (ie - iz != je - jz) return ie - iz < je - jz;
+      const int c = a.compare(iz, ie - iz, b, jz, je - jz);
+      if (c != 0) return c < 0;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  if (a.size() - i != b.size() - j) return a.size() - i < b.size() - j;
+  return a < b;
+}
+
 }  // namespace
 
 DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus), options_(std::move(options)) {
@@ -150,7 +177,9 @@ void DdsDispatcher::reset(DispatchOptions options) {
   drain();
   options_ = std::move(options);
   windows_.clear();
+  closed_.clear();
   assigned_.clear();
+  outstanding_.clear();
   timers_.clear();
   ready_.clear();
   reports_.clear();
@@ -212,8 +241,43 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt) {
   c.args = call.args;
   c.expected_duration = call.expected_duration;
   write_status(call.step, bus::ActionState::bidding, w.call_id, "");
+  w.message = c;
+  w.resend_every = options_.first_resend;
+  w.next_resend = Clock::now() + w.resend_every;
+  if (attempt == 0 && on_note) on_note({"call", call.step, "", 0.0, now()});
   windows_.emplace(w.call_id, std::move(w));
   calls_->write(c);
+}
+
+int DdsDispatcher::load(const std::string& agent) const {
+  auto it = outstanding_.find(agent);
+  return it == outstanding_.end() ? 0 : static_cast<int>(it->second.size());
+}
+
+void DdsDispatcher::finish(int step, Assignment& a) {
+  a.finished = true;
+  if (auto it = outstanding_.find(a.agent); it != outstanding_.end()) it->second.erase(step);
+}
+
+double DdsDispatcher::adjusted_cost(const std::string& agent, const Offer& offer) const {
+  auto it = outstanding_.find(agent);
+  if (it == outstanding_.end()) return offer.cost;
+  int concurrency = 1;
+  if (auto ag = agents_.find(agent); ag != agents_.end()) concurrency = std::max(1, ag->second.concurrency);
+  // Work the agent did not know of when it bid: awarded to it after the bid arrived.
+  double unseen = 0.0;
+  int newer = 0;
+  for (const auto& [step, award] : it->second) {
+    if (award.first >= offer.at) {
+      unseen += award.second;
+      ++newer;
+    }
+  }
+  if (newer == 0) return offer.cost;
+  // While it has a free slot a new step starts at once; beyond its concurrency the new work
+  // queues, spread over its slots (as the agent's own backlog estimate does).
+  if (static_cast<int>(it->second.size()) < concurrency) return offer.cost;
+  return offer.cost + unseen / concurrency;
 }
 
 void DdsDispatcher::cancel(int step) {
@@ -226,7 +290,7 @@ void DdsDispatcher::cancel(int step) {
     return;
   }
   calls_->write(assignment_call(step, it->second, bus::CallKind::cancel));
-  it->second.finished = true;
+  finish(step, it->second);
 }
 
 void DdsDispatcher::process(const Item& item) {
@@ -239,6 +303,7 @@ void DdsDispatcher::process(const Item& item) {
     a.id = seen->info.agent_id;
     a.capabilities = seen->info.capabilities;
     a.state = seen->info.state;
+    a.concurrency = std::max(1, static_cast<int>(seen->info.concurrency));
     a.alive = true;
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
@@ -257,7 +322,7 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   auto it = assigned_.find(step);
   if (it == assigned_.end() || it->second.finished) return;
   Assignment& a = it->second;
-  a.finished = true;
+  finish(step, a);
   // Lost as far as we are concerned (silence may come before DDS says so): no call waits for
   // its bid until it announces itself again.
   if (auto ag = agents_.find(a.agent); ag != agents_.end()) ag->second.alive = false;
@@ -299,7 +364,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
   }
-  it->second.bids[bid.agent_id] = bid.cost;
+  it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
   // Agents discovered since the call went out count too.
   for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
@@ -311,8 +376,20 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
 void DdsDispatcher::close_window(const std::string& call_id) {
   auto it = windows_.find(call_id);
   if (it == windows_.end()) return;
-  BidWindow w = std::move(it->second);
+  closed_.push_back(std::move(it->second));
   windows_.erase(it);
+}
+
+void DdsDispatcher::award_closed() {
+  if (closed_.empty()) return;
+  std::vector<BidWindow> batch;
+  batch.swap(closed_);
+  // One decision for the batch, in plan order: each award counts the ones before it.
+  std::sort(batch.begin(), batch.end(), [](const BidWindow& a, const BidWindow& b) { return a.call.step < b.call.step; });
+  for (const auto& w : batch) award(w);
+}
+
+void DdsDispatcher::award(const BidWindow& w) {
   if (w.bids.empty()) {
     if (w.attempt < options_.bid_retries) {
       call_for_bids(w.call, w.attempt + 1);
@@ -330,20 +407,34 @@ void DdsDispatcher::close_window(const std::string& call_id) {
               (seen.empty() ? "none" : seen)});
     return;
   }
-  // The lowest cost wins; ties go to the smallest agent id (std::map iterates in id order).
-  auto best = w.bids.begin();
-  for (auto b = w.bids.begin(); b != w.bids.end(); ++b) {
-    if (b->second < best->second) best = b;
+  // The lowest cost wins, counting what was awarded to the bidder since it bid; ties go to
+  // the least loaded, then to the first in natural id order.
+  const std::string* best = nullptr;
+  double best_cost = 0.0;
+  int best_load = 0;
+  for (const auto& [id, offer] : w.bids) {
+    const double cost = adjusted_cost(id, offer);
+    const int l = load(id);
+    constexpr double kSame = 1e-9;
+    const bool better = !best || cost < best_cost - kSame ||
+                        (cost <= best_cost + kSame && (l < best_load || (l == best_load && natural_less(id, *best))));
+    if (better) {
+      best = &id;
+      best_cost = cost;
+      best_load = l;
+    }
   }
   Assignment a;
   a.call = w.call;
   a.call_id = w.call_id;
-  a.agent = best->first;
-  a.cost = best->second;
-  a.ack_deadline = Clock::now() + options_.bid_timeout;
+  a.agent = *best;
+  a.cost = best_cost;
+  a.assigned_at = Clock::now();
+  a.ack_deadline = a.assigned_at + options_.bid_timeout;
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
   calls_->write(assignment_call(w.call.step, a));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
+  outstanding_[a.agent][w.call.step] = {a.assigned_at, w.call.expected_duration};
   assigned_[w.call.step] = std::move(a);
 }
 
@@ -387,15 +478,16 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   switch (s.state) {
     case bus::ActionState::running: emit({bt::StepEvent::Kind::started, s.step_id, now(), a.agent, s.progress, ""}); break;
     case bus::ActionState::succeeded:
-      a.finished = true;
-      emit({bt::StepEvent::Kind::done, s.step_id, now(), a.agent, 1.0, ""});
+      finish(s.step_id, a);
+      // The agent's own working time (wall seconds on its clock) in plan seconds.
+      emit({bt::StepEvent::Kind::done, s.step_id, now(), a.agent, 1.0, "", std::max(0.0, s.work_time) / options_.time_scale});
       break;
     case bus::ActionState::failed:
-      a.finished = true;
+      finish(s.step_id, a);
       emit({bt::StepEvent::Kind::failed, s.step_id, now(), a.agent, 0, s.message.empty() ? "the agent reported failure" : s.message});
       break;
     case bus::ActionState::cancelled:
-      a.finished = true;
+      finish(s.step_id, a);
       emit({bt::StepEvent::Kind::cancelled, s.step_id, now(), a.agent, 0, s.message});
       break;
     default: break;
@@ -407,8 +499,19 @@ void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
 void DdsDispatcher::check_deadlines() {
   const auto t = Clock::now();
   std::vector<std::string> expired;
-  for (const auto& [id, w] : windows_) {
-    if (t >= w.deadline) expired.push_back(id);
+  for (auto& [id, w] : windows_) {
+    if (t >= w.deadline) {
+      expired.push_back(id);
+      continue;
+    }
+    if (t < w.next_resend) continue;
+    // Agents discovered since the call went out count too; a call that has not reached them
+    // all yet is written again (the same call id: a repeat only refreshes a bid).
+    for (const auto& a : capable_live_agents(w.call)) w.expected.insert(a);
+    const bool missing = w.expected.empty() || std::any_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) { return !w.bids.count(a); });
+    if (missing) calls_->write(w.message);
+    w.resend_every = std::min(w.resend_every * 2, std::chrono::duration_cast<std::chrono::milliseconds>(options_.bid_timeout));
+    w.next_resend = t + w.resend_every;
   }
   for (const auto& id : expired) close_window(id);
   std::vector<int> silent;
@@ -424,7 +527,7 @@ void DdsDispatcher::check_deadlines() {
     if (a.acknowledged || a.finished || t < a.ack_deadline) continue;
     // The assignment (a volatile sample) may have been lost: send it again, then give up.
     if (a.resends >= options_.bid_retries) {
-      a.finished = true;
+      finish(step, a);
       emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0,
             "agent " + a.agent + " never acknowledged the assignment of " + describe(a.call)});
       continue;
@@ -433,6 +536,7 @@ void DdsDispatcher::check_deadlines() {
     a.ack_deadline = t + options_.bid_timeout;
     calls_->write(assignment_call(step, a));
   }
+  award_closed();
 }
 
 std::optional<bt::StepEvent> DdsDispatcher::wait() {
@@ -459,7 +563,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
     const bool outstanding = !windows_.empty() || std::any_of(assigned_.begin(), assigned_.end(), [](const auto& a) { return !a.second.finished; });
     if (!outstanding && timers_.empty()) return std::nullopt;
     auto deadline = Clock::now() + std::chrono::seconds(1);
-    for (const auto& [id, w] : windows_) deadline = std::min(deadline, w.deadline);
+    for (const auto& [id, w] : windows_) deadline = std::min({deadline, w.deadline, w.next_resend});
     for (const auto& [step, a] : assigned_) {
       if (!a.acknowledged && !a.finished) deadline = std::min(deadline, a.ack_deadline);
       if (a.acknowledged && !a.finished) deadline = std::min(deadline, a.last_heard + options_.silence + std::chrono::milliseconds(1));

@@ -32,6 +32,12 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
     bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
     *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;
   };
+  // The note writer refers to this function's locals, and the dispatcher outlives them (the
+  // daemon reuses it): it goes when this function ends, also when the run throws.
+  struct ClearNote {
+    DdsDispatcher& d;
+    ~ClearNote() { d.on_note = nullptr; }
+  } clear_note{d};
 
   bus::PlanStatus status;
   status.run_id = run_id;
@@ -79,7 +85,6 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
 
   PlanRunOutcome out;
   out.result = runtime.run(ro);
-  d.on_note = nullptr;
   const bool cancelled = settings.cancel_requested && settings.cancel_requested->load();
   status.state = out.result.success ? bus::PlanState::succeeded : cancelled ? bus::PlanState::cancelled : bus::PlanState::failed;
   status.end_time = wall_seconds();

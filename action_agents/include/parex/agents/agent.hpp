@@ -25,6 +25,10 @@ namespace parex::agents {
 struct Outcome {
   bool succeeded = true;
   std::string message;
+  // Plan seconds the work took, when the performer knows it better than the agent's clock
+  // (a simulated robot: its modelled time, so that the agent's own wake-up delay counts as
+  // overhead, not as work). Otherwise the agent measures start() to this outcome.
+  std::optional<double> work_time;
 };
 
 // What a user writes per action: start the work, say how it goes, stop it on request.
@@ -80,7 +84,7 @@ class Agent {
   void begin(Work& w);
   void poll_work();
   void announce();
-  void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "");
+  void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "", double work_time = 0.0);
   bool can(const bus::Call& c) const;
   double backlog() const;  // plan seconds of work still ahead of a new assignment
 
@@ -90,12 +94,13 @@ class Agent {
   std::unique_ptr<bus::Writer<bus::AgentInfo>> info_;
   std::unique_ptr<bus::Writer<bus::Bid>> bids_;
   std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
-  std::unique_ptr<bus::Reader<bus::Call>> calls_;
-
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<bus::Call> inbox_;
   bool stop_ = false;
+  // After what its callback touches: members go in reverse order, the reader first (also when
+  // the constructor throws after making it).
+  std::unique_ptr<bus::Reader<bus::Call>> calls_;
 
   std::deque<Work> work_;  // running first, then queued
   std::set<std::pair<std::string, int>> accepted_;  // (run, step): never twice

@@ -24,6 +24,7 @@ struct StepEvent {
   std::string agent;
   double progress = 0.0;
   std::string message;
+  double work = -1.0;  // done: plan seconds the agent itself worked on the step; -1 unknown
 };
 
 class Dispatcher {

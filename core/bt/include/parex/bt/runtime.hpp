@@ -34,6 +34,9 @@ struct StepRecord {
   double done = -1;   // the agent reported the work done
   double end = -1;    // END happening applied (after the hold)
   std::string agent;
+  // Plan seconds the agent itself worked on the step (its own clock), -1 unknown. START to
+  // done also holds the bidding, the queueing at a busy agent and the wire: overhead, not work.
+  double work = -1;
   // Taken over from a crashed run: its START (and, if it had succeeded, its END) happened
   // before this run began, so both are recorded at time 0.
   bool resumed = false;
@@ -46,6 +49,7 @@ struct TraceEvent {
   double t = 0.0;
   std::string agent;
   std::string message;
+  double work = -1;  // done: the agent's own working time, plan seconds (-1 unknown)
 };
 
 struct RunOptions {
@@ -90,7 +94,7 @@ class Runtime {
   bool watch_overrun();
   void fail(int step, const std::string& why);
   void cancel_running();
-  void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "");
+  void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "", double work = -1);
   bool all_succeeded() const;
   void resume();
   bool end_edges_met(int step) const;

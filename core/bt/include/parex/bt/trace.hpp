@@ -1,7 +1,8 @@
 // The run trace: JSON Lines, one event per line, a stable schema other tools read:
 // {"run":"<uuid>","event":"start"|"done"|"end"|"fail"|"cancel"|"bid"|"assign","step":3,
 //  "action":"move","args":["robot1","kitchen","table_a"],"agent":"robot1","plan_start":5.002,
-//  "plan_duration":2.0,"t":3.71}   (+ "message" on fail, "cost" on bid)
+//  "plan_duration":2.0,"t":3.71}   (+ "message" on fail, "cost" on bid, "work" on done: the
+//  agent's own working time in plan seconds; "call" events mark a call for bids going out)
 // `t` is plan seconds since the run began; `step` the step's index in the plan file.
 #pragma once
 
@@ -31,6 +32,7 @@ struct TraceRecord {
   std::string agent;
   double t = 0.0;
   std::string message;
+  double work = -1;  // done: the agent's own working time, plan seconds
   int line = 0;
 };
 
@@ -49,12 +51,15 @@ struct TraceCheck {
 };
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name);
 
-// What a run did: realised durations (START to done), the critical-path bound for them, and
-// how much of the time 0, 1, 2 or 3+ steps were running.
+// What a run did: realised durations (the agents' own working times; START to done only where
+// an agent did not say), the critical-path bound for them — so makespan - bound is the
+// overhead of dispatch, queueing and the wire — and how much of the time 0, 1, 2 or 3+ steps
+// were running.
 struct RunMetrics {
   double makespan = 0.0;
   double bound = 0.0;
   double ratio = 0.0;  // makespan / bound
+  double overhead = 0.0;  // makespan - bound, plan seconds
   double share[4] = {0, 0, 0, 0};  // idle, one, two, three or more
   std::vector<double> realised;
 };

@@ -62,6 +62,7 @@ struct ActionStatus {
   double progress = 0.0;
   double start_time = 0.0;  // wall seconds since the epoch; 0 when unknown
   double end_time = 0.0;
+  double work_time = 0.0;  // wall seconds the agent worked on it (final samples); 0 before
   std::string message;
 
   bool operator==(const ActionStatus&) const = default;
@@ -82,6 +83,7 @@ struct AgentInfo {
   AgentState state = AgentState::idle;
   std::string run_id;  // current work, empty when idle
   std::int32_t current_step = -1;
+  std::int32_t concurrency = 1;  // steps it runs at once
 
   bool operator==(const AgentInfo&) const = default;
 };

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <functional>
+#include <mutex>
 #include <thread>
 
 namespace parex::cli {
@@ -39,6 +40,39 @@ class SignalWaiter {
   std::function<void(int)> on_signal_;
   std::atomic<bool> done_{false};
   std::thread thread_;
+};
+
+// The object a signal acts on (the dispatcher, the daemon, the agent), while it exists. A
+// Bound guard, declared after the object, unbinds it before the object is destroyed — also
+// when an exception unwinds the scope — and waits for a signal callback still using it.
+template <class T>
+class SignalTarget {
+ public:
+  template <class F>
+  void with(F&& f) {
+    std::lock_guard lock(mutex_);
+    if (target_) f(*target_);
+  }
+  class Bound {
+   public:
+    Bound(SignalTarget& s, T& target) : s_(s) {
+      std::lock_guard lock(s_.mutex_);
+      s_.target_ = &target;
+    }
+    ~Bound() {
+      std::lock_guard lock(s_.mutex_);
+      s_.target_ = nullptr;
+    }
+    Bound(const Bound&) = delete;
+    Bound& operator=(const Bound&) = delete;
+
+   private:
+    SignalTarget& s_;
+  };
+
+ private:
+  std::mutex mutex_;
+  T* target_ = nullptr;
 };
 
 }  // namespace parex::cli

@@ -28,6 +28,10 @@ struct DispatchOptions {
   double time_scale = 1.0;  // wall seconds per plan second
   std::chrono::milliseconds bid_timeout{2000};
   int bid_retries = 3;      // calls for bids after the first, before the step fails
+  // A call for bids is written again to the agents that have not answered yet, first after
+  // this, then at doubling intervals (up to the bid timeout): a call written just after
+  // discovery can be lost (DDS-NOTES fact 8), and a re-send fetches it in milliseconds.
+  std::chrono::milliseconds first_resend{20};
   enum class OnAgentLoss { rebid, fail };
   OnAgentLoss on_agent_loss = OnAgentLoss::rebid;  // when the agent running a step loses liveliness
   // An agent that reported nothing on a step it runs for this long is treated as lost (agents
@@ -43,6 +47,7 @@ struct AgentView {
   std::string id;
   std::vector<bus::Capability> capabilities;
   bus::AgentState state = bus::AgentState::idle;
+  int concurrency = 1;  // steps it runs at once (its announcement)
   bool alive = true;
   bool answered_ping = false;
 };
@@ -98,13 +103,20 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   };
   using Item = std::variant<bus::Bid, bus::ActionStatus, AgentSeen, AgentLost>;
 
+  struct Offer {
+    double cost = 0.0;
+    std::chrono::steady_clock::time_point at;  // when it arrived: later awards are not in its cost
+  };
   struct BidWindow {
     bt::StepCall call;
     std::string call_id;
+    bus::Call message;  // the call for bids, as written (re-sent to agents that did not answer)
     int attempt = 0;
     std::chrono::steady_clock::time_point deadline;
-    std::set<std::string> expected;  // live capable agents when the call went out
-    std::map<std::string, double> bids;
+    std::chrono::steady_clock::time_point next_resend;
+    std::chrono::milliseconds resend_every{20};
+    std::set<std::string> expected;  // live capable agents (when the call went out, and since)
+    std::map<std::string, Offer> bids;
   };
   struct Assignment {
     bt::StepCall call;
@@ -114,6 +126,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     int resends = 0;
     bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
     bool finished = false;
+    std::chrono::steady_clock::time_point assigned_at;
     std::chrono::steady_clock::time_point ack_deadline;
     std::chrono::steady_clock::time_point last_heard;
     bus::ActionState last = bus::ActionState::assigned;
@@ -124,7 +137,17 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
   void call_for_bids(const bt::StepCall& call, int attempt);
+  // A window is closed when every expected agent bid or its time is up; the windows closed by
+  // one batch of events are then awarded together (award_closed), each award counting the
+  // ones before it, so simultaneous calls spread over the idle agents.
   void close_window(const std::string& call_id);
+  void award_closed();
+  void award(const BidWindow& w);
+  // What `agent` would cost for this window's step, counting the work awarded to it after its
+  // bid (beyond its concurrency): the bid alone does not know those.
+  double adjusted_cost(const std::string& agent, const Offer& offer) const;
+  int load(const std::string& agent) const;  // unfinished assignments of this dispatcher
+  void finish(int step, Assignment& a);       // an assignment ended: no longer the agent's load
   void check_deadlines();
   // The call addressed to an assignment's agent: assign (again) or cancel.
   bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
@@ -140,18 +163,21 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   DispatchOptions options_;
   std::unique_ptr<bus::Writer<bus::Call>> calls_;
   std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
-  std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
-  std::unique_ptr<bus::Reader<bus::ActionStatus>> status_reader_;
-  std::unique_ptr<bus::Reader<bus::AgentInfo>> agent_reader_;
-
   std::mutex inbox_mutex_;
   std::condition_variable inbox_cv_;
   std::deque<Item> inbox_;
   std::optional<std::string> interrupted_;
+  // After the inbox their callbacks fill: destroyed first, also if the constructor throws.
+  std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
+  std::unique_ptr<bus::Reader<bus::ActionStatus>> status_reader_;
+  std::unique_ptr<bus::Reader<bus::AgentInfo>> agent_reader_;
 
   std::chrono::steady_clock::time_point t0_;
   std::map<std::string, AgentView> agents_;
   std::map<std::string, BidWindow> windows_;  // by call id
+  std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
+  // agent -> its unfinished assignments (step -> award time, expected duration)
+  std::map<std::string, std::map<int, std::pair<std::chrono::steady_clock::time_point, double>>> outstanding_;
   std::map<int, Assignment> assigned_;        // by step
   std::set<double> timers_;                   // plan times
   std::deque<bt::StepEvent> ready_;
