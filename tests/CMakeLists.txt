@@ -101,8 +101,8 @@ set_tests_properties(tools.executor_sim_exit_codes PROPERTIES TIMEOUT 60)
 
 # Multi-process end-to-end tests over DDS (agents, executor, spy as processes).
 add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_test.cpp e2e/bad_input_test.cpp e2e/multihost_test.cpp
-  e2e/daemon_test.cpp e2e/client_test.cpp)
-target_link_libraries(e2e_tests PRIVATE parex_client parex_agents parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json)
+  e2e/daemon_test.cpp e2e/client_test.cpp e2e/fleet_dispatch_test.cpp)
+target_link_libraries(e2e_tests PRIVATE parex_client parex_agents parex_sim parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(e2e_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(e2e_tests parex-agent parex-executor parex-ctl parex-spy parex-plan parex-bench)
 set_target_properties(e2e_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
@@ -111,6 +111,14 @@ gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABEL
 add_test(NAME bench.daemon_latency_runs COMMAND parex-bench daemon --samples 5 --domain-id 86)
 set_tests_properties(bench.daemon_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
+
+# parex-bench fleet on one small row: the real path (agent processes, a lattice), no figures asserted.
+add_test(NAME bench.fleet_runs_a_small_lattice
+         COMMAND parex-bench fleet --agents 4 --steps 40 --kinds interchangeable,robot-bound --dds cyclonedds --time-scale 0.02
+                 --domain-id 99 --out ${CMAKE_BINARY_DIR}/fleet-test)
+set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LABELS dds
+  PASS_REGULAR_EXPRESSION "cyclonedds +robot-bound +4 +40 +0.02 +10.000"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
 add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 69)

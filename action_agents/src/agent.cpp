@@ -131,6 +131,8 @@ void Agent::accept(const bus::Call& c) {
     for (auto& w : work_) {
       if (w.call.run_id == c.run_id && w.call.step_id == c.step_id) {
         w.call.call_id = c.call_id;
+        if (c.kind == bus::CallKind::reserve && w.held) w.held_until = Clock::now() + options_.hold_timeout;  // renewed
+        if (c.kind != bus::CallKind::reserve) w.held = false;
         report(w, w.running ? bus::ActionState::running : bus::ActionState::assigned, 0.0);
         return;
       }
@@ -147,9 +149,21 @@ void Agent::accept(const bus::Call& c) {
   w.call = c;
   w.performer = factory_(c);
   w.estimate = w.performer->estimate(c);
+  w.held = c.kind == bus::CallKind::reserve;
+  w.held_until = Clock::now() + options_.hold_timeout;
   w.last_report = Clock::now();
   work_.push_back(std::move(w));
   report(work_.back(), bus::ActionState::assigned, 0.0);
+}
+
+void Agent::release(const bus::Call& c) {
+  for (auto& w : work_) {
+    if (w.call.run_id == c.run_id && w.call.step_id == c.step_id && w.call.call_id == c.call_id) {
+      w.held = false;  // poll_work starts it as soon as there is capacity
+      return;
+    }
+  }
+  accept(c);  // the reservation never reached us, or was given back: the start call says it all
 }
 
 void Agent::begin(Work& w) {
@@ -168,7 +182,7 @@ void Agent::poll_work() {
   for (auto& w : work_) running += w.running ? 1 : 0;
   for (auto& w : work_) {
     if (running >= options_.concurrency) break;
-    if (!w.running) {
+    if (!w.running && !w.held) {
       begin(w);
       ++running;
       if (options_.crash_after > 0 && started_ == options_.crash_after) {
@@ -179,6 +193,14 @@ void Agent::poll_work() {
     }
   }
   for (auto it = work_.begin(); it != work_.end();) {
+    if (it->held && Clock::now() >= it->held_until) {
+      // The executor stopped renewing it: give it back, and let it be won again later.
+      report(*it, bus::ActionState::cancelled, 0.0, "reservation expired");
+      accepted_.erase({it->call.run_id, it->call.step_id});
+      it = work_.erase(it);
+      announce();
+      continue;
+    }
     if (!it->running) {
       // queued behind other work: still say it is ours, so the executor knows we are alive
       if (Clock::now() - it->last_report >= options_.progress_period) {
@@ -216,13 +238,19 @@ void Agent::on_call(const bus::Call& c) {
       if (c.step_id < 0 || can(c)) bid(c);
       break;
     case bus::CallKind::assign:
+    case bus::CallKind::reserve:
       if (c.target_agent == options_.id && can(c)) accept(c);
+      break;
+    case bus::CallKind::start:
+      if (c.target_agent == options_.id && can(c)) release(c);
       break;
     case bus::CallKind::cancel:
       if (c.target_agent != options_.id) break;
       for (auto it = work_.begin(); it != work_.end(); ++it) {
         if (it->call.run_id == c.run_id && it->call.step_id == c.step_id && it->call.call_id == c.call_id) {
           if (it->running) it->performer->cancel();
+          // Never started: it may be given to us again (a re-auction); started work never twice.
+          if (!it->running) accepted_.erase({it->call.run_id, it->call.step_id});
           report(*it, bus::ActionState::cancelled, 0.0, "cancelled by the executor");
           work_.erase(it);
           announce();

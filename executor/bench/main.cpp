@@ -10,6 +10,7 @@
 #include "dds_rtt.hpp"
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
+#include "fleet.hpp"
 #include "sciroc.hpp"
 
 namespace {
@@ -70,6 +71,21 @@ int main(int argc, char** argv) {
   daemon_cmd->add_option("--domain-id", daemon_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   daemon_cmd->add_option("--robots", daemon_robots, "SciRoc plan submitted: 1-4 robots")->check(CLI::Range(1, 4))->capture_default_str();
 
+  bench::FleetOptions fleet;
+  auto* fleet_cmd = app.add_subcommand("fleet", "dispatch at fleet scale: generated lattices, N agent processes, makespan over the plan's "
+                                                "critical path, overhead per step, executor CPU and memory, discovery time");
+  fleet_cmd->add_option("--agents", fleet.agents, "agent processes per row (one lattice column each)")->delimiter(',')->check(CLI::Range(1, 1000))->capture_default_str();
+  fleet_cmd->add_option("--steps", fleet.steps, "plan steps per row (rounded to a whole number of layers)")->delimiter(',')->check(CLI::Range(1, 1000000))->capture_default_str();
+  fleet_cmd->add_option("--kinds", fleet.kinds, "interchangeable (any agent, any step) and/or robot-bound (one robot per column)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"interchangeable", "robot-bound"}))
+      ->capture_default_str();
+  fleet_cmd->add_option("--dds", fleet.vendors, "vendors (executor and agents on the same one)")->delimiter(',')->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  fleet_cmd->add_option("--time-scale", fleet.time_scales, "wall seconds per plan second")->delimiter(',')->check(CLI::PositiveNumber)->capture_default_str();
+  fleet_cmd->add_option("--domain-id", fleet.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
+  fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -87,6 +103,11 @@ int main(int argc, char** argv) {
   try {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
+    if (*fleet_cmd) {
+      const std::string exe = self_exe();
+      fleet.bin_dir = exe.substr(0, exe.rfind('/'));
+      return bench::run_fleet(fleet);
+    }
     if (*dispatch_cmd) {
       const std::string exe = self_exe();
       const std::string bin = exe.substr(0, exe.rfind('/'));

@@ -28,7 +28,7 @@ struct Flags {
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
-  bool sim = false, quiet = false, serve = false;
+  bool sim = false, quiet = false, serve = false, no_bid_ahead = false;
   std::string name, trace_dir;
   int max_runs = 1;
   std::size_t max_text = parex::bus::kTextMax;
@@ -99,6 +99,7 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   o.time_scale = f.time_scale;
   o.bid_timeout = std::chrono::milliseconds(static_cast<int>(f.bid_timeout * 1000));
   o.bid_retries = f.bid_retries;
+  o.bid_ahead = !f.no_bid_ahead;
   o.silence = std::chrono::milliseconds(f.lease_ms + 1000);
   o.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   return o;
@@ -136,6 +137,14 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
                  seen.empty() ? "" : ": ", seen);
       return 1;
     }
+  }
+  if (f.wait_agents == 0) {
+    // Nobody said how many agents to expect: take those that have announced themselves, and
+    // make sure calls reach them, before the plan clock starts (bounded). The quiet period
+    // outlasts one discovery announcement period (1 s): across vendors an agent's first
+    // announcement is often missed and the next one seen a second later (DDS-NOTES).
+    const int n = d.settle_discovery(std::chrono::milliseconds(1200), std::chrono::milliseconds(5000));
+    if (!f.quiet) fmt::print(stderr, "{} agent(s) answered on {} domain {}\n", n, f.vendor, f.domain_id);
   }
   auto args_of = [&](int step) {
     std::vector<std::string> a;
@@ -276,6 +285,7 @@ int main(int argc, char** argv) {
   app.add_option("--overrun", f.overrun, "cancel and fail a step running longer than its planned duration times this (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  dds->add_flag("--no-bid-ahead", f.no_bid_ahead, "auction each step only when it is enabled (default: ahead, once its START waits only on work under way)");
   dds->add_option("--bid-retries", f.bid_retries, "calls for bids after the first before a step fails")->check(CLI::Range(0, 100))->capture_default_str();
   auto* sim = app.add_option_group("Simulation", "in-process execution in virtual time");
   sim->add_flag("--sim", f.sim, "run against simulated agents in virtual time (no DDS)");

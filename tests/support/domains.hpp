@@ -42,6 +42,9 @@ inline constexpr int kDaemonLossBase = 92;  // +0 Cyclone DDS, +1 Fast DDS
 inline constexpr int kClientNoDaemon = 94;  // bad_input_test: parex-ctl with nobody serving
 inline constexpr int kTooFewAgentsFast = 95;
 inline constexpr int kTooFewAgentsCyclone = 96;
+inline constexpr int kFixedBound = 97;
+inline constexpr int kFairAwards = 98;
+inline constexpr int kFirstCallBase = 100;  // +0..3: (executor vendor, agent vendor)
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -46,6 +46,8 @@ inline std::vector<bus::Call> sample_calls() {
       {kRunId, 0, "call-0000000000001", CallKind::call_for_bids, "move", {"robot1", "kitchen", "table_a"}, 2.0, ""},
       {kRunId, 1, "call-0000000000002", CallKind::assign, "ask_order", {}, 3.0, "robot2"},
       {kRunId, 2, "call-0000000000003", CallKind::cancel, kUtf8, hundred_args(), 0.0, kUtf8},
+      {kRunId, 3, "call-0000000000004", CallKind::reserve, "serve", {"robot1", "table_a"}, 1.5, "robot1"},
+      {kRunId, 3, "call-0000000000004", CallKind::start, "serve", {"robot1", "table_a"}, 1.5, "robot1"},
       {"", 2147483647, bound_id('c'), CallKind::call_for_bids, bound_id('a'), {"", kUtf8}, 1e300, bound_id('t')},
   };
 }

@@ -57,6 +57,7 @@ Runtime::Runtime(const pddl::Task& task, const pddl::GroundPlan& plan, const gra
   steps_.resize(plan.steps.size());
   happened_.assign(static_cast<std::size_t>(graph.node_count()), false);
   til_applied_.assign(task.timed_facts().size(), false);
+  prepared_.assign(plan.steps.size(), false);
   for (std::size_t i = 0; i < plan.steps.size(); ++i) plan_order_.push_back(static_cast<int>(i));
   std::stable_sort(plan_order_.begin(), plan_order_.end(), [&](int a, int b) {
     return plan.steps[static_cast<std::size_t>(a)].start < plan.steps[static_cast<std::size_t>(b)].start;
@@ -85,6 +86,40 @@ void Runtime::cancel_running() {
       dispatcher_.cancel(static_cast<int>(s));
       r.state = StepState::cancelled;
       trace("cancel", static_cast<int>(s), r.agent);
+    }
+  }
+}
+
+StepCall Runtime::call_of(int s) const {
+  const auto& step = plan_.steps[static_cast<std::size_t>(s)];
+  StepCall call;
+  call.step = s;
+  call.action = step.action.schema->name;
+  for (auto o : step.action.args) call.args.push_back(task_.object_name(o));
+  call.expected_duration = step.duration;
+  return call;
+}
+
+void Runtime::prepare_successors(int s) {
+  for (int from : {node_of(s, At::start), node_of(s, At::end)}) {
+    for (int v : graph_.succs(from)) {
+      const int t = graph::step_of(v);
+      if (graph::at_of(v) != At::start || prepared_[static_cast<std::size_t>(t)] || steps_[static_cast<std::size_t>(t)].state != StepState::pending) {
+        continue;
+      }
+      // Ready to be prepared when each predecessor has happened, or is the END of a step
+      // that has started (work under way).
+      bool ready = true;
+      for (int p : graph_.preds(v)) {
+        const bool under_way = graph::at_of(p) == At::end && happened_[static_cast<std::size_t>(node_of(graph::step_of(p), At::start))];
+        if (!happened_[static_cast<std::size_t>(p)] && !under_way) {
+          ready = false;
+          break;
+        }
+      }
+      if (!ready) continue;
+      prepared_[static_cast<std::size_t>(t)] = true;
+      dispatcher_.prepare(call_of(t));
     }
   }
 }
@@ -124,12 +159,9 @@ Status Runtime::tick_unit(int s) {
       r.start = loop_.now();
       changed_ = true;
       trace("start", s);
-      StepCall call;
-      call.step = s;
-      call.action = a.schema->name;
-      for (auto o : a.args) call.args.push_back(task_.object_name(o));
-      call.expected_duration = step.duration;
-      dispatcher_.start(call);
+      prepared_[static_cast<std::size_t>(s)] = true;
+      dispatcher_.start(call_of(s));
+      prepare_successors(s);
       return Status::running;
     }
     case StepState::running: return Status::running;

@@ -14,6 +14,8 @@ namespace {
 static_assert(static_cast<int>(ActionState::running) == parex_ACTION_RUNNING);
 static_assert(static_cast<int>(ActionState::cancelled) == parex_ACTION_CANCELLED);
 static_assert(static_cast<int>(CallKind::cancel) == parex_CALL_CANCEL);
+static_assert(static_cast<int>(CallKind::reserve) == parex_CALL_RESERVE);
+static_assert(static_cast<int>(CallKind::start) == parex_CALL_START);
 static_assert(static_cast<int>(AgentState::offline) == parex_AGENT_OFFLINE);
 static_assert(static_cast<int>(PlanState::cancelled) == parex_PLAN_CANCELLED);
 

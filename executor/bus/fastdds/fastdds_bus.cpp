@@ -32,6 +32,8 @@ using RC = eprosima::fastrtps::types::ReturnCode_t;
 static_assert(static_cast<int>(ActionState::running) == parex::ACTION_RUNNING);
 static_assert(static_cast<int>(ActionState::cancelled) == parex::ACTION_CANCELLED);
 static_assert(static_cast<int>(CallKind::cancel) == parex::CALL_CANCEL);
+static_assert(static_cast<int>(CallKind::reserve) == parex::CALL_RESERVE);
+static_assert(static_cast<int>(CallKind::start) == parex::CALL_START);
 static_assert(static_cast<int>(AgentState::offline) == parex::AGENT_OFFLINE);
 static_assert(static_cast<int>(PlanState::cancelled) == parex::PLAN_CANCELLED);
 

@@ -37,6 +37,8 @@ const char* to_string(CallKind kind) {
     case CallKind::call_for_bids: return "call_for_bids";
     case CallKind::assign: return "assign";
     case CallKind::cancel: return "cancel";
+    case CallKind::reserve: return "reserve";
+    case CallKind::start: return "start";
   }
   return "unknown";
 }

@@ -133,6 +133,37 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
   return true;
 }
 
+int DdsDispatcher::settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit) {
+  const auto deadline = Clock::now() + limit;
+  auto last_new = Clock::now();
+  std::size_t known = agents_.size();
+  auto process_until = [&](Clock::time_point until) {
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, until, [&] { return !inbox_.empty() || interrupted_.has_value(); });
+    std::deque<Item> items;
+    items.swap(inbox_);
+    lock.unlock();
+    for (const auto& i : items) process(i);
+  };
+  // Until the first agent shows (cross-vendor discovery can take a second), then until none
+  // new has appeared for `quiet`.
+  while (Clock::now() < deadline && (known == 0 || Clock::now() - last_new < quiet)) {
+    process_until(known == 0 ? deadline : std::min(deadline, last_new + quiet));
+    if (agents_.size() != known) {
+      known = agents_.size();
+      last_new = Clock::now();
+    }
+  }
+  int live = 0;
+  for (const auto& [id, a] : agents_) live += a.alive && !a.capabilities.empty();
+  if (live == 0) return 0;
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+  wait_for_agents(live, std::max(left, std::chrono::milliseconds(0)));
+  int answered = 0;
+  for (const auto& [id, a] : agents_) answered += a.alive && a.answered_ping && !a.capabilities.empty();
+  return answered;
+}
+
 std::map<int, bus::ActionStatus> DdsDispatcher::agent_reports(std::chrono::milliseconds listen) {
   const auto until = Clock::now() + listen;
   while (Clock::now() < until) {
@@ -175,6 +206,7 @@ void DdsDispatcher::drain() {
 
 void DdsDispatcher::reset(DispatchOptions options) {
   drain();
+  cancel_reservations();  // under the last run's id
   options_ = std::move(options);
   windows_.clear();
   closed_.clear();
@@ -223,13 +255,47 @@ std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& 
   return out;
 }
 
-void DdsDispatcher::start(const bt::StepCall& call) { call_for_bids(call, 0); }
+void DdsDispatcher::start(const bt::StepCall& call) {
+  for (auto& [id, w] : windows_) {
+    if (w.call.step == call.step && w.reserve) {
+      w.start_requested = true;  // the auction ahead is still open: its winner is assigned outright
+      return;
+    }
+  }
+  if (auto it = assigned_.find(call.step); it != assigned_.end() && it->second.reserved && !it->second.finished) {
+    Assignment& a = it->second;
+    a.reserved = false;
+    a.ack_deadline = Clock::now() + options_.bid_timeout;
+    calls_->write(assignment_call(call.step, a, bus::CallKind::start));
+    if (on_note) on_note({"release", call.step, a.agent, a.cost, now()});
+    return;
+  }
+  call_for_bids(call, 0);
+}
 
-void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt) {
+void DdsDispatcher::prepare(const bt::StepCall& call) {
+  if (!options_.bid_ahead || assigned_.count(call.step)) return;
+  for (const auto& [id, w] : windows_) {
+    if (w.call.step == call.step) return;
+  }
+  call_for_bids(call, 0, true);
+}
+
+void DdsDispatcher::cancel_reservations() {
+  for (auto& [step, a] : assigned_) {
+    if (!a.reserved || a.finished) continue;
+    calls_->write(assignment_call(step, a, bus::CallKind::cancel));
+    finish(step, a);
+  }
+  for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? windows_.erase(w) : std::next(w);
+}
+
+void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve) {
   BidWindow w;
   w.call = call;
   w.call_id = new_call_id();
   w.attempt = attempt;
+  w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
   for (const auto& id : capable_live_agents(call)) w.expected.insert(id);
   bus::Call c;
@@ -336,8 +402,9 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   calls_->write(assignment_call(step, a, bus::CallKind::cancel));
   if (on_note) on_note({"rebid", step, a.agent, 0.0, now()});
   const bt::StepCall call = a.call;
+  const bool reserved = a.reserved;
   assigned_.erase(it);
-  call_for_bids(call, 0);
+  call_for_bids(call, 0, reserved);
 }
 
 void DdsDispatcher::on_bid(const bus::Bid& bid) {
@@ -366,8 +433,10 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   }
   it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
-  // Agents discovered since the call went out count too.
+  // Agents discovered since the call went out count too, and so does the bidder, whose
+  // announcement may not have reached us yet (it answers: it is there, and it can).
   for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
+  it->second.expected.insert(bid.agent_id);
   bool all = !it->second.expected.empty();
   for (const auto& id : it->second.expected) all = all && it->second.bids.count(id);
   if (all) close_window(bid.call_id);
@@ -390,6 +459,7 @@ void DdsDispatcher::award_closed() {
 }
 
 void DdsDispatcher::award(const BidWindow& w) {
+  if (w.bids.empty() && w.reserve && !w.start_requested) return;  // nobody yet: start() auctions it then
   if (w.bids.empty()) {
     if (w.attempt < options_.bid_retries) {
       call_for_bids(w.call, w.attempt + 1);
@@ -431,8 +501,10 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.cost = best_cost;
   a.assigned_at = Clock::now();
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
+  a.reserved = w.reserve && !w.start_requested;
+  a.next_refresh = a.assigned_at + options_.hold_refresh;
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
-  calls_->write(assignment_call(w.call.step, a));
+  calls_->write(assignment_call(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
   outstanding_[a.agent][w.call.step] = {a.assigned_at, w.call.expected_duration};
   assigned_[w.call.step] = std::move(a);
@@ -488,6 +560,13 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
       break;
     case bus::ActionState::cancelled:
       finish(s.step_id, a);
+      if (a.reserved) {
+        // The agent gave the reservation back: auction it again (ahead, as before).
+        const bt::StepCall call = a.call;
+        assigned_.erase(it);
+        call_for_bids(call, 0, true);
+        break;
+      }
       emit({bt::StepEvent::Kind::cancelled, s.step_id, now(), a.agent, 0, s.message});
       break;
     default: break;
@@ -499,7 +578,8 @@ void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
 void DdsDispatcher::check_deadlines() {
   const auto t = Clock::now();
   std::vector<std::string> expired;
-  for (auto& [id, w] : windows_) {
+  for (auto& [id, window] : windows_) {
+    BidWindow& w = window;  // a plain reference: lambdas may not capture a structured binding (clang 14)
     if (t >= w.deadline) {
       expired.push_back(id);
       continue;
@@ -524,6 +604,10 @@ void DdsDispatcher::check_deadlines() {
                    " ms while running step " + std::to_string(step));
   }
   for (auto& [step, a] : assigned_) {
+    if (a.reserved && !a.finished && t >= a.next_refresh) {
+      calls_->write(assignment_call(step, a, bus::CallKind::reserve));  // renewed, or the agent gives it back
+      a.next_refresh = t + options_.hold_refresh;
+    }
     if (a.acknowledged || a.finished || t < a.ack_deadline) continue;
     // The assignment (a volatile sample) may have been lost: send it again, then give up.
     if (a.resends >= options_.bid_retries) {
@@ -534,7 +618,7 @@ void DdsDispatcher::check_deadlines() {
     }
     ++a.resends;
     a.ack_deadline = t + options_.bid_timeout;
-    calls_->write(assignment_call(step, a));
+    calls_->write(assignment_call(step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
   }
   award_closed();
 }
@@ -560,7 +644,9 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       timers_.erase(timers_.begin());
       return bt::StepEvent{bt::StepEvent::Kind::timer, -1, t, "", 0, ""};
     }
-    const bool outstanding = !windows_.empty() || std::any_of(assigned_.begin(), assigned_.end(), [](const auto& a) { return !a.second.finished; });
+    // What the runtime waits on (auctions ahead and reservations are not: nothing waits on them yet).
+    const bool outstanding = std::any_of(windows_.begin(), windows_.end(), [](const auto& w) { return !w.second.reserve || w.second.start_requested; }) ||
+                             std::any_of(assigned_.begin(), assigned_.end(), [](const auto& a) { return !a.second.finished && !a.second.reserved; });
     if (!outstanding && timers_.empty()) return std::nullopt;
     auto deadline = Clock::now() + std::chrono::seconds(1);
     for (const auto& [id, w] : windows_) deadline = std::min({deadline, w.deadline, w.next_resend});

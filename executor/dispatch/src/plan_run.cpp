@@ -85,6 +85,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
 
   PlanRunOutcome out;
   out.result = runtime.run(ro);
+  d.cancel_reservations();  // a run that ended early leaves steps won ahead at their agents
   const bool cancelled = settings.cancel_requested && settings.cancel_requested->load();
   status.state = out.result.success ? bus::PlanState::succeeded : cancelled ? bus::PlanState::cancelled : bus::PlanState::failed;
   status.end_time = wall_seconds();

@@ -57,6 +57,9 @@ struct AgentOptions {
   int crash_after = 0;      // abort the process during its N-th action (tests); 0 = never
   std::chrono::milliseconds poll_period{10};
   std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working
+  // A reservation (a step won ahead of its start) not renewed by the executor for this long is
+  // given back (reported CANCELLED): an executor that died must not leave work held forever.
+  std::chrono::milliseconds hold_timeout{30000};
 };
 
 class Agent {
@@ -75,12 +78,15 @@ class Agent {
     std::chrono::steady_clock::time_point started;
     double estimate = 0.0;
     bool running = false;
+    bool held = false;  // reserved: not to be started before the executor's start call
+    std::chrono::steady_clock::time_point held_until;
     std::chrono::steady_clock::time_point last_report;
   };
 
   void on_call(const bus::Call& c);
   void bid(const bus::Call& c);
-  void accept(const bus::Call& c);
+  void accept(const bus::Call& c);  // assign, reserve, or start of a step not reserved here
+  void release(const bus::Call& c);  // start: a reserved step may begin
   void begin(Work& w);
   void poll_work();
   void announce();

@@ -33,6 +33,9 @@ class Dispatcher {
   // Asks for the step to run; events come back through the event loop.
   virtual void start(const StepCall& call) = 0;
   virtual void cancel(int step) = 0;
+  // The step will be started soon (every predecessor of its START has happened or is under
+  // way): a dispatcher may choose its agent now, so that start() is one message. Optional.
+  virtual void prepare(const StepCall& /*call*/) {}
 };
 
 class EventLoop {

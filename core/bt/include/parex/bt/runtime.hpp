@@ -98,6 +98,10 @@ class Runtime {
   bool all_succeeded() const;
   void resume();
   bool end_edges_met(int step) const;
+  StepCall call_of(int step) const;
+  // After step s's START: its successors whose START now waits only on happenings under way
+  // are announced to the dispatcher (bidding ahead).
+  void prepare_successors(int s);
 
   const pddl::Task& task_;
   const pddl::GroundPlan& plan_;
@@ -109,6 +113,7 @@ class Runtime {
   std::vector<StepRecord> steps_;
   std::vector<bool> happened_;  // per graph node
   std::vector<bool> til_applied_;
+  std::vector<bool> prepared_;  // per step: announced to the dispatcher ahead of its START
   std::vector<int> plan_order_;  // step indices by planned start (sequential mode)
   bool changed_ = false;
   bool failed_ = false;

@@ -2,7 +2,8 @@
 // {"run":"<uuid>","event":"start"|"done"|"end"|"fail"|"cancel"|"bid"|"assign","step":3,
 //  "action":"move","args":["robot1","kitchen","table_a"],"agent":"robot1","plan_start":5.002,
 //  "plan_duration":2.0,"t":3.71}   (+ "message" on fail, "cost" on bid, "work" on done: the
-//  agent's own working time in plan seconds; "call" events mark a call for bids going out)
+//  agent's own working time in plan seconds; from the DDS dispatcher also "call" (a call for
+//  bids goes out), "release" (a step won ahead of its start is started by one message), "rebid")
 // `t` is plan seconds since the run began; `step` the step's index in the plan file.
 #pragma once
 

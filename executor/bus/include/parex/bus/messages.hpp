@@ -11,7 +11,8 @@ namespace parex::bus {
 // Every id field (run, call, agent, action names) is bounded on the wire: string<64>.
 inline constexpr std::size_t kIdMax = 64;
 
-enum class CallKind : std::int32_t { call_for_bids = 0, assign = 1, cancel = 2 };
+// reserve: the auction's winner holds the step (it counts in its backlog) until `start`.
+enum class CallKind : std::int32_t { call_for_bids = 0, assign = 1, cancel = 2, reserve = 3, start = 4 };
 
 enum class ActionState : std::int32_t {
   pending = 0,

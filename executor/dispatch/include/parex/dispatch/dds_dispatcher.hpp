@@ -32,6 +32,11 @@ struct DispatchOptions {
   // this, then at doubling intervals (up to the bid timeout): a call written just after
   // discovery can be lost (DDS-NOTES fact 8), and a re-send fetches it in milliseconds.
   std::chrono::milliseconds first_resend{20};
+  // Bidding ahead: a step the runtime prepares (its START waits only on work under way) is
+  // auctioned then; the winner holds it, and start() is one message. Reservations are
+  // renewed at this period (agents give back one not renewed for 30 s).
+  bool bid_ahead = true;
+  std::chrono::milliseconds hold_refresh{10000};
   enum class OnAgentLoss { rebid, fail };
   OnAgentLoss on_agent_loss = OnAgentLoss::rebid;  // when the agent running a step loses liveliness
   // An agent that reported nothing on a step it runs for this long is treated as lost (agents
@@ -69,6 +74,12 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Before a run: calls every agent until `count` have answered (so calls reach them, and
   // their bids reach us), within `timeout`. False on timeout.
   bool wait_for_agents(int count, std::chrono::milliseconds timeout);
+  // Before a run when nobody said how many agents to wait for: listens on parex/agent until no
+  // new agent has appeared for `quiet` (at most `limit`), then handshakes (pings) the agents
+  // seen until each has answered, within `limit` in all — so that the run's first calls do not
+  // go to agents whose readers are not matched yet (DDS-NOTES fact 8). Returns the agents that
+  // answered.
+  int settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit);
   // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
   void begin(int steps, bool announce = true);
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
@@ -90,6 +101,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
 
   void start(const bt::StepCall& call) override;
   void cancel(int step) override;
+  void prepare(const bt::StepCall& call) override;
+  // Gives back every reservation not started (a run that ended early leaves some).
+  void cancel_reservations();
   double now() const override;
   void wake_at(double t) override;
   std::optional<bt::StepEvent> wait() override;
@@ -117,6 +131,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     std::chrono::milliseconds resend_every{20};
     std::set<std::string> expected;  // live capable agents (when the call went out, and since)
     std::map<std::string, Offer> bids;
+    bool reserve = false;          // an auction ahead of the step's start
+    bool start_requested = false;  // ... and the step was started before it closed
   };
   struct Assignment {
     bt::StepCall call;
@@ -126,7 +142,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     int resends = 0;
     bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
     bool finished = false;
+    bool reserved = false;  // held by the agent until the start call
     std::chrono::steady_clock::time_point assigned_at;
+    std::chrono::steady_clock::time_point next_refresh;
     std::chrono::steady_clock::time_point ack_deadline;
     std::chrono::steady_clock::time_point last_heard;
     bus::ActionState last = bus::ActionState::assigned;
@@ -136,7 +154,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void process(const Item& item);
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
-  void call_for_bids(const bt::StepCall& call, int attempt);
+  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false);
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.

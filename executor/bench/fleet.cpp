@@ -1,0 +1,228 @@
+// parex-bench fleet (see fleet.hpp).
+#include "fleet.hpp"
+
+#include <fmt/core.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/dispatch/plan_run.hpp"
+#include "parex/sim/lattice.hpp"
+
+namespace parex::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Row {
+  std::string vendor, kind;
+  int agents = 0, steps = 0;
+  double time_scale = 0.0;
+  double critical_path = 0.0, makespan = 0.0, bound = 0.0;
+  double hop_p50_ms = 0.0, hop_p99_ms = 0.0;
+  double cpu_us_per_step = 0.0;
+  double executor_rss_mb = 0.0, agent_rss_mb = 0.0;
+  double discovery_s = 0.0;
+  bool ok = false;
+  std::string failure;
+};
+
+double rss_mb(pid_t pid) {
+  std::ifstream in("/proc/" + (pid == 0 ? std::string("self") : std::to_string(pid)) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return 0.0;
+}
+
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+}
+
+// The agent processes of one row; SIGTERM and reaped when it goes.
+class AgentFleet {
+ public:
+  AgentFleet(const FleetOptions& o, const sim::Lattice& l, int agents, const std::string& vendor, int domain, double scale) {
+    const std::string exe = o.bin_dir + "/parex-agent";
+    for (int i = 0; i < agents; ++i) {
+      std::vector<std::string> args{exe, "--id", sim::lattice_agent_id(i), "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
+                                    fmt::format("{}", scale), "--durations", "fixed"};
+      for (const auto& c : sim::lattice_capabilities(l, i)) {
+        args.push_back("--can");
+        args.push_back(c);
+      }
+      const pid_t pid = fork();
+      if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the benchmark
+        std::vector<char*> argv;
+        for (auto& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        std::freopen("/dev/null", "w", stderr);  // their "ready" lines
+        std::freopen("/dev/null", "w", stdout);
+        execv(exe.c_str(), argv.data());
+        _exit(127);
+      }
+      pids_.push_back(pid);
+    }
+  }
+  ~AgentFleet() {
+    for (pid_t p : pids_) kill(p, SIGTERM);
+    for (pid_t p : pids_) {
+      int status = 0;
+      waitpid(p, &status, 0);
+    }
+  }
+  double mean_rss_mb() const {
+    double total = 0;
+    for (pid_t p : pids_) total += rss_mb(p);
+    return pids_.empty() ? 0 : total / static_cast<double>(pids_.size());
+  }
+
+ private:
+  std::vector<pid_t> pids_;
+};
+
+Row run_row(const FleetOptions& o, const std::string& vendor, const std::string& kind, int agents, int steps, double scale, int domain) {
+  Row row;
+  row.vendor = vendor;
+  row.kind = kind;
+  row.agents = agents;
+  row.time_scale = scale;
+  sim::Lattice l;
+  l.width = agents;
+  l.depth = std::max(1, steps / agents);
+  l.robot_bound = kind == "robot-bound";
+  row.steps = l.width * l.depth;
+  const auto files = sim::make_lattice(l);
+  auto loaded = pddl::load_plan_texts("lattice-domain.pddl", files.domain, "lattice-problem.pddl", files.problem, "lattice.plan", files.plan);
+  const auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
+  row.critical_path = graph::critical_path(g, graph::planned_durations(g)).bound;
+
+  auto b = bus::make_bus(bus::parse_vendor(vendor), {domain, "", std::chrono::milliseconds(1000)});
+  dispatch::DispatchOptions dopt;
+  dopt.run_id = bt::new_run_id();
+  dopt.time_scale = scale;
+  dopt.bid_ahead = o.bid_ahead;
+  dispatch::DdsDispatcher d(*b, dopt);
+  const auto spawned = Clock::now();
+  AgentFleet fleet(o, l, agents, vendor, domain, scale);
+  if (!d.wait_for_agents(agents, std::chrono::seconds(120))) {
+    row.failure = "not every agent answered within 120 s";
+    return row;
+  }
+  row.discovery_s = std::chrono::duration<double>(Clock::now() - spawned).count();
+  auto plans = b->writer<bus::PlanStatus>();
+  auto facts = b->writer<bus::KnowledgeState>();
+  dispatch::PlanRunSettings rs;
+  rs.run_id = dopt.run_id;
+  rs.plans = plans.get();
+  rs.facts = facts.get();
+  const double cpu0 = cpu_seconds();
+  const auto out = dispatch::run_plan(d, loaded, g, rs);
+  row.cpu_us_per_step = (cpu_seconds() - cpu0) * 1e6 / row.steps;
+  row.executor_rss_mb = rss_mb(0);
+  row.agent_rss_mb = fleet.mean_rss_mb();
+  if (!out.result.success) {
+    row.failure = out.result.failure;
+    return row;
+  }
+  row.ok = true;
+  row.makespan = out.metrics.makespan;
+  row.bound = out.metrics.bound;
+  std::vector<double> hops;
+  for (const auto& s : out.result.steps) {
+    if (s.start >= 0 && s.done >= 0 && s.work >= 0) hops.push_back((s.done - s.start - s.work) * scale * 1000.0);
+  }
+  std::sort(hops.begin(), hops.end());
+  if (!hops.empty()) {
+    row.hop_p50_ms = hops[hops.size() / 2];
+    row.hop_p99_ms = hops[std::min(hops.size() - 1, static_cast<std::size_t>(static_cast<double>(hops.size()) * 0.99))];
+  }
+  return row;
+}
+
+void write_svg(const std::string& path, const std::vector<Row>& rows) {
+  const int bar = 26, gap = 8, left = 330, width = 820;
+  const int height = static_cast<int>(rows.size()) * (bar + gap) + 60;
+  double top = 1.05;
+  for (const auto& r : rows) {
+    if (r.ok) top = std::max(top, r.makespan / r.critical_path);
+  }
+  const auto x = [&](double ratio) { return left + (ratio - 1.0) / (top - 1.0) * (width - left - 40); };
+  std::ofstream o(path);
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" font-family=\"Helvetica\" font-size=\"11\">\n";
+  o << "<text x=\"10\" y=\"18\" font-size=\"13\">makespan / plan critical path (1.0 = no overhead)</text>\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    const int y = 34 + static_cast<int>(i) * (bar + gap);
+    o << fmt::format("<text x=\"10\" y=\"{}\">{} {} agents, {} steps, {}, scale {}</text>\n", y + bar / 2 + 4, r.vendor, r.agents, r.steps, r.kind,
+                     r.time_scale);
+    if (!r.ok) {
+      o << fmt::format("<text x=\"{}\" y=\"{}\" fill=\"#b00\">failed</text>\n", left, y + bar / 2 + 4);
+      continue;
+    }
+    const double ratio = r.makespan / r.critical_path;
+    o << fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{:.1f}\" height=\"{}\" fill=\"#4a7ab0\"/>\n", left, y, std::max(1.0, x(ratio) - left), bar);
+    o << fmt::format("<text x=\"{:.1f}\" y=\"{}\">{:.4f}</text>\n", x(ratio) + 4, y + bar / 2 + 4, ratio);
+  }
+  o << "</svg>\n";
+}
+
+}  // namespace
+
+int run_fleet(const FleetOptions& o) {
+  std::filesystem::create_directories(o.out_dir);
+  std::vector<Row> rows;
+  fmt::print("fleet: lattices of fixed 1 plan s steps, one agent process per column, executor in this process\n");
+  fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9} {:>9} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9}\n", "vendor", "kind", "agents", "steps", "scale",
+             "critical", "makespan", "ratio", "hop p50", "hop p99", "cpu/step", "exec MB", "agent MB", "discover");
+  int failures = 0;
+  for (const auto& vendor : o.vendors) {
+    for (double scale : o.time_scales) {
+      for (int steps : o.steps) {
+        for (int agents : o.agents) {
+          for (const auto& kind : o.kinds) {
+            fmt::print(stderr, "running {} {} agents {} steps {} scale {} ...\n", vendor, agents, steps, kind, scale);
+            Row r = run_row(o, vendor, kind, agents, steps, scale, o.domain_id);
+            if (!r.ok) {
+              ++failures;
+              fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6}  FAILED: {}\n", r.vendor, r.kind, r.agents, r.steps, r.time_scale, r.failure);
+            } else {
+              fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9.3f} {:>9.3f} {:>8.4f} {:>7.2f} ms {:>7.2f} ms {:>6.0f} us {:>6.1f} MB {:>6.1f} MB {:>7.2f} s\n",
+                         r.vendor, r.kind, r.agents, r.steps, r.time_scale, r.critical_path, r.makespan, r.makespan / r.critical_path,
+                         r.hop_p50_ms, r.hop_p99_ms, r.cpu_us_per_step, r.executor_rss_mb, r.agent_rss_mb, r.discovery_s);
+            }
+            std::fflush(stdout);
+            rows.push_back(std::move(r));
+          }
+        }
+      }
+    }
+  }
+  std::ofstream csv(std::filesystem::path(o.out_dir) / "fleet.csv");
+  csv << "vendor,kind,agents,steps,time_scale,critical_path,makespan,bound,ratio,hop_p50_ms,hop_p99_ms,cpu_us_per_step,executor_rss_mb,"
+         "agent_rss_mb,discovery_s,ok\n";
+  for (const auto& r : rows) {
+    csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f},{:.3f},{:.1f},{:.1f},{:.1f},{:.3f},{}\n", r.vendor, r.kind, r.agents,
+                       r.steps, r.time_scale, r.critical_path, r.makespan, r.bound, r.ok ? r.makespan / r.critical_path : 0.0, r.hop_p50_ms,
+                       r.hop_p99_ms, r.cpu_us_per_step, r.executor_rss_mb, r.agent_rss_mb, r.discovery_s, r.ok ? 1 : 0);
+  }
+  write_svg((std::filesystem::path(o.out_dir) / "fleet.svg").string(), rows);
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace parex::bench

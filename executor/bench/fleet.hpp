@@ -1,0 +1,28 @@
+// parex-bench fleet: dispatch at fleet scale. Generated lattices (interchangeable or robot-bound
+// steps), N agent processes with fixed durations, the executor in this process; per row the
+// makespan over the plan's critical path (known before the run), the dispatch overhead of each
+// step (START to the agent's done report, minus the agent's own working time), the executor's
+// CPU per step, the memory of the executor and of the agents, and discovery time.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace parex::bench {
+
+struct FleetOptions {
+  std::vector<int> agents{10, 20};
+  std::vector<int> steps{1000};
+  std::vector<std::string> kinds{"interchangeable", "robot-bound"};
+  std::vector<std::string> vendors{"fastdds", "cyclonedds"};
+  std::vector<double> time_scales{0.1};
+  int domain_id = 79;
+  std::string out_dir = ".";
+  std::string bin_dir;  // where parex-agent is
+  bool bid_ahead = true;
+};
+
+// Prints the table, writes fleet.csv and fleet.svg into out_dir; 0, or 1 when a run failed.
+int run_fleet(const FleetOptions& options);
+
+}  // namespace parex::bench
