@@ -74,11 +74,15 @@ bool Agent::can(const bus::Call& c) const {
 }
 
 double Agent::backlog() const {
+  // Work held for later (reservations) is not ahead of a step that starts now: it may not
+  // start before its own predecessors end. The executor, which knows when a call is for a
+  // reservation, counts held work itself there.
   double total = 0.0;
-  int running = 0;
+  int active = 0;
   for (const auto& w : work_) {
+    if (w.held) continue;
+    ++active;
     if (w.running) {
-      ++running;
       const double elapsed = std::chrono::duration<double>(Clock::now() - w.started).count() / options_.time_scale;
       total += std::max(0.0, w.estimate - elapsed);
     } else {
@@ -86,8 +90,7 @@ double Agent::backlog() const {
     }
   }
   // With spare capacity a new step starts at once.
-  if (static_cast<int>(work_.size()) < options_.concurrency) return 0.0;
-  (void)running;
+  if (active < options_.concurrency) return 0.0;
   return total / std::max(1, options_.concurrency);
 }
 

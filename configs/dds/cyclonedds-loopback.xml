@@ -10,7 +10,8 @@
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
+      <!-- Was 20: 160 participants per domain on this host (Cyclone 0.10 hands out indices 0..159 and announces to the ports of 0..160 of 127.0.0.1, every 8 s), the same ports as Fast DDS's range of 160. -->
+      <MaxAutoParticipantIndex>160</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -9,7 +9,8 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
-        <maxInitialPeersRange>20</maxInitialPeersRange>
+        <!-- Was 20: discovery announcements go to the ports of participant ids 0..159 of 127.0.0.1 (160 participants, as Cyclone's MaxAutoParticipantIndex 159). -->
+        <maxInitialPeersRange>160</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_loopback" is_default_profile="true">
@@ -26,6 +27,8 @@
               </udpv4>
             </locator>
           </initialPeersList>
+          <!-- Was the default 100: every process starts at port id 0 and steps to the next free port pair, so more than 101 processes need more tries; 159 reaches port id 159, the last one announced to. -->
+          <mutation_tries>159</mutation_tries>
         </builtin>
       </rtps>
     </participant>

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "parex/dispatch/dds_dispatcher.hpp"
@@ -37,28 +38,41 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
   o.run_id = "7d4e0b9a-5c3f-4e21-9a8b-0c1d2e3f4a5b";
   dispatch::DdsDispatcher d(*b, o);
   if (!d.wait_for_agents(1, std::chrono::seconds(30))) throw std::runtime_error("dispatch: the agent process never answered");
-  d.begin(samples + 20);
-  std::vector<double> ms;
-  for (int i = 0; i < samples + 20; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    d.start({i, "noop", {}, 0.0});
-    bool started = false;
-    while (!started) {
+  const int warmup = 20;
+  d.begin(2 * (samples + warmup));
+  auto percentile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(static_cast<double>(v.size()) * q))];
+  };
+  auto wait_for = [&](int step, bt::StepEvent::Kind kind) {
+    for (;;) {
       auto e = d.wait();
       if (!e) throw std::runtime_error("dispatch: no event");
       if (e->kind == bt::StepEvent::Kind::failed) throw std::runtime_error("dispatch: " + e->message);
-      if (e->step == i && e->kind == bt::StepEvent::Kind::started) started = true;
+      if (e->step == step && e->kind == kind) return;
     }
+  };
+  std::vector<double> at_start, ahead;
+  for (int i = 0; i < 2 * (samples + warmup); ++i) {
+    const bool reserve = i % 2 == 1;  // interleaved, so both see the same conditions
+    const bt::StepCall call{i, "noop", {}, 0.0};
+    if (reserve) {
+      d.prepare(call);
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (!d.reserved(i)) {
+        if (std::chrono::steady_clock::now() > until) throw std::runtime_error("dispatch: the reservation was never acknowledged");
+        d.drain();
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    d.start(call);
+    wait_for(i, bt::StepEvent::Kind::started);
     const double dt = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (i >= 20) ms.push_back(dt);  // the first ones warm up
-    // let the (zero-length) step finish before the next
-    for (;;) {
-      auto e = d.wait();
-      if (!e || (e->step == i && e->kind == bt::StepEvent::Kind::done)) break;
-    }
+    if (i >= 2 * warmup) (reserve ? ahead : at_start).push_back(dt);
+    wait_for(i, bt::StepEvent::Kind::done);  // the (zero-length) step ends before the next
   }
-  std::sort(ms.begin(), ms.end());
-  return {ms[ms.size() / 2], ms[std::min(ms.size() - 1, static_cast<std::size_t>(ms.size() * 0.99))], static_cast<int>(ms.size())};
+  return {percentile(at_start, 0.5), percentile(at_start, 0.99), percentile(ahead, 0.5), percentile(ahead, 0.99), static_cast<int>(at_start.size())};
 }
 
 }  // namespace parex::bench

@@ -1,5 +1,7 @@
-// parex-bench dispatch: call for bids published -> RUNNING seen by the executor, through the
-// real dispatcher and a real parex-agent process, per vendor pair.
+// parex-bench dispatch: start() -> RUNNING seen by the executor, through the real dispatcher
+// and a real parex-agent process, per vendor pair: auctioned at start (call for bids, bids,
+// assignment, RUNNING), and won ahead (the step prepared and reserved first; start() is then
+// one message and RUNNING the answer: one round trip).
 #pragma once
 
 #include <string>
@@ -9,8 +11,10 @@
 namespace parex::bench {
 
 struct DispatchLatency {
-  double p50_ms = 0;
+  double p50_ms = 0;  // auctioned when started
   double p99_ms = 0;
+  double ahead_p50_ms = 0;  // won ahead of its start
+  double ahead_p99_ms = 0;
   int samples = 0;
 };
 

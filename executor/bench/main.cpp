@@ -113,14 +113,17 @@ int main(int argc, char** argv) {
       const std::string bin = exe.substr(0, exe.rfind('/'));
       rtt.self_exe = exe;
       rtt.domain_id = dispatch_domain;
-      fmt::print("dispatch latency (call for bids -> RUNNING seen), {} dispatches per pair, beside the status ping-pong\n", dispatch_samples);
-      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14}\n", "executor -> agent", "dispatch p50", "dispatch p99", "rtt p50", "rtt p99");
+      fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way, beside the status ping-pong:\n"
+                 "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples);
+      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14} {:>12} {:>12} {:>11}\n", "executor -> agent", "dispatch p50", "dispatch p99", "ahead p50",
+                 "ahead p99", "rtt p50", "rtt p99", "ahead/rtt");
       for (auto [ex, ag] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
         const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin);
         const auto r = bench::measure_rtt(ex, ag, rtt);
-        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms\n", fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)),
-                   dl.p50_ms, dl.p99_ms, r.median_us / 1000, r.p99_us / 1000);
+        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
+                   fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms, dl.ahead_p99_ms,
+                   r.median_us / 1000, r.p99_us / 1000, dl.ahead_p50_ms / (r.median_us / 1000));
         std::fflush(stdout);
       }
       return 0;

@@ -202,6 +202,12 @@ void DdsDispatcher::drain() {
     items.swap(inbox_);
   }
   for (const auto& i : items) process(i);
+  award_closed();
+}
+
+bool DdsDispatcher::reserved(int step) const {
+  auto it = assigned_.find(step);
+  return it != assigned_.end() && it->second.reserved && it->second.acknowledged && !it->second.finished;
 }
 
 void DdsDispatcher::reset(DispatchOptions options) {
@@ -315,9 +321,12 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   calls_->write(c);
 }
 
-int DdsDispatcher::load(const std::string& agent) const {
+std::pair<int, int> DdsDispatcher::load(const std::string& agent) const {
+  std::pair<int, int> l{0, 0};
   auto it = outstanding_.find(agent);
-  return it == outstanding_.end() ? 0 : static_cast<int>(it->second.size());
+  if (it == outstanding_.end()) return l;
+  for (int step : it->second) (assigned_.at(step).reserved ? l.second : l.first)++;
+  return l;
 }
 
 void DdsDispatcher::finish(int step, Assignment& a) {
@@ -325,25 +334,27 @@ void DdsDispatcher::finish(int step, Assignment& a) {
   if (auto it = outstanding_.find(a.agent); it != outstanding_.end()) it->second.erase(step);
 }
 
-double DdsDispatcher::adjusted_cost(const std::string& agent, const Offer& offer) const {
+double DdsDispatcher::known_backlog(const std::string& agent, bool with_reserved) const {
   auto it = outstanding_.find(agent);
-  if (it == outstanding_.end()) return offer.cost;
+  if (it == outstanding_.end()) return 0.0;
   int concurrency = 1;
   if (auto ag = agents_.find(agent); ag != agents_.end()) concurrency = std::max(1, ag->second.concurrency);
-  // Work the agent did not know of when it bid: awarded to it after the bid arrived.
-  double unseen = 0.0;
-  int newer = 0;
-  for (const auto& [step, award] : it->second) {
-    if (award.first >= offer.at) {
-      unseen += award.second;
-      ++newer;
-    }
+  const auto [active, held] = load(agent);
+  // While it has a free slot a new step starts at once.
+  if (active + (with_reserved ? held : 0) < concurrency) return 0.0;
+  double total = 0.0;
+  for (int step : it->second) {
+    const Assignment& a = assigned_.at(step);
+    if (a.reserved && !with_reserved) continue;
+    double left = a.call.expected_duration;
+    if (a.running_since) left -= std::chrono::duration<double>(Clock::now() - *a.running_since).count() / options_.time_scale;
+    total += std::max(0.0, left);
   }
-  if (newer == 0) return offer.cost;
-  // While it has a free slot a new step starts at once; beyond its concurrency the new work
-  // queues, spread over its slots (as the agent's own backlog estimate does).
-  if (static_cast<int>(it->second.size()) < concurrency) return offer.cost;
-  return offer.cost + unseen / concurrency;
+  return total / concurrency;
+}
+
+double DdsDispatcher::adjusted_cost(const std::string& agent, const Offer& offer, const bt::StepCall& call, bool ahead) const {
+  return std::max(offer.cost, known_backlog(agent, ahead) + call.expected_duration);
 }
 
 void DdsDispatcher::cancel(int step) {
@@ -414,6 +425,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
       auto& a = agents_[bid.agent_id];
       a.id = bid.agent_id;
       a.answered_ping = true;
+      a.answered = true;
     }
     return;
   }
@@ -431,7 +443,8 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
   }
-  it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};
+  it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};  // a repeat refreshes it
+  if (auto ag = agents_.find(bid.agent_id); ag != agents_.end()) ag->second.answered = true;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
   // Agents discovered since the call went out count too, and so does the bidder, whose
   // announcement may not have reached us yet (it answers: it is there, and it can).
@@ -477,14 +490,15 @@ void DdsDispatcher::award(const BidWindow& w) {
               (seen.empty() ? "none" : seen)});
     return;
   }
-  // The lowest cost wins, counting what was awarded to the bidder since it bid; ties go to
-  // the least loaded, then to the first in natural id order.
+  // The lowest cost wins, counting what this dispatcher gave the bidder that its bid may not
+  // know of; ties go to the least loaded, then to the first in natural id order.
   const std::string* best = nullptr;
   double best_cost = 0.0;
-  int best_load = 0;
+  std::pair<int, int> best_load{0, 0};
+  const bool ahead = w.reserve && !w.start_requested;
   for (const auto& [id, offer] : w.bids) {
-    const double cost = adjusted_cost(id, offer);
-    const int l = load(id);
+    const double cost = adjusted_cost(id, offer, w.call, ahead);
+    const auto l = load(id);
     constexpr double kSame = 1e-9;
     const bool better = !best || cost < best_cost - kSame ||
                         (cost <= best_cost + kSame && (l < best_load || (l == best_load && natural_less(id, *best))));
@@ -506,7 +520,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
   calls_->write(assignment_call(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
-  outstanding_[a.agent][w.call.step] = {a.assigned_at, w.call.expected_duration};
+  outstanding_[a.agent].insert(w.call.step);
   assigned_[w.call.step] = std::move(a);
 }
 
@@ -548,7 +562,10 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
   if (s.state != bus::ActionState::assigned) a.last = s.state;
   switch (s.state) {
-    case bus::ActionState::running: emit({bt::StepEvent::Kind::started, s.step_id, now(), a.agent, s.progress, ""}); break;
+    case bus::ActionState::running:
+      if (!a.running_since) a.running_since = Clock::now();
+      emit({bt::StepEvent::Kind::started, s.step_id, now(), a.agent, s.progress, ""});
+      break;
     case bus::ActionState::succeeded:
       finish(s.step_id, a);
       // The agent's own working time (wall seconds on its clock) in plan seconds.
@@ -585,10 +602,16 @@ void DdsDispatcher::check_deadlines() {
       continue;
     }
     if (t < w.next_resend) continue;
-    // Agents discovered since the call went out count too; a call that has not reached them
-    // all yet is written again (the same call id: a repeat only refreshes a bid).
+    // Agents discovered since the call went out count too. The call is written again (the same
+    // call id: a repeat only refreshes a bid) while an expected agent that has never answered
+    // a call of ours has not bid: its reader may not have been matched when the call went out.
+    // An agent that answered before gets every call (reliable, matched): its bid is on the way,
+    // and repeating the call to every agent would only flood them.
     for (const auto& a : capable_live_agents(w.call)) w.expected.insert(a);
-    const bool missing = w.expected.empty() || std::any_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) { return !w.bids.count(a); });
+    const bool missing = w.expected.empty() || std::any_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) {
+                           auto ag = agents_.find(a);
+                           return !w.bids.count(a) && (ag == agents_.end() || !ag->second.answered);
+                         });
     if (missing) calls_->write(w.message);
     w.resend_every = std::min(w.resend_every * 2, std::chrono::duration_cast<std::chrono::milliseconds>(options_.bid_timeout));
     w.next_resend = t + w.resend_every;

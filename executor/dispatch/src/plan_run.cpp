@@ -30,7 +30,8 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   d.on_note = [&](const DispatchNote& n) {
     if (!trace || n.step < 0) return;
     bt::TraceEvent e{n.event, n.step, n.t, n.agent, ""};
-    *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << std::endl;
+    *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(n.step)], args_of(n.step), n.cost) << '\n';
+    if (n.event != "bid") trace->flush();  // bids (many, at fleet scale) go out with the next line
   };
   // The note writer refers to this function's locals, and the dispatcher outlives them (the
   // daemon reuses it): it goes when this function ends, also when the run throws.
@@ -53,11 +54,14 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
 
   bt::RunOptions ro = settings.run;
   bool dispatched = false;
+  // The knowledge base goes out once per instant, after all of its happenings (the runtime
+  // settles an instant before it waits for the next event): one sample, not one per happening.
+  double facts_due = -1.0;  // plan time of the latest happening not yet published
   ro.on_trace = [&](const bt::TraceEvent& e) {
     if (trace) *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << std::endl;
     if (e.event == "start" || e.event == "end") {
       ++happenings;
-      if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, e.t));
+      facts_due = e.t;
     }
     // The runtime hands the step to the dispatcher right after its start event.
     if (e.event == "start" && !dispatched) {
@@ -67,6 +71,8 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   };
   int last_done = -1;
   ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
+    if (facts_due >= 0 && settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
+    facts_due = -1.0;
     int done = 0, running = 0, failed = 0;
     for (const auto& s : steps) {
       done += s.state == bt::StepState::succeeded;

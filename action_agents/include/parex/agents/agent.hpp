@@ -92,7 +92,7 @@ class Agent {
   void announce();
   void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "", double work_time = 0.0);
   bool can(const bus::Call& c) const;
-  double backlog() const;  // plan seconds of work still ahead of a new assignment
+  double backlog() const;  // plan seconds of work still ahead of a new assignment (held work aside)
 
   bus::Bus& bus_;
   AgentOptions options_;

@@ -55,6 +55,7 @@ struct AgentView {
   int concurrency = 1;  // steps it runs at once (its announcement)
   bool alive = true;
   bool answered_ping = false;
+  bool answered = false;  // it has bid (or answered a ping) on this dispatcher's calls: calls reach it
 };
 
 // A bid or an assignment, for the trace.
@@ -85,8 +86,11 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
   void reset(DispatchOptions options);
-  // Between runs: handles what arrived (agents coming and going), without blocking.
+  // Handles what arrived (agents coming and going, bids: closed auctions are awarded), without
+  // blocking; between runs, or to let an auction ahead conclude outside a run.
   void drain();
+  // The step is held by its agent, won ahead of its start (the agent acknowledged).
+  bool reserved(int step) const;
   const std::string& run_id() const { return options_.run_id; }
   // The agents seen so far, by id (a copy: keep it in a variable before iterating).
   std::vector<AgentView> agents() const;
@@ -119,7 +123,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
 
   struct Offer {
     double cost = 0.0;
-    std::chrono::steady_clock::time_point at;  // when it arrived: later awards are not in its cost
+    std::chrono::steady_clock::time_point at;  // when it arrived (a repeat refreshes it)
   };
   struct BidWindow {
     bt::StepCall call;
@@ -143,6 +147,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
     bool finished = false;
     bool reserved = false;  // held by the agent until the start call
+    std::optional<std::chrono::steady_clock::time_point> running_since;  // its RUNNING report
     std::chrono::steady_clock::time_point assigned_at;
     std::chrono::steady_clock::time_point next_refresh;
     std::chrono::steady_clock::time_point ack_deadline;
@@ -161,10 +166,17 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void close_window(const std::string& call_id);
   void award_closed();
   void award(const BidWindow& w);
-  // What `agent` would cost for this window's step, counting the work awarded to it after its
-  // bid (beyond its concurrency): the bid alone does not know those.
-  double adjusted_cost(const std::string& agent, const Offer& offer) const;
-  int load(const std::string& agent) const;  // unfinished assignments of this dispatcher
+  // What `agent` would cost for `call`: its bid, or — when more is known here — the work this
+  // dispatcher has given it and not seen finished (beyond its concurrency, spread over its
+  // slots) plus the step's planned duration. A bid computed before an award reached the agent
+  // does not count that award; the executor's own view does.
+  // A reservation the agent holds is ahead of another reservation, not of a step that starts
+  // now (it waits on its own predecessors): `ahead` says which kind of auction this is.
+  double adjusted_cost(const std::string& agent, const Offer& offer, const bt::StepCall& call, bool ahead) const;
+  double known_backlog(const std::string& agent, bool with_reserved) const;  // plan seconds
+  // Unfinished assignments of this dispatcher to the agent: those running or queued, and those
+  // it only holds (reservations).
+  std::pair<int, int> load(const std::string& agent) const;
   void finish(int step, Assignment& a);       // an assignment ended: no longer the agent's load
   void check_deadlines();
   // The call addressed to an assignment's agent: assign (again) or cancel.
@@ -194,8 +206,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::map<std::string, AgentView> agents_;
   std::map<std::string, BidWindow> windows_;  // by call id
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
-  // agent -> its unfinished assignments (step -> award time, expected duration)
-  std::map<std::string, std::map<int, std::pair<std::chrono::steady_clock::time_point, double>>> outstanding_;
+  std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
   std::map<int, Assignment> assigned_;        // by step
   std::set<double> timers_;                   // plan times
   std::deque<bt::StepEvent> ready_;
