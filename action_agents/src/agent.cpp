@@ -107,7 +107,8 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
     s.end_time = s.start_time;
   }
   s.work_time = work_time;
-  s.message = message;
+  // A step held for later says so: a resumed executor must not take it for work under way.
+  s.message = message.empty() && w.held && state == bus::ActionState::assigned ? "reserved" : message;
   status_->write(s);
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 
 #include "child_process.hpp"
@@ -22,6 +23,20 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
 namespace {
+
+// Steps of `run` that `agent` reported RUNNING and then CANCELLED (a step it only held, won
+// ahead of its start, is given back CANCELLED without ever running: not counted).
+int cancelled_while_running(test::Collector<bus::ActionStatus>& statuses, const std::string& run, const std::string& agent) {
+  std::map<int, int> seen;  // step -> bit 1 running, bit 2 cancelled
+  for (const auto& s : statuses.samples()) {
+    if (s.run_id != run || s.agent_id != agent) continue;
+    if (s.state == bus::ActionState::running) seen[s.step_id] |= 1;
+    if (s.state == bus::ActionState::cancelled) seen[s.step_id] |= 2;
+  }
+  int n = 0;
+  for (const auto& [step, bits] : seen) n += bits == 3;
+  return n;
+}
 
 using test::ChildProcess;
 using test::kBidding;
@@ -206,12 +221,10 @@ TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
   const CtlResult cancelled = ctl({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "cancel", run, "--wait"});
   EXPECT_EQ(cancelled.code, 0) << cancelled.out;
   EXPECT_NE(cancelled.out.find("run " + run + " CANCELLED"), std::string::npos) << cancelled.out;
-  // the agent itself reported the step it was running as cancelled
-  auto by_agent = [&](const bus::ActionStatus& s) {
-    return s.run_id == run && s.agent_id == "robot1" && s.state == bus::ActionState::cancelled;
-  };
-  for (int i = 0; i < 100 && statuses.count_if(by_agent) == 0; ++i) std::this_thread::sleep_for(100ms);
-  EXPECT_EQ(statuses.count_if(by_agent), 1u);
+  // the agent itself reported the step it was running as cancelled (and gave back the steps it
+  // held for later, never started)
+  for (int i = 0; i < 100 && cancelled_while_running(statuses, run, "robot1") == 0; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(cancelled_while_running(statuses, run, "robot1"), 1);
   EXPECT_EQ(statuses.count_if([&](const bus::ActionStatus& s) { return s.run_id == run && s.state == bus::ActionState::succeeded; }), 0u);
   // the next request runs (a one-step plan zeta does quickly)
   const CtlResult next = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(bidding(), {"--wait", "--time-scale", "0.05"})));
@@ -360,11 +373,8 @@ TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
   for (int i = 0; i < 50 && (plans.count_if(ended(running)) == 0 || plans.count_if(ended(queued)) == 0); ++i) std::this_thread::sleep_for(100ms);
   EXPECT_EQ(plans.count_if(ended(running)), 1u);
   EXPECT_EQ(plans.count_if(ended(queued)), 1u);
-  auto step_cancelled = [&](const bus::ActionStatus& s) {
-    return s.run_id == running && s.agent_id == "robot1" && s.state == bus::ActionState::cancelled;
-  };
-  for (int i = 0; i < 50 && statuses.count_if(step_cancelled) == 0; ++i) std::this_thread::sleep_for(100ms);
-  EXPECT_EQ(statuses.count_if(step_cancelled), 1u);
+  for (int i = 0; i < 50 && cancelled_while_running(statuses, running, "robot1") == 0; ++i) std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(cancelled_while_running(statuses, running, "robot1"), 1);
   EXPECT_GE(daemon.line_of("run " + queued + " CANCELLED: the daemon stopped before it started"), 0);
   status_reader.reset();
   plan_reader.reset();

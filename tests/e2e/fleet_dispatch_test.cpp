@@ -139,14 +139,15 @@ INSTANTIATE_TEST_SUITE_P(VendorPairs, FirstCall,
 
 // Twenty interchangeable agents and a lattice twenty steps wide: the calls of a layer close
 // together, and the awards spread them — every layer's steps go to twenty distinct agents, so
-// no step queues behind another while a capable agent is idle. A plan second is half a second
-// of wall time here, so that a layer's auctions all end within one step's duration even on a
+// no step queues behind another while a capable agent is idle. A plan second is a second of wall
+// time here, so that a layer's auctions all end within one step's duration even on a
 // loaded 2-core machine (21 processes woken by every call); with shorter steps an agent that
-// has already finished may rightly win a second step of the same layer.
+// has already finished may rightly win a second step of the same layer. Auctions at enabling
+// only (--no-bid-ahead): the awards of calls that close together are what this pins.
 TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const int d = test::domain::kFairAwards;
   const sim::Lattice l{20, 3, false};
-  const std::string scale = "0.5";
+  const std::string scale = "1";
   const auto files = write_lattice(l, "fair");
   std::vector<std::unique_ptr<test::ChildProcess>> fleet;
   for (int i = 0; i < 20; ++i) {
@@ -160,7 +161,7 @@ TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const auto trace = temp_path("fair.jsonl");
   test::ChildProcess exec(kBin + "/parex-executor", {files.domain.string(), files.problem.string(), files.plan.string(), "--domain-id",
                                                      std::to_string(d), "--time-scale", scale, "--wait-agents", "20", "--agent-timeout",
-                                                     "60", "--trace", trace.string(), "-q"});
+                                                     "60", "--trace", trace.string(), "--no-bid-ahead", "-q"});
   const std::string out = exec.read_all(120s);
   ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
   std::map<int, std::set<std::string>> agents_of_layer;
