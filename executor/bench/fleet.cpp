@@ -57,6 +57,7 @@ class AgentFleet {
  public:
   AgentFleet(const FleetOptions& o, const sim::Lattice& l, int agents, const std::string& vendor, int domain, double scale) {
     const std::string exe = o.bin_dir + "/parex-agent";
+    std::fflush(nullptr);  // a child must not inherit (and print again) what stdout holds
     for (int i = 0; i < agents; ++i) {
       std::vector<std::string> args{exe, "--id", sim::lattice_agent_id(i), "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
                                     fmt::format("{}", scale), "--durations", "fixed"};
