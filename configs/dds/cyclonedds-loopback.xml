@@ -10,8 +10,9 @@
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
-      <!-- Was 20: 160 participants per domain on this host (Cyclone 0.10 hands out indices 0..159 and announces to the ports of 0..160 of 127.0.0.1, every 8 s), the same ports as Fast DDS's range of 160. -->
-      <MaxAutoParticipantIndex>160</MaxAutoParticipantIndex>
+      <!-- 119 participants per domain on this host (was 20); it announces to indices 0..119. More would reach the ports of domain
+           id + 1, and adjacent domains would discover each other: see cyclonedds-loopback-fleet.xml. -->
+      <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

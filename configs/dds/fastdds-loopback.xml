@@ -9,8 +9,9 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
-        <!-- Was 20: discovery announcements go to the ports of participant ids 0..159 of 127.0.0.1 (160 participants, as Cyclone's MaxAutoParticipantIndex 159). -->
-        <maxInitialPeersRange>160</maxInitialPeersRange>
+        <!-- 120 participants per domain on this host (was 20): announcements go to the ports of
+             participant ids 0..119 of 127.0.0.1; more would reach domain id + 1 (see *-fleet.xml). -->
+        <maxInitialPeersRange>120</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_loopback" is_default_profile="true">
@@ -27,8 +28,9 @@
               </udpv4>
             </locator>
           </initialPeersList>
-          <!-- Was the default 100: every process starts at port id 0 and steps to the next free port pair, so more than 101 processes need more tries; 159 reaches port id 159, the last one announced to. -->
-          <mutation_tries>159</mutation_tries>
+          <!-- Default 100: each process starts at port id 0 and steps to the next free pair, so the
+               102nd would listen nowhere (silently); 119 reaches the last id announced to. -->
+          <mutation_tries>119</mutation_tries>
         </builtin>
       </rtps>
     </participant>
