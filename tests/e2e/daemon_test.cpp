@@ -203,7 +203,9 @@ TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
 }
 
 // A run cancelled mid-plan: its running step is cancelled at the agent, the run ends
-// CANCELLED, and the daemon takes the next request. robot1 moves slowly (2 s per plan s).
+// CANCELLED, and the daemon takes the next request. robot1 moves slowly: 4 s per plan s at
+// fixed durations, so its first move (8 s) is still running when the cancel arrives, even on a
+// loaded machine under the sanitizers (with drawn durations it once finished first in CI).
 TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
   const int d = test::domain::kDaemonCancel;
   const fs::path traces = temp_dir("cancel");
@@ -211,10 +213,10 @@ TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
   test::Collector<bus::ActionStatus> statuses;
   auto reader = b->reader<bus::ActionStatus>(statuses.handlers());
   auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", "cyclonedds", "--domain-id",
-                             std::to_string(d), "--time-scale", "2"});
+                             std::to_string(d), "--time-scale", "4", "--durations", "fixed"});
   auto fast = zeta("cyclonedds", d);
   DaemonProcess daemon("cyclonedds", d, {"--trace-dir", traces.string(), "--wait-agents", "2"});
-  const CtlResult submitted = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(sciroc(1), {"--time-scale", "2"})));
+  const CtlResult submitted = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(sciroc(1), {"--time-scale", "4"})));
   ASSERT_EQ(submitted.code, 0) << submitted.out;
   const std::string run = first_line(submitted.out);
   ASSERT_TRUE(test::wait_for_trace_event(traces / (run + ".jsonl"), "start", 30s));
@@ -357,8 +359,8 @@ TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
   auto plan_reader = b->reader<bus::PlanStatus>(plans.handlers());
   auto status_reader = b->reader<bus::ActionStatus>(statuses.handlers());
   auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--domain-id", std::to_string(d),
-                             "--time-scale", "2"});
-  DaemonProcess daemon("fastdds", d, {"--time-scale", "2", "--trace-dir", traces.string(), "--wait-agents", "1"});
+                             "--time-scale", "4", "--durations", "fixed"});  // the first move takes 8 s
+  DaemonProcess daemon("fastdds", d, {"--time-scale", "4", "--trace-dir", traces.string(), "--wait-agents", "1"});
   const std::vector<std::string> at{"--domain-id", std::to_string(d), "submit"};
   const CtlResult first = ctl(concat(at, sciroc(1)));
   const CtlResult second = ctl(concat(at, sciroc(1)));
