@@ -108,7 +108,7 @@ add_dependencies(e2e_tests parex-agent parex-executor parex-ctl parex-spy parex-
 set_target_properties(e2e_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS dds)
 
-add_test(NAME bench.daemon_latency_runs COMMAND parex-bench daemon --samples 5 --domain-id 86)
+add_test(NAME bench.daemon_latency_runs COMMAND parex-bench daemon --samples 5 --behind 2000 --domain-id 86)
 set_tests_properties(bench.daemon_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")

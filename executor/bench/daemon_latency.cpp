@@ -2,6 +2,9 @@
 // this process (its own participant), the client library in another participant; a sample is
 // Client::submit() called -> the run's first call for bids seen on parex/call. No agent: the
 // call goes out whether anyone bids or not, and the run is cancelled before the next sample.
+// Then the same request behind a large one: a generated lattice of `behind_steps` steps is
+// submitted from a second client, and once it is on the wire the small one is: its reply
+// must not wait for the large one's check.
 #include "daemon_latency.hpp"
 
 #include <algorithm>
@@ -13,6 +16,7 @@
 
 #include "parex/client/client.hpp"
 #include "parex/daemon/daemon.hpp"
+#include "parex/sim/lattice.hpp"
 
 namespace parex::bench {
 
@@ -28,7 +32,7 @@ double percentile(std::vector<double> v, double p) {
 }  // namespace
 
 DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendor, int domain, int samples, const std::string& plan_dir,
-                             int robots) {
+                             int robots, int behind_steps) {
   auto daemon_bus = bus::make_bus(daemon_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
   daemon::DaemonOptions o;
   o.name = "bench";
@@ -103,6 +107,64 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
   out.dispatch_p99 = percentile(to_dispatch, 0.99);
   out.accept_p50 = percentile(to_accept, 0.5);
   out.inside_p50 = in_daemon.empty() ? -1 : percentile(in_daemon, 0.5);
+  if (behind_steps > 0) {
+    sim::Lattice l;
+    l.width = 20;
+    l.depth = std::max(1, behind_steps / l.width);
+    const auto files = sim::make_lattice(l);
+    client::Submission large;
+    large.domain_name = "lattice-domain.pddl";
+    large.domain = files.domain;
+    large.problem_name = "lattice-problem.pddl";
+    large.problem = files.problem;
+    large.plan_name = "lattice.plan";
+    large.plan = files.plan;
+    out.behind_steps = l.width * l.depth;
+    client::ClientOptions lo = co;
+    lo.name = "parex-bench-large";
+    client::Client big(lo);
+    std::size_t large_seen = 0;  // large requests seen on parex/request
+    auto requests = watch_bus->reader<bus::PlanRequest>({[&](const bus::PlanRequest& r) {
+                                                           if (r.plan.size() < files.plan.size()) return;
+                                                           {
+                                                             std::lock_guard lock(m);
+                                                             ++large_seen;
+                                                           }
+                                                           cv.notify_all();
+                                                         },
+                                                         {}});
+    std::vector<double> behind, large_accept;
+    const int trials = std::max(3, samples / 10);
+    for (int i = 0; i < trials; ++i) {
+      std::string large_run;
+      double large_ms = -1;
+      const auto t_large = Clock::now();
+      std::thread submitter([&] {
+        large_run = big.submit(large);
+        large_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_large).count();
+      });
+      {
+        std::unique_lock lock(m);
+        if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return large_seen > static_cast<std::size_t>(i); })) {
+          lock.unlock();
+          submitter.join();
+          throw std::runtime_error("daemon: the large request never appeared on parex/request");
+        }
+      }
+      const auto t0 = Clock::now();
+      const std::string run = c.submit(plan);
+      behind.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      submitter.join();
+      large_accept.push_back(large_ms);
+      c.cancel(run);
+      big.cancel(large_run);
+      c.wait(run, {}, std::chrono::milliseconds(20000));
+      big.wait(large_run, {}, std::chrono::milliseconds(20000));
+    }
+    requests.reset();
+    out.behind_accept_p50 = percentile(behind, 0.5);
+    out.large_accept_p50 = percentile(large_accept, 0.5);
+  }
   calls.reset();
   return out;
 }

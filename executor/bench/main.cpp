@@ -64,12 +64,15 @@ int main(int argc, char** argv) {
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
   dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
 
-  int daemon_samples = 50, daemon_domain = 77, daemon_robots = 4;
+  int daemon_samples = 50, daemon_domain = 77, daemon_robots = 4, daemon_behind = 10000;
   auto* daemon_cmd = app.add_subcommand("daemon", "request -> first dispatch through a serving executor (client library -> daemon -> "
                                                   "first call for bids on the wire), all vendor pairs");
   daemon_cmd->add_option("--samples", daemon_samples, "requests per pair")->check(CLI::Range(5, 100000))->capture_default_str();
   daemon_cmd->add_option("--domain-id", daemon_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   daemon_cmd->add_option("--robots", daemon_robots, "SciRoc plan submitted: 1-4 robots")->check(CLI::Range(1, 4))->capture_default_str();
+  daemon_cmd->add_option("--behind", daemon_behind, "also submit the request just after one of this many steps (0: not)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
 
   bench::FleetOptions fleet;
   auto* fleet_cmd = app.add_subcommand("fleet", "dispatch at fleet scale: generated lattices, N agent processes, makespan over the plan's "
@@ -131,12 +134,15 @@ int main(int argc, char** argv) {
     if (*daemon_cmd) {
       fmt::print("daemon: submit() -> first call for bids on the wire, SciRoc {} robot(s), {} requests per pair after 5 warm-up\n",
                  daemon_robots, daemon_samples);
-      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>16}\n", "client -> daemon", "dispatch p50", "dispatch p99", "accepted p50", "in daemon p50");
+      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>16} {:>16} {:>16}\n", "client -> daemon", "dispatch p50", "dispatch p99", "accepted p50",
+                 "in daemon p50", "behind: accepted", "large accepted");
       for (auto [cl, dm] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(cl), bus::to_string(dm));
-        const auto r = bench::measure_daemon(cl, dm, daemon_domain, daemon_samples, PAREX_SOURCE_DIR "/configs/sciroc", daemon_robots);
-        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>13.3f} ms\n",
-                   fmt::format("{} -> {}", bus::to_string(cl), bus::to_string(dm)), r.dispatch_p50, r.dispatch_p99, r.accept_p50, r.inside_p50);
+        const auto r = bench::measure_daemon(cl, dm, daemon_domain, daemon_samples, PAREX_SOURCE_DIR "/configs/sciroc", daemon_robots,
+                                             daemon_behind);
+        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>13.3f} ms {:>13.3f} ms {:>13.3f} ms\n",
+                   fmt::format("{} -> {}", bus::to_string(cl), bus::to_string(dm)), r.dispatch_p50, r.dispatch_p99, r.accept_p50, r.inside_p50,
+                   r.behind_accept_p50, r.large_accept_p50);
         std::fflush(stdout);
       }
       return 0;

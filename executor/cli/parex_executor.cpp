@@ -30,7 +30,7 @@ struct Flags {
   std::uint64_t seed = 1;
   bool sim = false, quiet = false, serve = false, no_bid_ahead = false;
   std::string name, trace_dir;
-  int max_runs = 1;
+  int max_runs = 1, check_threads = 2;
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
@@ -220,6 +220,7 @@ int serve(const Flags& f) {
   }
   o.max_runs = f.max_runs;
   o.max_text = f.max_text;
+  o.check_threads = f.check_threads;
   o.time_scale = f.time_scale;
   o.trace_dir = f.trace_dir;
   o.wait_agents = f.wait_agents;
@@ -261,6 +262,9 @@ int main(int argc, char** argv) {
   daemon_group->add_option("--max-runs", f.max_runs, "runs at once, for requests that allow it (--concurrent)")->check(CLI::Range(1, 64))->capture_default_str();
   daemon_group->add_option("--max-text", f.max_text, "largest domain, problem or plan text accepted, bytes")
       ->check(CLI::Range(std::size_t{1}, parex::bus::kTextMax))
+      ->capture_default_str();
+  daemon_group->add_option("--check-threads", f.check_threads, "requests checked at once, off the serving thread")
+      ->check(CLI::Range(1, 16))
       ->capture_default_str();
   daemon_group->add_option("--trace-dir", f.trace_dir, "write each run's trace to DIR/RUN_ID.jsonl");
   app.add_option("--mode", f.mode, "bt (the behaviour tree), timestamp (plan times), sequential (plan order)")

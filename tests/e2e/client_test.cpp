@@ -11,6 +11,7 @@
 #include "domains.hpp"
 #include "e2e_support.hpp"
 #include "parex/client/client.hpp"
+#include "parex/sim/lattice.hpp"
 
 using namespace parex;
 using namespace std::chrono_literals;
@@ -197,4 +198,48 @@ TEST(ClientLibrary, ARequestRepeatedOnTheWireRunsOnce) {
     ++accepted;
   }
   EXPECT_EQ(accepted, 1u) << log;
+}
+
+// A request of 10,000 steps takes the daemon a while to check (parse, ground, replay); a small
+// request sent while it is being checked is answered first: the checks run off the serving
+// thread. The daemon accepts (and logs) requests in the order their checks end.
+TEST(ClientLibrary, ASmallRequestIsAnsweredWhileALargeOneIsStillBeingChecked) {
+  const int d = test::domain::kDaemonLargeAhead;
+  auto daemon = start_daemon("cyclonedds", d, {});
+  sim::Lattice l;
+  l.width = 20;
+  l.depth = 500;
+  const auto files = sim::make_lattice(l);
+  client::Submission large;
+  large.domain_name = "lattice-domain.pddl";
+  large.domain = files.domain;
+  large.problem_name = "lattice-problem.pddl";
+  large.problem = files.problem;
+  large.plan_name = "lattice.plan";
+  large.plan = files.plan;
+  auto b = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  test::Collector<bus::PlanRequest> requests;
+  auto request_reader = b->reader<bus::PlanRequest>(requests.handlers());
+  client::Client big(at(bus::Vendor::cyclonedds, d, 60s));
+  client::Client small(at(bus::Vendor::cyclonedds, d, 60s));
+  std::string large_run;
+  std::thread submitter([&] { large_run = big.submit(large); });
+  // once the large request is on the wire (our reader has it, so has the daemon's), the small one
+  const auto on_wire = [&] { return requests.count_if([&](const bus::PlanRequest& r) { return r.plan.size() == files.plan.size(); }) > 0; };
+  for (int i = 0; i < 300 && !on_wire(); ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_TRUE(on_wire());
+  const std::string small_run = small.submit(bidding_plan(1, false));
+  submitter.join();
+  ASSERT_EQ(large_run.size(), 36u);
+  small.cancel(small_run);
+  big.cancel(large_run);
+  request_reader.reset();
+  ::kill(daemon->pid(), SIGTERM);
+  const std::string log = daemon->read_all(30s);
+  EXPECT_EQ(daemon->wait_exit(10s).value_or(-1), 0);
+  const std::size_t small_at = log.find("run " + small_run + ", 1 steps");
+  const std::size_t large_at = log.find("run " + large_run + ", 10000 steps");
+  ASSERT_NE(small_at, std::string::npos) << log;
+  ASSERT_NE(large_at, std::string::npos) << log;
+  EXPECT_LT(small_at, large_at) << "the small request waited for the large one's check:\n" << log;
 }

@@ -1,5 +1,6 @@
 // The serving executor: requests in, plan runs out. The queue, the replies and the slots
-// belong to the thread in serve(); a slot's thread owns its run until it reports Finished.
+// belong to the thread in serve(); a slot's thread owns its run until it reports Finished; a
+// checker thread owns a request from Received until it reports Checked.
 #include "parex/daemon/daemon.hpp"
 
 #include <fmt/core.h>
@@ -13,6 +14,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 #include <variant>
 
@@ -29,10 +31,14 @@ struct Received {
   bus::PlanRequest request;
   Clock::time_point at;
 };
+struct Checked {
+  Received received;
+  std::shared_ptr<CheckedRequest> result;
+};
 struct Finished {
   std::size_t slot;
 };
-using Item = std::variant<Received, bus::RunControl, Finished>;
+using Item = std::variant<Received, Checked, bus::RunControl, Finished>;
 
 struct Job {
   std::string run_id;
@@ -98,6 +104,7 @@ class Daemon::Impl {
   ~Impl() {
     controls_.reset();
     requests_.reset();
+    stop_checkers();
     for (auto& s : slots_) {
       if (s->thread.joinable()) s->thread.join();
     }
@@ -113,6 +120,7 @@ class Daemon::Impl {
 
   void serve() {
     refuse_a_namesake();
+    for (int i = 0; i < std::max(1, options_.check_threads); ++i) checkers_.emplace_back([this] { check_loop(); });
     publish_info();
     if (owner_.on_ready) owner_.on_ready();
     for (;;) {
@@ -171,6 +179,36 @@ class Daemon::Impl {
     }
   }
 
+  // On a checker thread: the slow part of a request (parse, ground, replay) away from serve().
+  void check_loop() {
+    for (;;) {
+      Received r;
+      {
+        std::unique_lock lock(checks_mutex_);
+        checks_cv_.wait(lock, [&] { return checks_stop_ || !checks_.empty(); });
+        if (checks_stop_) return;
+        r = std::move(checks_.front());
+        checks_.pop_front();
+      }
+      auto result = std::make_shared<CheckedRequest>(check_request(r.request, options_.max_text));
+      enqueue(Checked{std::move(r), std::move(result)});
+    }
+  }
+
+  // Waits for the checks under way (each bounded by --max-text); returns those never begun.
+  std::deque<Received> stop_checkers() {
+    std::deque<Received> left;
+    {
+      std::lock_guard lock(checks_mutex_);
+      checks_stop_ = true;
+      left.swap(checks_);
+    }
+    checks_cv_.notify_all();
+    for (auto& t : checkers_) t.join();
+    checkers_.clear();
+    return left;
+  }
+
   void enqueue(Item item) {
     {
       std::lock_guard lock(mutex_);
@@ -217,11 +255,18 @@ class Daemon::Impl {
   void handle(Item item, bool stopping) {
     if (auto* r = std::get_if<Received>(&item)) {
       on_request(r->request, r->at, stopping);
+    } else if (auto* c = std::get_if<Checked>(&item)) {
+      on_checked(std::move(*c), stopping);
     } else if (auto* c = std::get_if<bus::RunControl>(&item)) {
       on_control(*c);
     } else {
       finish(std::get<Finished>(item).slot);
     }
+  }
+
+  void reject(const bus::PlanRequest& req, const std::string& why) {
+    reply(req.request_id, false, "", why);
+    log(fmt::format("rejected request {} from {}: {}", req.request_id, req.client, first_line(why)));
   }
 
   void on_request(const bus::PlanRequest& req, Clock::time_point at, bool stopping) {
@@ -230,14 +275,23 @@ class Daemon::Impl {
       replies_writer_->write(*earlier);  // a repeat: the same answer, nothing run again
       return;
     }
-    const auto fail = [&](const std::string& why) {
-      reply(req.request_id, false, "", why);
-      log(fmt::format("rejected request {} from {}: {}", req.request_id, req.client, first_line(why)));
-    };
-    if (stopping) return fail("daemon " + options_.name + " is stopping and takes no more requests");
-    if (req.deadline > 0 && req.deadline <= dispatch::wall_seconds()) return fail("the request's deadline passed before it arrived");
-    Job job{bt::new_run_id(), req, check_request(req, options_.max_text), at};
-    if (!job.checked.error.empty()) return fail(job.checked.error);
+    if (checking_.count(req.request_id)) return;  // a repeat of one being checked: its answer comes
+    if (stopping) return reject(req, "daemon " + options_.name + " is stopping and takes no more requests");
+    if (req.deadline > 0 && req.deadline <= dispatch::wall_seconds()) return reject(req, "the request's deadline passed before it arrived");
+    checking_.insert(req.request_id);
+    {
+      std::lock_guard lock(checks_mutex_);
+      checks_.push_back(Received{req, at});
+    }
+    checks_cv_.notify_one();
+  }
+
+  void on_checked(Checked c, bool stopping) {
+    const bus::PlanRequest& req = c.received.request;
+    checking_.erase(req.request_id);
+    if (stopping) return reject(req, "daemon " + options_.name + " is stopping and takes no more requests");
+    if (!c.result->error.empty()) return reject(req, c.result->error);
+    Job job{bt::new_run_id(), req, std::move(*c.result), c.received.at};
     const int steps = static_cast<int>(job.checked.loaded->ground.steps.size());
     const std::size_t ahead = queue_.size();
     publish_plan(job.run_id, bus::PlanState::pending, steps, "");
@@ -430,8 +484,15 @@ class Daemon::Impl {
       std::lock_guard lock(mutex_);
       late.swap(inbox_);
     }
+    for (auto& r : stop_checkers()) reject(r.request, "daemon " + options_.name + " is stopping and takes no more requests");
+    {
+      std::lock_guard lock(mutex_);
+      for (auto& i : inbox_) late.push_back(std::move(i));  // what the checkers sent meanwhile
+      inbox_.clear();
+    }
     for (auto& i : late) {
       if (auto* r = std::get_if<Received>(&i)) on_request(r->request, r->at, true);
+      if (auto* c = std::get_if<Checked>(&i)) on_checked(std::move(*c), true);
     }
     publish_info();
     // What was published last (final plan states, replies) reaches the readers before we go.
@@ -458,6 +519,12 @@ class Daemon::Impl {
   std::vector<std::unique_ptr<Slot>> slots_;
 
   std::deque<Job> queue_;
+  std::set<std::string> checking_;  // request ids with the checkers
+  std::mutex checks_mutex_;         // guards checks_ and checks_stop_ (serve() and the checkers)
+  std::condition_variable checks_cv_;
+  std::deque<Received> checks_;
+  bool checks_stop_ = false;
+  std::vector<std::thread> checkers_;
   RecentBook<bus::RequestReply> book_;
   RecentBook<bus::PlanState> finished_;
   int runs_finished_ = 0;

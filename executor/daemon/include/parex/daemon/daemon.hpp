@@ -3,7 +3,10 @@
 // parex/reply, and runs accepted plans as plan runs — queued, one at a time unless requests
 // allow running beside others (up to max_runs). Cancels come on parex/control. Feedback is
 // parex/plan, parex/status and parex/facts. DDS callbacks only enqueue; the queue and the
-// slots are owned by the thread in serve(); each running plan has a thread of its own.
+// slots are owned by the thread in serve(); each running plan has a thread of its own; request
+// checks (parse, ground, replay: seconds for a plan of 10,000 steps) run on checker threads,
+// so a large request never delays the answers to the small ones behind it. Runs queue in the
+// order their requests were accepted.
 #pragma once
 
 #include <chrono>
@@ -23,6 +26,7 @@ struct DaemonOptions {
   std::string name;                     // what clients address; unique per partition
   int max_runs = 1;                     // runs at once, when their requests allow it
   std::size_t max_text = bus::kTextMax; // bytes of each of domain, problem and plan
+  int check_threads = 2;                // requests checked at once, off the serving thread
   double time_scale = 1.0;              // for requests that give none
   std::string trace_dir;                // each run's trace as DIR/RUN_ID.jsonl; empty: none
   int wait_agents = 0;                  // before each run, wait until this many agents answer
