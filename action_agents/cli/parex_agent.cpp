@@ -1,9 +1,14 @@
-// parex-agent: one simulated robot (or environment role) as a process on the DDS bus.
+// parex-agent: one simulated robot (or environment role) as a process on the DDS bus; or
+// several (--id repeated), each on a thread of its own, sharing the process's one DDS
+// participant: many simulated robots on one host without a participant (and its discovery
+// and liveliness traffic with every other) per robot.
 // Exit codes: 0 stopped by a signal, 2 bad input or usage.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
 #include <atomic>
+#include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "parex/agents/agent.hpp"
@@ -13,12 +18,14 @@
 int main(int argc, char** argv) {
   using namespace parex;
   CLI::App app{"parex-agent: a simulated robot agent that bids for, runs and reports plan steps over DDS"};
-  std::string id, fleet_path, vendor = "fastdds", partition, durations = "paper";
-  std::vector<std::string> can;
+  std::string fleet_path, vendor = "fastdds", partition, durations = "paper";
+  std::vector<std::string> ids, can;
   int domain = 0, concurrency = 1, crash_after = 0, lease_ms = 1000;
   double time_scale = 1.0, fail_prob = 0.0;
   std::uint64_t seed = 1;
-  app.add_option("--id", id, "agent id (with --fleet: which agent of the file)")->required();
+  app.add_option("--id", ids, "agent id (with --fleet: which agent of the file); repeat it to run several agents in this process")
+      ->required()
+      ->take_all();
   app.add_option("--can", can, "capability pattern, repeatable: 'move robot1 * *' = action then one pattern per argument")->allow_extra_args(false);
   app.add_option("--fleet", fleet_path, "YAML fleet file with this agent's settings (and a map)")->check(CLI::ExistingFile);
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
@@ -37,59 +44,101 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    agents::AgentOptions options;
-    options.id = id;
-    options.time_scale = time_scale;
-    options.concurrency = concurrency;
-    options.crash_after = crash_after;
-    agents::SimulatedWork work;
-    work.durations = durations;
-    work.seed = seed;
-    work.fail_prob = fail_prob;
-    work.time_scale = time_scale;
     std::optional<agents::Fleet> fleet;
-    if (!fleet_path.empty()) {
-      fleet = agents::load_fleet(fleet_path);
-      const auto* fa = fleet->find(id);
-      if (!fa) {
-        fmt::print(stderr, "parex-agent: error: {} has no agent '{}'\n", fleet_path, id);
+    if (!fleet_path.empty()) fleet = agents::load_fleet(fleet_path);
+    struct Planned {
+      agents::AgentOptions options;
+      agents::SimulatedWork work;
+    };
+    std::vector<Planned> planned;
+    for (const auto& id : ids) {
+      if (id.empty() || id.size() > bus::kIdMax) {
+        fmt::print(stderr, "parex-agent: error: --id '{}': an id of 1 to {} characters\n", id, bus::kIdMax);
         return 2;
       }
-      options.capabilities = fa->capabilities;
-      if (!app.count("--concurrency")) options.concurrency = fa->concurrency;
-      if (!app.count("--durations")) work.durations = fa->durations;
-      if (!app.count("--seed")) work.seed = fa->seed;
-      if (fleet->map) {
-        const agents::FleetMap map = *fleet->map;
-        work.estimate = [map](const bus::Call& c) -> std::optional<double> {
-          if (c.action != map.move_action || c.args.size() < 3) return std::nullopt;
-          return map.travel_time(c.args[1], c.args[2]);
-        };
+      for (const auto& p : planned) {
+        if (p.options.id == id) {
+          fmt::print(stderr, "parex-agent: error: --id '{}' given twice\n", id);
+          return 2;
+        }
       }
+      Planned p;
+      agents::AgentOptions& options = p.options;
+      options.id = id;
+      options.time_scale = time_scale;
+      options.concurrency = concurrency;
+      options.crash_after = crash_after;
+      agents::SimulatedWork& work = p.work;
+      work.durations = durations;
+      work.seed = seed;
+      work.fail_prob = fail_prob;
+      work.time_scale = time_scale;
+      if (fleet) {
+        const auto* fa = fleet->find(id);
+        if (!fa) {
+          fmt::print(stderr, "parex-agent: error: {} has no agent '{}'\n", fleet_path, id);
+          return 2;
+        }
+        options.capabilities = fa->capabilities;
+        if (!app.count("--concurrency")) options.concurrency = fa->concurrency;
+        if (!app.count("--durations")) work.durations = fa->durations;
+        if (!app.count("--seed")) work.seed = fa->seed;
+        if (fleet->map) {
+          const agents::FleetMap map = *fleet->map;
+          work.estimate = [map](const bus::Call& c) -> std::optional<double> {
+            if (c.action != map.move_action || c.args.size() < 3) return std::nullopt;
+            return map.travel_time(c.args[1], c.args[2]);
+          };
+        }
+      }
+      for (const auto& pattern : can) options.capabilities.push_back(bus::parse_capability(pattern));
+      if (options.capabilities.empty()) {
+        fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN or --fleet FILE\n", id);
+        return 2;
+      }
+      planned.push_back(std::move(p));
     }
-    for (const auto& p : can) options.capabilities.push_back(bus::parse_capability(p));
-    if (options.capabilities.empty()) {
-      fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN or --fleet FILE\n", id);
-      return 2;
-    }
-    if (id.size() > bus::kIdMax) {
-      fmt::print(stderr, "parex-agent: error: --id is longer than {} characters\n", bus::kIdMax);
-      return 2;
-    }
-    cli::SignalTarget<agents::Agent> active;
-    cli::SignalWaiter signals([&](int) { active.with([](agents::Agent& a) { a.stop(); }); });
+    // The agents of this process, stopped together by a signal.
+    struct Crew {
+      std::vector<std::unique_ptr<agents::Agent>> members;
+      void stop() {
+        for (auto& a : members) a->stop();
+      }
+    };
+    cli::SignalTarget<Crew> active;
+    cli::SignalWaiter signals([&](int) { active.with([](Crew& c) { c.stop(); }); });
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
     bo.lease = std::chrono::milliseconds(lease_ms);
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
-    agents::Agent agent(*b, options, agents::simulated_performers(work));
+    Crew crew;
+    for (auto& p : planned) crew.members.push_back(std::make_unique<agents::Agent>(*b, p.options, agents::simulated_performers(p.work)));
     {
-      const cli::SignalTarget<agents::Agent>::Bound bound(active, agent);
-      fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", id, vendor, domain, options.capabilities.size());
-      agent.run();
+      const cli::SignalTarget<Crew>::Bound bound(active, crew);
+      for (const auto& p : planned) {
+        fmt::print(stderr, "parex-agent {}: ready on {} domain {} ({} capabilities)\n", p.options.id, vendor, domain, p.options.capabilities.size());
+      }
+      std::mutex failed_mutex;
+      std::string failed;
+      std::vector<std::thread> threads;
+      for (auto& member : crew.members) {
+        threads.emplace_back([&, a = member.get()] {
+          try {
+            a->run();
+          } catch (const std::exception& e) {
+            {
+              std::lock_guard lock(failed_mutex);
+              if (failed.empty()) failed = a->id() + ": " + e.what();
+            }
+            crew.stop();  // one agent failing ends the process, as it would with one agent
+          }
+        });
+      }
+      for (auto& t : threads) t.join();
+      if (!failed.empty()) throw std::runtime_error(failed);
     }
-    fmt::print("parex-agent {}: stopped after {} step(s)\n", id, agent.completed());
+    for (const auto& a : crew.members) fmt::print("parex-agent {}: stopped after {} step(s)\n", a->id(), a->completed());
     return 0;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-agent: error: {}\n", e.what());

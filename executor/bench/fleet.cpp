@@ -57,14 +57,24 @@ class AgentFleet {
  public:
   AgentFleet(const FleetOptions& o, const sim::Lattice& l, int agents, const std::string& vendor, int domain, double scale) {
     const std::string exe = o.bin_dir + "/parex-agent";
-    std::fflush(nullptr);  // a child must not inherit (and print again) what stdout holds
-    for (int i = 0; i < agents; ++i) {
-      std::vector<std::string> args{exe, "--id", sim::lattice_agent_id(i), "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
-                                    fmt::format("{}", scale), "--durations", "fixed"};
-      for (const auto& c : sim::lattice_capabilities(l, i)) {
-        args.push_back("--can");
-        args.push_back(c);
+    // The fleet as a file: each process takes its share of the agents by id.
+    const std::string fleet_file = (std::filesystem::path(o.out_dir) / "fleet-agents.yaml").string();
+    {
+      std::ofstream f(fleet_file);
+      f << "# written by parex-bench fleet\nagents:\n";
+      for (int i = 0; i < agents; ++i) {
+        f << "  - id: " << sim::lattice_agent_id(i) << "\n    durations: fixed\n    can: [";
+        const auto caps = sim::lattice_capabilities(l, i);
+        for (std::size_t c = 0; c < caps.size(); ++c) f << (c ? ", " : "") << '"' << caps[c] << '"';
+        f << "]\n";
       }
+    }
+    std::fflush(nullptr);  // a child must not inherit (and print again) what stdout holds
+    const int per = std::max(1, o.agents_per_process);
+    for (int first = 0; first < agents; first += per) {
+      std::vector<std::string> args{exe, "--fleet", fleet_file, "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
+                                    fmt::format("{}", scale), "--lease", std::to_string(o.lease_ms), "--id"};
+      for (int i = first; i < std::min(agents, first + per); ++i) args.push_back(sim::lattice_agent_id(i));
       const pid_t pid = fork();
       if (pid == 0) {
         prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the benchmark
@@ -86,10 +96,11 @@ class AgentFleet {
       waitpid(p, &status, 0);
     }
   }
-  double mean_rss_mb() const {
+  // Resident memory of the agent processes, per agent.
+  double rss_mb_per_agent(int agents) const {
     double total = 0;
     for (pid_t p : pids_) total += rss_mb(p);
-    return pids_.empty() ? 0 : total / static_cast<double>(pids_.size());
+    return agents > 0 ? total / agents : 0.0;
   }
 
  private:
@@ -112,7 +123,7 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   const auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
   row.critical_path = graph::critical_path(g, graph::planned_durations(g)).bound;
 
-  auto b = bus::make_bus(bus::parse_vendor(vendor), {domain, "", std::chrono::milliseconds(1000)});
+  auto b = bus::make_bus(bus::parse_vendor(vendor), {domain, "", std::chrono::milliseconds(o.lease_ms)});
   dispatch::DispatchOptions dopt;
   dopt.run_id = bt::new_run_id();
   dopt.time_scale = scale;
@@ -135,7 +146,7 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   const auto out = dispatch::run_plan(d, loaded, g, rs);
   row.cpu_us_per_step = (cpu_seconds() - cpu0) * 1e6 / row.steps;
   row.executor_rss_mb = rss_mb(0);
-  row.agent_rss_mb = fleet.mean_rss_mb();
+  row.agent_rss_mb = fleet.rss_mb_per_agent(agents);
   if (!out.result.success) {
     row.failure = out.result.failure;
     return row;
@@ -188,7 +199,8 @@ void write_svg(const std::string& path, const std::vector<Row>& rows) {
 int run_fleet(const FleetOptions& o) {
   std::filesystem::create_directories(o.out_dir);
   std::vector<Row> rows;
-  fmt::print("fleet: lattices of fixed 1 plan s steps, one agent process per column, executor in this process\n");
+  fmt::print("fleet: lattices of fixed 1 plan s steps, one agent per column, {} agent(s) per process, executor in this process, lease {} ms\n",
+             o.agents_per_process, o.lease_ms);
   fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9} {:>9} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9}\n", "vendor", "kind", "agents", "steps", "scale",
              "critical", "makespan", "ratio", "hop p50", "hop p99", "cpu/step", "exec MB", "agent MB", "discover");
   int failures = 0;
@@ -216,11 +228,12 @@ int run_fleet(const FleetOptions& o) {
   }
   std::ofstream csv(std::filesystem::path(o.out_dir) / "fleet.csv");
   csv << "vendor,kind,agents,steps,time_scale,critical_path,makespan,bound,ratio,hop_p50_ms,hop_p99_ms,cpu_us_per_step,executor_rss_mb,"
-         "agent_rss_mb,discovery_s,ok\n";
+         "agent_rss_mb,discovery_s,agents_per_process,lease_ms,ok\n";
   for (const auto& r : rows) {
-    csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f},{:.3f},{:.1f},{:.1f},{:.1f},{:.3f},{}\n", r.vendor, r.kind, r.agents,
+    csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f},{:.3f},{:.1f},{:.1f},{:.1f},{:.3f},{},{},{}\n", r.vendor, r.kind, r.agents,
                        r.steps, r.time_scale, r.critical_path, r.makespan, r.bound, r.ok ? r.makespan / r.critical_path : 0.0, r.hop_p50_ms,
-                       r.hop_p99_ms, r.cpu_us_per_step, r.executor_rss_mb, r.agent_rss_mb, r.discovery_s, r.ok ? 1 : 0);
+                       r.hop_p99_ms, r.cpu_us_per_step, r.executor_rss_mb, r.agent_rss_mb, r.discovery_s, o.agents_per_process, o.lease_ms,
+                       r.ok ? 1 : 0);
   }
   write_svg((std::filesystem::path(o.out_dir) / "fleet.svg").string(), rows);
   return failures == 0 ? 0 : 1;

@@ -86,6 +86,13 @@ int main(int argc, char** argv) {
   fleet_cmd->add_option("--dds", fleet.vendors, "vendors (executor and agents on the same one)")->delimiter(',')->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   fleet_cmd->add_option("--time-scale", fleet.time_scales, "wall seconds per plan second")->delimiter(',')->check(CLI::PositiveNumber)->capture_default_str();
   fleet_cmd->add_option("--domain-id", fleet.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  fleet_cmd->add_option("--lease", fleet.lease_ms, "liveliness lease of executor and agents, ms (longer: less traffic among many agents)")
+      ->check(CLI::Range(50, 600000))
+      ->capture_default_str();
+  fleet_cmd->add_option("--agents-per-process", fleet.agents_per_process,
+                        "agents in one parex-agent process (one DDS participant), e.g. 10 for 100 agents in 10 processes")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
 

@@ -95,6 +95,33 @@ TEST(Distributed, SciRocThreeRobotsOnFastDds) { sciroc_end_to_end("fastdds", "fa
 TEST(Distributed, ExecutorOnFastDdsAgentsOnCycloneDds) { sciroc_end_to_end("fastdds", "cyclonedds", test::domain::kE2eFastCyclone); }
 TEST(Distributed, ExecutorOnCycloneDdsAgentsOnFastDds) { sciroc_end_to_end("cyclonedds", "fastdds", test::domain::kE2eCycloneFast); }
 
+// Several agents in one parex-agent process (--id repeated) share its DDS participant: the
+// SciRoc fleet as one Cyclone DDS process, the executor on Fast DDS. Every agent works, every
+// step runs once on an agent that matches it, and SIGTERM stops them all.
+TEST(Distributed, AFleetInOneAgentProcess) {
+  const int d = test::domain::kAgentsInOneProcess;
+  test::ChildProcess crew(kBin + "/parex-agent", {"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "robot2", "robot3", "diners",
+                                                  "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05"});
+  const auto trace = temp_file("trace-one-process.jsonl");
+  const auto r = executor({(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
+                           "--dds", "fastdds", "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "4",
+                           "--agent-timeout", "30", "--trace", trace.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.text();
+  expect_each_step_once_on_a_matching_agent(trace, kSciRoc / "problem-3.pddl", kSciRoc / "plan-3.plan");
+  std::set<std::string> worked;
+  for (const auto& rec : bt::read_trace(trace.string())) {
+    if (rec.event == "assign") worked.insert(rec.agent);
+  }
+  EXPECT_EQ(worked, (std::set<std::string>{"robot1", "robot2", "robot3", "diners"}));
+  ::kill(crew.pid(), SIGTERM);
+  const std::string out = crew.read_all(20s);
+  EXPECT_EQ(crew.wait_exit(10s).value_or(-1), 0) << out;
+  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
+    EXPECT_NE(out.find(std::string("parex-agent ") + id + ": stopped after "), std::string::npos) << out;
+  }
+  fs::remove(trace);
+}
+
 TEST(Bidding, TheLowerCostWinsNotTheSmallerId) {
   const int d = test::domain::kBidding;
   auto fast = agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id", std::to_string(d), "--time-scale", "0.05"});

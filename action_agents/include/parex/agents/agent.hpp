@@ -70,6 +70,7 @@ class Agent {
   void run();
   void stop();
   int completed() const { return completed_; }
+  const std::string& id() const { return options_.id; }
 
  private:
   struct Work {
