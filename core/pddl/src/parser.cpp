@@ -164,6 +164,13 @@ Domain parse_domain(const std::shared_ptr<const SourceFile>& file) {
       for (std::size_t j = 1; j < s.items.size(); ++j) dom.requirements.push_back(expect_symbol(s.items[j], "a requirement"));
     } else if (k == ":types") {
       for (const auto& t : detail::parse_typed_list(s, 1, false)) {
+        if (t.name == "object") {
+          // IPC 2011 domains list the root among their types ((:types room object robot)); VAL
+          // and POPF accept it as the root. Only a parent other than object is an error.
+          const bool root = std::all_of(t.type.alternatives.begin(), t.type.alternatives.end(), [](const std::string& p) { return p == "object"; });
+          if (!root) throw ParseError(t.loc, "the type 'object' is the root of every type and has no parent");
+          continue;
+        }
         if (dom.types.count(t.name)) {
           dom.warnings.push_back({t.loc, "type '" + t.name + "' is declared twice"});
         }

@@ -49,6 +49,29 @@ TEST(PddlParser, TypesWithHierarchyAndEither) {
   EXPECT_EQ(d.predicates[0].parameters[0].type.alternatives.size(), 2u);
 }
 
+// IPC 2011 domains list the root type among their types: (:types room object robot gripper door).
+// VAL and POPF read it as the root, not as a type cycle; a parent for object is an error.
+TEST(PddlParser, ObjectAmongTheTypesIsTheRoot) {
+  const Domain d = domain_of(R"((define (domain t) (:types room object robot gripper door)
+      (:predicates (at ?r - robot ?x - room) (thing ?o - object))))");
+  EXPECT_EQ(d.types.count("object"), 0u);
+  EXPECT_EQ(d.types.at("robot").str(), "object");
+  Task t(d, problem_of(R"((define (problem p) (:domain t) (:objects r - robot k - room b - object) (:init (thing r) (thing b))
+      (:goal (at r k))))"));
+  ASSERT_TRUE(t.find_object("r"));
+  EXPECT_EQ(t.object_type(*t.find_object("r")), "robot");
+  EXPECT_EQ(t.object_type(*t.find_object("b")), "object");
+  EXPECT_EQ(t.initial_facts().size(), 2u);  // (thing ?o - object) takes the robot too
+  try {
+    domain_of("(define (domain t)\n  (:types robot\n    object - thing))");
+    ADD_FAILURE() << "object with a parent was accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.loc().line, 3);
+    EXPECT_EQ(e.loc().col, 5);
+    EXPECT_NE(e.message().find("'object' is the root"), std::string::npos) << e.message();
+  }
+}
+
 TEST(PddlParser, EveryConditionAndEffectForm) {
   const Domain d = domain_of(R"(
 (define (domain all)
