@@ -338,6 +338,22 @@ TEST(Daemon, FactsAfterARunShowTheGoalFactsTrue) {
   for (std::string line; std::getline(lines, line);) shown.insert(line);
   for (auto f : goal.positive) EXPECT_TRUE(shown.count(plan.task.fact_name(f))) << plan.task.fact_name(f) << " missing in\n" << facts.out;
   EXPECT_NE(facts.out.find("after " + std::to_string(2 * plan.ground.steps.size()) + " happening(s)"), std::string::npos) << facts.out;
+  // the same state as a PDDL problem (parex-ctl problem): it reads back with the domain, and its
+  // :init satisfies the goal the run reached
+  const fs::path state = fs::temp_directory_path() / ("parex-state-" + std::to_string(::getpid()) + ".pddl");
+  const CtlResult problem = ctl({"--dds", "cyclonedds", "--domain-id", id, "problem", run_id, sciroc(2)[0], sciroc(2)[1], "-o", state.string()});
+  ASSERT_EQ(problem.code, 0) << problem.out;
+  const pddl::Task now = pddl::load_task(pddl::load_source(sciroc(2)[0]), pddl::load_source(state.string()));
+  const pddl::KnowledgeBase kb(now);
+  EXPECT_TRUE(kb.holds(now.goal())) << problem.out;
+  std::set<std::string> in_init;
+  for (auto f : now.initial_facts()) in_init.insert(now.fact_name(f));
+  std::set<std::string> shown_facts;
+  for (const auto& line : shown) {
+    if (line.rfind("(", 0) == 0 && line.rfind("(=", 0) != 0) shown_facts.insert(line);
+  }
+  EXPECT_EQ(in_init, shown_facts);
+  fs::remove(state);
   // the spy shows the daemon, alive, with its one finished run
   ChildProcess spy(kBin + "/parex-spy", {"--once", "--json", "--dds", "cyclonedds", "--domain-id", id, "--wait", "1"});
   const auto view = nlohmann::json::parse(spy.read_all(20s));

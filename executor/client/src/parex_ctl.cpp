@@ -5,6 +5,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,7 @@
 #include "parex/cli/signals.hpp"
 #include "parex/client/client.hpp"
 #include "parex/pddl/loader.hpp"
+#include "parex/pddl/state_problem.hpp"
 
 namespace {
 
@@ -25,8 +27,8 @@ struct Flags {
   std::string domain, problem, plan, mode, builder;
   double time_scale = 0.0, deadline = 0.0;
   bool concurrent = false, wait = false, follow = false;
-  // cancel, status, facts
-  std::string run;
+  // cancel, status, facts, problem
+  std::string run, out;
   bool json = false;
 };
 
@@ -197,6 +199,41 @@ int facts(const Flags& f) {
   return 0;
 }
 
+// The run's knowledge base as a PDDL problem: its objects from the problem file it was
+// submitted with, its facts and fluents as :init, the original goal. A replan's input.
+int problem(const Flags& f) {
+  pddl::Task task = pddl::load_task(pddl::load_source(f.domain), pddl::load_source(f.problem));
+  client::Client c(options(f));
+  const auto k = c.facts(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+  if (!k) {
+    fmt::print(stderr, "parex-ctl: error: no knowledge base of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id,
+               f.timeout);
+    return 2;
+  }
+  std::vector<pddl::FluentText> fluents;
+  for (const auto& v : k->fluents) fluents.push_back({v.name, v.value});
+  pddl::KnowledgeBase kb;
+  try {
+    kb = pddl::knowledge_from_text(task, k->facts, fluents);
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "parex-ctl: error: run {} does not match {} and {}: {}\n", f.run, f.domain, f.problem, e.what());
+    return 2;
+  }
+  const std::string text = pddl::state_problem(task, kb, task.problem().name + "-now", k->plan_time);
+  if (f.out.empty()) {
+    fmt::print("{}", text);
+    return 0;
+  }
+  std::ofstream o(f.out);
+  o << text;
+  if (!o.flush()) {
+    fmt::print(stderr, "parex-ctl: error: cannot write {}\n", f.out);
+    return 2;
+  }
+  fmt::print(stderr, "wrote {} (run {} after {} happening(s), plan time {:.3f})\n", f.out, k->run_id, k->happenings, k->plan_time);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -237,6 +274,12 @@ int main(int argc, char** argv) {
   fa->add_option("RUN", f.run, "run id")->required();
   fa->add_flag("--json", f.json, "as JSON");
 
+  auto* pr = app.add_subcommand("problem", "where a run stands, as a PDDL problem (its facts as :init, the original goal): a replan's input");
+  pr->add_option("RUN", f.run, "run id")->required();
+  pr->add_option("DOMAIN", f.domain, "the domain file the run was submitted with")->required()->check(CLI::ExistingFile);
+  pr->add_option("PROBLEM", f.problem, "the problem file the run was submitted with (its objects)")->required()->check(CLI::ExistingFile);
+  pr->add_option("-o,--out", f.out, "write it to this file (default: standard output)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -247,7 +290,11 @@ int main(int argc, char** argv) {
     if (can->parsed()) return cancel(f);
     if (st->parsed()) return status(f);
     if (fa->parsed()) return facts(f);
+    if (pr->parsed()) return problem(f);
     return list(f);
+  } catch (const pddl::ParseError& e) {
+    fmt::print(stderr, "{}\n", e.formatted());
+    return 2;
   } catch (const client::Rejected& e) {
     fmt::print(stderr, "{}\n", e.what());
     return 2;
