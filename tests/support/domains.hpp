@@ -47,6 +47,7 @@ inline constexpr int kFairAwards = 98;
 inline constexpr int kFirstCallBase = 100;  // +0..3: (executor vendor, agent vendor)
 inline constexpr int kDaemonLargeAhead = 104;
 inline constexpr int kAgentsInOneProcess = 105;
+inline constexpr int kDispatcherLateBid = 106;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -216,6 +216,7 @@ void DdsDispatcher::reset(DispatchOptions options) {
   options_ = std::move(options);
   windows_.clear();
   closed_.clear();
+  late_bidders_.clear();
   assigned_.clear();
   outstanding_.clear();
   timers_.clear();
@@ -430,10 +431,17 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
     return;
   }
   auto it = windows_.find(bid.call_id);
+  const bool ours = bid.call_id.rfind(options_.run_id.substr(0, 8) + "-", 0) == 0;
+  if (it == windows_.end() && ours) {
+    // A bid on an earlier call for a step still being auctioned (its window closed before the
+    // bid came: a lagging agent or wire) counts in the step's open window: the agent is there,
+    // and it can. Otherwise a bidder slower than --bid-timeout would miss every retry.
+    it = std::find_if(windows_.begin(), windows_.end(), [&](const auto& w) { return w.second.call.step == bid.step_id; });
+  }
   if (it == windows_.end() || it->second.call.step != bid.step_id) {
-    // late (the window closed) is normal; a call we never made is not
-    const bool ours = bid.call_id.rfind(options_.run_id.substr(0, 8) + "-", 0) == 0;
+    // late (the step's auctions are over) is normal; a call we never made is not
     if (!ours) spdlog::warn("dropped a bid from {} for call '{}' (step {}), which this run never made", bid.agent_id, bid.call_id, bid.step_id);
+    if (ours && !bid.agent_id.empty() && bid.step_id >= 0) late_bidders_[bid.step_id].insert(bid.agent_id);  // named if the step fails
     return;
   }
   if (!std::isfinite(bid.cost) || bid.cost < 0) {
@@ -452,7 +460,10 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   it->second.expected.insert(bid.agent_id);
   bool all = !it->second.expected.empty();
   for (const auto& id : it->second.expected) all = all && it->second.bids.count(id);
-  if (all) close_window(bid.call_id);
+  if (all) {
+    const std::string id = it->first;  // close_window erases the entry
+    close_window(id);
+  }
 }
 
 void DdsDispatcher::close_window(const std::string& call_id) {
@@ -484,12 +495,18 @@ void DdsDispatcher::award(const BidWindow& w) {
       for (const auto& c : a.capabilities) caps += (caps.empty() ? "" : ", ") + bus::to_string(c);
       seen += (seen.empty() ? "" : "; ") + id + (a.alive ? "" : " (lost)") + " can [" + caps + "]";
     }
+    std::string late;
+    if (auto l = late_bidders_.find(w.call.step); l != late_bidders_.end()) {
+      for (const auto& id : l->second) late += (late.empty() ? "" : ", ") + id;
+      late = "; bids from " + late + " came after their windows had closed (a longer --bid-timeout would have waited for them)";
+    }
     write_status(w.call.step, bus::ActionState::failed, w.call_id, "", "no bids");
     emit({bt::StepEvent::Kind::failed, w.call.step, now(), "", 0,
-          "no agent bid for " + describe(w.call) + " after " + std::to_string(w.attempt + 1) + " calls for bids; agents seen: " +
-              (seen.empty() ? "none" : seen)});
+          "no agent bid for " + describe(w.call) + " after " + std::to_string(w.attempt + 1) + " calls for bids" + late +
+              "; agents seen: " + (seen.empty() ? "none" : seen)});
     return;
   }
+  late_bidders_.erase(w.call.step);
   // The lowest cost wins, counting what this dispatcher gave the bidder that its bid may not
   // know of; ties go to the least loaded, then to the first in natural id order.
   const std::string* best = nullptr;

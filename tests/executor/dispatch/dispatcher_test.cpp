@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <limits>
+#include <mutex>
 #include <thread>
 
 #include "collector.hpp"
@@ -108,6 +109,62 @@ TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
   EXPECT_EQ(events[0].kind, bt::StepEvent::Kind::started);
   EXPECT_EQ(events[1].kind, bt::StepEvent::Kind::done);
   EXPECT_EQ(events[1].agent, "scripted-agent-0001");
+}
+
+// A bidder slower than the bid timeout: its bid on a call comes only once the next call for
+// the same step is out (the first window has closed). The late bid counts in the step's open
+// window, and the step is assigned to it instead of failing after the last retry.
+TEST(DdsDispatcher, ABidThatComesAfterItsWindowClosedCountsInTheStepsNextWindow) {
+  const int d = test::domain::kDispatcherLateBid;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  const std::string run = "7a1d2e3f-bbbb-4bbb-8ccc-0123456789ab";
+  dispatch::DispatchOptions o;
+  o.run_id = run;
+  o.bid_timeout = 300ms;
+  o.bid_retries = 3;
+  o.bid_ahead = false;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  info->write({"slow-agent-0001", {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  std::mutex m;
+  std::vector<std::string> calls;  // distinct calls for bids of step 0, in order
+  std::string assigned_on;
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                std::lock_guard l(m);
+                                                if (c.kind == bus::CallKind::call_for_bids && c.step_id < 0) {
+                                                  bids->write({c.run_id, c.step_id, c.call_id, "slow-agent-0001", 0.0});  // pings at once
+                                                } else if (c.kind == bus::CallKind::call_for_bids) {
+                                                  if (!calls.empty() && calls.back() == c.call_id) return;  // a repeat of the same call
+                                                  calls.push_back(c.call_id);
+                                                  // answer the call before this one: it comes after its window closed
+                                                  if (calls.size() >= 2) bids->write({c.run_id, c.step_id, calls[calls.size() - 2], "slow-agent-0001", 2.0});
+                                                } else if (c.kind == bus::CallKind::assign && assigned_on.empty()) {
+                                                  assigned_on = c.call_id;
+                                                }
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(1, 30s));
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "home", "depot"}, 2.0});
+  std::vector<bt::StepEvent> events;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  for (;;) {
+    {
+      std::lock_guard l(m);
+      if (!assigned_on.empty()) break;
+    }
+    if (std::chrono::steady_clock::now() > deadline) break;
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    if (e && e->kind != bt::StepEvent::Kind::timer) events.push_back(*e);
+  }
+  std::lock_guard l(m);
+  for (const auto& e : events) EXPECT_NE(e.kind, bt::StepEvent::Kind::failed) << e.message;
+  ASSERT_FALSE(assigned_on.empty()) << "the step was never assigned";
+  ASSERT_GE(calls.size(), 2u);
+  EXPECT_EQ(assigned_on, calls[1]) << "assigned under the window open when the late bid came";
 }
 
 // A dispatcher reused for run after run keeps a bounded status history: past the bound, a

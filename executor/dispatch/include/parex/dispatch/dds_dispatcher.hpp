@@ -206,6 +206,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::map<std::string, AgentView> agents_;
   std::map<std::string, BidWindow> windows_;  // by call id
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
+  std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
   std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
   std::map<int, Assignment> assigned_;        // by step
   std::set<double> timers_;                   // plan times
