@@ -46,6 +46,7 @@ add_subdirectory(idl)
 add_subdirectory(core)
 add_subdirectory(executor)
 add_subdirectory(action_agents)
+add_subdirectory(planner_bridge)
 
 if(PAREX_BUILD_TESTS)
   enable_testing()

@@ -1,18 +1,25 @@
 // parex-plan: offline tools on a domain, a problem and a plan. `check` replays the plan as
-// VAL does. Exit codes: 0 valid, 1 invalid, 2 bad input or usage.
+// VAL does; `solve` runs a planner and checks its plan the same way before it claims success.
+// Exit codes: 0 valid (solved), 1 invalid (no plan), 2 bad input or usage.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 #include <chrono>
 #include <map>
+#include <optional>
 
 #include "parex/bt/trace.hpp"
 #include "parex/bt/tree.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/pddl/validator.hpp"
+#include "parex/planner/external.hpp"
 
 namespace {
 
@@ -107,8 +114,73 @@ int run_check_trace(const std::string& domain, const std::string& problem, const
 
 }  // namespace
 
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run_solve(const std::string& domain, const std::string& problem, const std::string& planner_spec, const std::string& planner_path,
+              double timeout_s, const std::string& out_path) {
+  using namespace parex;
+  // The input first: a located error before any planner runs.
+  const pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
+  (void)task;
+  if (planner_spec == "builtin") {
+    fmt::print(stderr,
+               "parex-plan solve: the embedded planner (--planner builtin) is not built yet (issue 14); "
+               "use --planner popf|optic|tfd|lpg|fd or --planner 'cmd:TEMPLATE'\n");
+    return 2;
+  }
+  const planner::ExternalPlanner p = planner::external_planner(planner_spec, planner_path);
+  const bool tty = isatty(2) != 0;
+  const auto progress = [tty](double s) {
+    if (tty) fmt::print(stderr, "\r  planning: {:.0f} s", s);
+  };
+  const auto o = planner::run_external(p, domain, problem, std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)), progress);
+  if (tty && o.seconds >= 1.0) fmt::print(stderr, "\n");
+  const auto report_planner = [&] {
+    fmt::print(stderr, "  planner: {} (exit {}, {:.2f} s)\n", p.name, o.exit_code, o.seconds);
+    if (!o.stderr_tail.empty()) fmt::print(stderr, "  its stderr ends:\n{}\n", o.stderr_tail);
+  };
+  if (o.kind != planner::ExternalOutcome::Kind::plan) {
+    fmt::print("NO PLAN: {}\n", o.message);
+    report_planner();
+    return 1;
+  }
+  // Checked with the code of `parex-plan check` before it is called a plan.
+  std::optional<pddl::LoadedPlan> loaded_plan;
+  try {
+    loaded_plan.emplace(pddl::load_plan_texts(domain, read_text(domain), problem, read_text(problem), p.name + ".plan", o.plan));
+  } catch (const pddl::ParseError& e) {
+    fmt::print("NO PLAN: what the planner printed is not a plan of this task\n");
+    fmt::print(stderr, "{}\n", e.formatted());
+    report_planner();
+    return 1;
+  }
+  pddl::LoadedPlan& loaded = *loaded_plan;
+  const pddl::CheckResult r = pddl::check_plan(loaded.task, loaded.ground, {});
+  if (!r.valid) {
+    fmt::print("NO PLAN: the planner's plan is INVALID: {}\n", pddl::describe(*r.violation));
+    fmt::print(stderr, "  {}\n", r.violation->message);
+    report_planner();
+    return 1;
+  }
+  if (out_path.empty()) {
+    fmt::print("{}", o.plan);
+  } else {
+    std::ofstream f(out_path);
+    f << o.plan;
+    if (!f.flush()) throw std::runtime_error("cannot write " + out_path);
+  }
+  fmt::print(stderr, "VALID plan: {} steps, makespan {:.3f} ({} in {:.2f} s){}\n", loaded.ground.steps.size(), r.makespan, p.name,
+             o.seconds, out_path.empty() ? "" : ", written to " + out_path);
+  return 0;
+}
+
 int main(int argc, char** argv) {
-  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check, graph, tree)"};
+  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check, graph, tree, check-trace, solve)"};
   app.require_subcommand(1);
 
   std::string domain, problem, plan;
@@ -159,6 +231,18 @@ int main(int argc, char** argv) {
   trace_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
   trace_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);
 
+  std::string planner_spec = "builtin", planner_path, out_path;
+  double timeout_s = 60.0;
+  auto* solve_cmd = app.add_subcommand("solve", "make a plan (an external planner today) and check it before printing it");
+  solve_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  solve_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  solve_cmd->add_option("--planner", planner_spec,
+                        "builtin (not built yet), popf, optic, tfd, lpg, fd, or 'cmd:TEMPLATE' with {domain} {problem} [{plan}]")
+      ->capture_default_str();
+  solve_cmd->add_option("--planner-path", planner_path, "the planner binary, when it is not on PATH under its usual name");
+  solve_cmd->add_option("--timeout", timeout_s, "seconds for the whole planner process group")->check(CLI::PositiveNumber)->capture_default_str();
+  solve_cmd->add_option("-o,--out", out_path, "write the plan here (default: standard output)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -170,12 +254,16 @@ int main(int argc, char** argv) {
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
+    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;
   } catch (const parex::graph::PlanGraphError& e) {
     fmt::print(stderr, "{}: error: {}\n", plan, e.what());
     return 1;
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "parex-plan: error: {}\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-plan: error: {}\n", e.what());
     return 2;

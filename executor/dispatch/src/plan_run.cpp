@@ -55,8 +55,11 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   bt::RunOptions ro = settings.run;
   bool dispatched = false;
   // The knowledge base goes out once per instant, after all of its happenings (the runtime
-  // settles an instant before it waits for the next event): one sample, not one per happening.
+  // settles an instant before it waits for the next event): one sample, not one per happening;
+  // a large one at most once per facts_period.
   double facts_due = -1.0;  // plan time of the latest happening not yet published
+  const bool small_kb = loaded.task.fact_count() <= settings.facts_small;
+  auto facts_sent = std::chrono::steady_clock::now() - settings.facts_period;
   ro.on_trace = [&](const bt::TraceEvent& e) {
     if (trace) *trace << bt::trace_line(run_id, e, loaded.ground.steps[static_cast<std::size_t>(e.step)], args_of(e.step)) << std::endl;
     if (e.event == "start" || e.event == "end") {
@@ -71,8 +74,11 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   };
   int last_done = -1;
   ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
-    if (facts_due >= 0 && settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
-    facts_due = -1.0;
+    if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
+      settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
+      facts_sent = std::chrono::steady_clock::now();
+      facts_due = -1.0;
+    }
     int done = 0, running = 0, failed = 0;
     for (const auto& s : steps) {
       done += s.state == bt::StepState::succeeded;

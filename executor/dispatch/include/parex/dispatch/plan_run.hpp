@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <ostream>
 #include <string>
@@ -26,6 +27,11 @@ struct PlanRunSettings {
   std::ostream* trace = nullptr;
   bus::Writer<bus::PlanStatus>* plans = nullptr;       // required
   bus::Writer<bus::KnowledgeState>* facts = nullptr;   // optional
+  // A knowledge base of more than `facts_small` facts goes out at most once per `facts_period`
+  // (and always at the end): each sample carries every true fact, so one per instant made a
+  // long run's cost grow with the square of its length. Smaller ones go out every instant.
+  std::chrono::milliseconds facts_period{100};
+  int facts_small = 2000;
   // Set (from any thread) before interrupting the dispatcher: the run then ends CANCELLED.
   const std::atomic<bool>* cancel_requested = nullptr;
   // Called on the run's thread after each event, with the run's counts and the plan time.
