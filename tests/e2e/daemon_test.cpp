@@ -214,7 +214,11 @@ TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
   auto reader = b->reader<bus::ActionStatus>(statuses.handlers());
   auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", "cyclonedds", "--domain-id",
                              std::to_string(d), "--time-scale", "4", "--durations", "fixed"});
-  auto fast = zeta("cyclonedds", d);
+  // zeta takes the next request's one step (move r home depot), and only that: with the
+  // bidding fleet's "move * * *" it could win robot1's first move and finish it at once.
+  std::ofstream(traces / "zeta.yaml") << "agents:\n  - id: zeta\n    can: [\"move r * *\"]\n    durations: fixed\n";
+  auto fast = test::agent({"--fleet", (traces / "zeta.yaml").string(), "--id", "zeta", "--dds", "cyclonedds", "--domain-id", std::to_string(d),
+                           "--time-scale", "0.05"});
   DaemonProcess daemon("cyclonedds", d, {"--trace-dir", traces.string(), "--wait-agents", "2"});
   const CtlResult submitted = ctl(concat({"--dds", "cyclonedds", "--domain-id", std::to_string(d), "submit"}, concat(sciroc(1), {"--time-scale", "4"})));
   ASSERT_EQ(submitted.code, 0) << submitted.out;
