@@ -112,13 +112,8 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
     l.width = 20;
     l.depth = std::max(1, behind_steps / l.width);
     const auto files = sim::make_lattice(l);
-    client::Submission large;
-    large.domain_name = "lattice-domain.pddl";
-    large.domain = files.domain;
-    large.problem_name = "lattice-problem.pddl";
-    large.problem = files.problem;
-    large.plan_name = "lattice.plan";
-    large.plan = files.plan;
+    const client::Submission large =
+        client::Submission::from_texts("lattice-domain.pddl", files.domain, "lattice-problem.pddl", files.problem, "lattice.plan", files.plan);
     out.behind_steps = l.width * l.depth;
     client::ClientOptions lo = co;
     lo.name = "parex-bench-large";

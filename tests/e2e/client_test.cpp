@@ -210,13 +210,8 @@ TEST(ClientLibrary, ASmallRequestIsAnsweredWhileALargeOneIsStillBeingChecked) {
   l.width = 20;
   l.depth = 500;
   const auto files = sim::make_lattice(l);
-  client::Submission large;
-  large.domain_name = "lattice-domain.pddl";
-  large.domain = files.domain;
-  large.problem_name = "lattice-problem.pddl";
-  large.problem = files.problem;
-  large.plan_name = "lattice.plan";
-  large.plan = files.plan;
+  const client::Submission large =
+      client::Submission::from_texts("lattice-domain.pddl", files.domain, "lattice-problem.pddl", files.problem, "lattice.plan", files.plan);
   auto b = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   test::Collector<bus::PlanRequest> requests;
   auto request_reader = b->reader<bus::PlanRequest>(requests.handlers());

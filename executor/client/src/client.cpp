@@ -51,13 +51,18 @@ struct DaemonSeen {
 }  // namespace
 
 Submission Submission::from_files(const std::string& domain, const std::string& problem, const std::string& plan) {
+  return from_texts(domain, read_file(domain), problem, read_file(problem), plan, read_file(plan));
+}
+
+Submission Submission::from_texts(std::string domain_name, std::string domain, std::string problem_name, std::string problem,
+                                  std::string plan_name, std::string plan) {
   Submission s;
-  s.domain_name = domain;
-  s.domain = read_file(domain);
-  s.problem_name = problem;
-  s.problem = read_file(problem);
-  s.plan_name = plan;
-  s.plan = read_file(plan);
+  s.domain_name = std::move(domain_name);
+  s.domain = std::move(domain);
+  s.problem_name = std::move(problem_name);
+  s.problem = std::move(problem);
+  s.plan_name = std::move(plan_name);
+  s.plan = std::move(plan);
   return s;
 }
 

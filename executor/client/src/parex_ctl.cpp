@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
@@ -178,14 +179,20 @@ int list(const Flags& f) {
   return 0;
 }
 
-int facts(const Flags& f) {
+// The run's latest knowledge base, or an error said on stderr (nullopt).
+std::optional<bus::KnowledgeState> fetch_facts(const Flags& f) {
   client::Client c(options(f));
-  const auto k = c.facts(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
+  auto k = c.facts(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
   if (!k) {
     fmt::print(stderr, "parex-ctl: error: no knowledge base of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id,
                f.timeout);
-    return 2;
   }
+  return k;
+}
+
+int facts(const Flags& f) {
+  const auto k = fetch_facts(f);
+  if (!k) return 2;
   if (f.json) {
     nlohmann::json j{{"run", k->run_id}, {"happenings", k->happenings}, {"plan_time", k->plan_time}, {"facts", k->facts}};
     j["fluents"] = nlohmann::json::object();
@@ -203,13 +210,8 @@ int facts(const Flags& f) {
 // submitted with, its facts and fluents as :init, the original goal. A replan's input.
 int problem(const Flags& f) {
   pddl::Task task = pddl::load_task(pddl::load_source(f.domain), pddl::load_source(f.problem));
-  client::Client c(options(f));
-  const auto k = c.facts(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
-  if (!k) {
-    fmt::print(stderr, "parex-ctl: error: no knowledge base of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id,
-               f.timeout);
-    return 2;
-  }
+  const auto k = fetch_facts(f);
+  if (!k) return 2;
   std::vector<pddl::FluentText> fluents;
   for (const auto& v : k->fluents) fluents.push_back({v.name, v.value});
   pddl::KnowledgeBase kb;

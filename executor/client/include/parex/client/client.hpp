@@ -44,6 +44,9 @@ struct Submission {
 
   // Reads the three files (their names go along, for the daemon's error messages).
   static Submission from_files(const std::string& domain, const std::string& problem, const std::string& plan);
+  // The three texts as they are, with the names the daemon's messages give them.
+  static Submission from_texts(std::string domain_name, std::string domain, std::string problem_name, std::string problem,
+                               std::string plan_name, std::string plan);
 };
 
 struct ClientOptions {
