@@ -55,6 +55,7 @@ Runtime::Runtime(const pddl::Task& task, const pddl::GroundPlan& plan, const gra
                  EventLoop& loop)
     : task_(task), plan_(plan), graph_(graph), dispatcher_(dispatcher), loop_(loop), kb_(task) {
   steps_.resize(plan.steps.size());
+  counts_.pending = static_cast<int>(steps_.size());
   happened_.assign(static_cast<std::size_t>(graph.node_count()), false);
   til_applied_.assign(task.timed_facts().size(), false);
   prepared_.assign(plan.steps.size(), false);
@@ -74,7 +75,7 @@ void Runtime::fail(int step, const std::string& why) {
   result_.failed_step = step;
   result_.failure = why;
   if (step >= 0 && steps_[static_cast<std::size_t>(step)].state != StepState::succeeded) {
-    steps_[static_cast<std::size_t>(step)].state = StepState::failed;
+    set_state(step, StepState::failed);
     trace("fail", step, steps_[static_cast<std::size_t>(step)].agent, why);
   }
 }
@@ -84,7 +85,7 @@ void Runtime::cancel_running() {
     auto& r = steps_[s];
     if (r.state == StepState::running) {
       dispatcher_.cancel(static_cast<int>(s));
-      r.state = StepState::cancelled;
+      set_state(static_cast<int>(s), StepState::cancelled);
       trace("cancel", static_cast<int>(s), r.agent);
     }
   }
@@ -155,7 +156,7 @@ Status Runtime::tick_unit(int s) {
       }
       kb_.apply(a.start_effects, step.duration);
       happened_[static_cast<std::size_t>(node_of(s, At::start))] = true;
-      r.state = StepState::running;
+      set_state(s, StepState::running);
       r.start = loop_.now();
       changed_ = true;
       trace("start", s);
@@ -178,7 +179,7 @@ Status Runtime::tick_unit(int s) {
       }
       kb_.apply(a.end_effects, step.duration);
       happened_[static_cast<std::size_t>(node_of(s, At::end))] = true;
-      r.state = StepState::succeeded;
+      set_state(s, StepState::succeeded);
       r.end = loop_.now();
       changed_ = true;
       trace("end", s, r.agent);
@@ -235,9 +236,9 @@ void Runtime::apply_due_timed_literals() {
 
 // Over-all conditions of every step between its START and its END (a held END included).
 bool Runtime::watch_over_all() {
-  for (std::size_t s = 0; s < steps_.size(); ++s) {
-    const auto& r = steps_[s];
-    if (r.state != StepState::running && r.state != StepState::done) continue;
+  prune_underway();
+  for (int i : underway_) {
+    const auto s = static_cast<std::size_t>(i);
     const auto& step = plan_.steps[s];
     if (!kb_.holds(step.action.over_all, step.duration)) {
       fail(static_cast<int>(s), "step " + std::to_string(s) + " " + step.text + ": over-all condition " +
@@ -250,14 +251,17 @@ bool Runtime::watch_over_all() {
 
 bool Runtime::watch_overrun() {
   if (options_.overrun <= 0) return true;
-  for (std::size_t s = 0; s < steps_.size(); ++s) {
+  prune_underway();
+  const std::vector<int> underway = underway_;  // set_state may change the list
+  for (int i : underway) {
+    const auto s = static_cast<std::size_t>(i);
     auto& r = steps_[s];
     if (r.state != StepState::running) continue;
     const double planned = plan_.steps[s].duration;
     const double limit = r.start + std::max(planned, 1e-3) * options_.overrun;
     if (loop_.now() + kEps >= limit) {
       dispatcher_.cancel(static_cast<int>(s));
-      r.state = StepState::cancelled;
+      set_state(static_cast<int>(s), StepState::cancelled);
       trace("cancel", static_cast<int>(s), r.agent, "overran");
       fail(static_cast<int>(s), "step " + std::to_string(s) + " " + plan_.steps[s].text + " ran longer than " + fmt_time(options_.overrun) +
                                     " x its planned " + fmt_time(planned) + " and was cancelled at " + fmt_time(loop_.now()));
@@ -279,7 +283,7 @@ void Runtime::handle(const StepEvent& e) {
   switch (e.kind) {
     case StepEvent::Kind::done:
       if (r.state != StepState::running) return;  // late or duplicated: states only move forward
-      r.state = StepState::done;
+      set_state(e.step, StepState::done);
       r.done = loop_.now();
       r.work = e.work;
       changed_ = true;
@@ -295,8 +299,23 @@ void Runtime::handle(const StepEvent& e) {
   }
 }
 
-bool Runtime::all_succeeded() const {
-  return std::all_of(steps_.begin(), steps_.end(), [](const StepRecord& r) { return r.state == StepState::succeeded; });
+bool Runtime::all_succeeded() const { return counts_.succeeded == static_cast<int>(steps_.size()); }
+
+void Runtime::set_state(int step, StepState state) {
+  auto& r = steps_[static_cast<std::size_t>(step)];
+  counts_.add(r.state, -1);
+  r.state = state;
+  counts_.add(state, +1);
+  if (state == StepState::running) underway_.push_back(step);
+}
+
+void Runtime::prune_underway() {
+  underway_.erase(std::remove_if(underway_.begin(), underway_.end(),
+                                 [&](int s) {
+                                   const auto st = steps_[static_cast<std::size_t>(s)].state;
+                                   return st != StepState::running && st != StepState::done;
+                                 }),
+                  underway_.end());
 }
 
 void Runtime::resume() {
@@ -312,13 +331,13 @@ void Runtime::resume() {
     if (graph::at_of(v) == At::start) {
       kb_.apply(step.action.start_effects, step.duration);
       happened_[static_cast<std::size_t>(v)] = true;
-      r.state = StepState::running;
+      set_state(s, StepState::running);
       r.start = 0.0;
       r.resumed = true;
     } else if (succeeded[static_cast<std::size_t>(s)]) {
       kb_.apply(step.action.end_effects, step.duration);
       happened_[static_cast<std::size_t>(v)] = true;
-      r.state = StepState::succeeded;
+      set_state(s, StepState::succeeded);
       r.done = r.end = 0.0;
     }
   }
@@ -362,7 +381,7 @@ RunResult Runtime::run(const RunOptions& options) {
 
   Status status = settle();
   while (status == Status::running) {
-    if (options.on_progress) options.on_progress(steps_, loop_.now());
+    if (options.on_progress) options.on_progress(steps_, counts_, loop_.now());
     auto e = loop_.wait();
     if (!e) {
       std::string waiting;
@@ -391,7 +410,7 @@ RunResult Runtime::run(const RunOptions& options) {
   result_.success = status == Status::success;
   for (const auto& r : steps_) result_.makespan = std::max({result_.makespan, r.end, r.done});
   result_.steps = steps_;
-  if (options.on_progress) options.on_progress(steps_, loop_.now());
+  if (options.on_progress) options.on_progress(steps_, counts_, loop_.now());
   return result_;
 }
 

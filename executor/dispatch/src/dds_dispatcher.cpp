@@ -185,7 +185,7 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
   a.acknowledged = true;
   a.last = bus::ActionState::running;
   a.last_heard = Clock::now();
-  assigned_[call.step] = std::move(a);
+  record(std::move(a));
 }
 
 void DdsDispatcher::begin(int steps, bool announce) {
@@ -218,6 +218,7 @@ void DdsDispatcher::reset(DispatchOptions options) {
   closed_.clear();
   late_bidders_.clear();
   assigned_.clear();
+  live_.clear();
   outstanding_.clear();
   timers_.clear();
   ready_.clear();
@@ -269,6 +270,12 @@ void DdsDispatcher::start(const bt::StepCall& call) {
       return;
     }
   }
+  for (auto& w : closed_) {
+    if (w.call.step == call.step && w.reserve) {
+      w.start_requested = true;  // closed, not yet awarded: likewise
+      return;
+    }
+  }
   if (auto it = assigned_.find(call.step); it != assigned_.end() && it->second.reserved && !it->second.finished) {
     Assignment& a = it->second;
     a.reserved = false;
@@ -289,8 +296,10 @@ void DdsDispatcher::prepare(const bt::StepCall& call) {
 }
 
 void DdsDispatcher::cancel_reservations() {
-  for (auto& [step, a] : assigned_) {
-    if (!a.reserved || a.finished) continue;
+  const std::vector<int> live(live_.begin(), live_.end());  // finish() takes them out
+  for (int step : live) {
+    Assignment& a = assigned_.at(step);
+    if (!a.reserved) continue;
     calls_->write(assignment_call(step, a, bus::CallKind::cancel));
     finish(step, a);
   }
@@ -332,7 +341,63 @@ std::pair<int, int> DdsDispatcher::load(const std::string& agent) const {
 
 void DdsDispatcher::finish(int step, Assignment& a) {
   a.finished = true;
+  live_.erase(step);
   if (auto it = outstanding_.find(a.agent); it != outstanding_.end()) it->second.erase(step);
+}
+
+void DdsDispatcher::record(Assignment a) {
+  const int step = a.call.step;
+  if (auto old = assigned_.find(step); old != assigned_.end() && !old->second.finished) {
+    // Two auctions for one step both awarded (one closed while the other was being opened):
+    // the earlier winner is told to drop it, so no step runs twice.
+    spdlog::warn("step {} was awarded twice ({} then {}): the first award is cancelled", step, old->second.agent, a.agent);
+    calls_->write(assignment_call(step, old->second, bus::CallKind::cancel));
+    finish(step, old->second);
+  }
+  if (!a.finished) {
+    live_.insert(step);
+    outstanding_[a.agent].insert(step);
+  }
+  assigned_[step] = std::move(a);
+}
+
+void DdsDispatcher::forget(std::map<int, Assignment>::iterator it) {
+  live_.erase(it->first);
+  assigned_.erase(it);
+}
+
+bool DdsDispatcher::outstanding() const {
+  // Auctions ahead and reservations are not waited on: nothing waits on them yet.
+  if (std::any_of(windows_.begin(), windows_.end(), [](const auto& w) { return !w.second.reserve || w.second.start_requested; })) return true;
+  return std::any_of(live_.begin(), live_.end(), [&](int step) { return !assigned_.at(step).reserved; });
+}
+
+Clock::time_point DdsDispatcher::next_deadline(Clock::time_point limit) const {
+  auto deadline = limit;
+  for (const auto& [id, w] : windows_) deadline = std::min({deadline, w.deadline, w.next_resend});
+  for (int step : live_) {
+    const Assignment& a = assigned_.at(step);
+    if (a.reserved) deadline = std::min(deadline, a.next_refresh);
+    deadline = std::min(deadline, a.acknowledged ? a.last_heard + options_.silence + std::chrono::milliseconds(1) : a.ack_deadline);
+  }
+  return deadline;
+}
+
+std::string DdsDispatcher::describe_outstanding() const {
+  std::string s;
+  int shown = 0;
+  for (const auto& [id, w] : windows_) {
+    if (shown++ == 5) break;
+    s += (s.empty() ? "" : "; ") + std::string("bidding on step ") + std::to_string(w.call.step) + " " + describe(w.call) + " (" +
+         std::to_string(w.bids.size()) + " of " + std::to_string(w.expected.size()) + " expected bids)";
+  }
+  for (int step : live_) {
+    if (shown++ >= 10) break;
+    const Assignment& a = assigned_.at(step);
+    s += (s.empty() ? "" : "; ") + std::string("step ") + std::to_string(step) + " " + describe(a.call) + " at " + a.agent +
+         (a.reserved ? " (reserved)" : a.acknowledged ? " (last state " + std::to_string(static_cast<int>(a.last)) + ")" : " (not acknowledged)");
+  }
+  return s.empty() ? "nothing" : s;
 }
 
 double DdsDispatcher::known_backlog(const std::string& agent, bool with_reserved) const {
@@ -387,8 +452,8 @@ void DdsDispatcher::process(const Item& item) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
     std::vector<int> steps;
-    for (const auto& [step, a] : assigned_) {
-      if (a.agent == lost->id && !a.finished) steps.push_back(step);
+    for (int step : live_) {
+      if (assigned_.at(step).agent == lost->id) steps.push_back(step);
     }
     for (int step : steps) lose(step, "agent " + lost->id + " lost liveliness while running step " + std::to_string(step));
     // it will not answer open calls
@@ -415,7 +480,7 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   if (on_note) on_note({"rebid", step, a.agent, 0.0, now()});
   const bt::StepCall call = a.call;
   const bool reserved = a.reserved;
-  assigned_.erase(it);
+  forget(it);
   call_for_bids(call, 0, reserved);
 }
 
@@ -537,8 +602,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent);
   calls_->write(assignment_call(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
-  outstanding_[a.agent].insert(w.call.step);
-  assigned_[w.call.step] = std::move(a);
+  record(std::move(a));
 }
 
 bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a, bus::CallKind kind) const {
@@ -597,7 +661,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
       if (a.reserved) {
         // The agent gave the reservation back: auction it again (ahead, as before).
         const bt::StepCall call = a.call;
-        assigned_.erase(it);
+        forget(it);
         call_for_bids(call, 0, true);
         break;
       }
@@ -635,20 +699,23 @@ void DdsDispatcher::check_deadlines() {
   }
   for (const auto& id : expired) close_window(id);
   std::vector<int> silent;
-  for (const auto& [step, a] : assigned_) {
-    if (a.acknowledged && !a.finished && t - a.last_heard > options_.silence) silent.push_back(step);
+  for (int step : live_) {
+    const Assignment& a = assigned_.at(step);
+    if (a.acknowledged && t - a.last_heard > options_.silence) silent.push_back(step);
   }
   for (int step : silent) {
     lose(step, "agent " + assigned_.at(step).agent + " sent nothing for " +
                    std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.silence).count()) +
                    " ms while running step " + std::to_string(step));
   }
-  for (auto& [step, a] : assigned_) {
-    if (a.reserved && !a.finished && t >= a.next_refresh) {
+  const std::vector<int> live(live_.begin(), live_.end());  // finish() takes them out
+  for (int step : live) {
+    Assignment& a = assigned_.at(step);
+    if (a.reserved && t >= a.next_refresh) {
       calls_->write(assignment_call(step, a, bus::CallKind::reserve));  // renewed, or the agent gives it back
       a.next_refresh = t + options_.hold_refresh;
     }
-    if (a.acknowledged || a.finished || t < a.ack_deadline) continue;
+    if (a.acknowledged || t < a.ack_deadline) continue;
     // The assignment (a volatile sample) may have been lost: send it again, then give up.
     if (a.resends >= options_.bid_retries) {
       finish(step, a);
@@ -664,7 +731,13 @@ void DdsDispatcher::check_deadlines() {
 }
 
 std::optional<bt::StepEvent> DdsDispatcher::wait() {
+  auto quiet_since = Clock::now();
   for (;;) {
+    if (Clock::now() - quiet_since > std::chrono::seconds(30)) {
+      // Every wait here is bounded (bid windows, acknowledgements, silence): say what it is on.
+      spdlog::warn("no step has moved for 30 s; waiting on: {}", describe_outstanding());
+      quiet_since = Clock::now();
+    }
     {
       std::lock_guard lock(inbox_mutex_);
       if (interrupted_) {
@@ -684,16 +757,8 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       timers_.erase(timers_.begin());
       return bt::StepEvent{bt::StepEvent::Kind::timer, -1, t, "", 0, ""};
     }
-    // What the runtime waits on (auctions ahead and reservations are not: nothing waits on them yet).
-    const bool outstanding = std::any_of(windows_.begin(), windows_.end(), [](const auto& w) { return !w.second.reserve || w.second.start_requested; }) ||
-                             std::any_of(assigned_.begin(), assigned_.end(), [](const auto& a) { return !a.second.finished && !a.second.reserved; });
-    if (!outstanding && timers_.empty()) return std::nullopt;
-    auto deadline = Clock::now() + std::chrono::seconds(1);
-    for (const auto& [id, w] : windows_) deadline = std::min({deadline, w.deadline, w.next_resend});
-    for (const auto& [step, a] : assigned_) {
-      if (!a.acknowledged && !a.finished) deadline = std::min(deadline, a.ack_deadline);
-      if (a.acknowledged && !a.finished) deadline = std::min(deadline, a.last_heard + options_.silence + std::chrono::milliseconds(1));
-    }
+    if (!outstanding() && timers_.empty()) return std::nullopt;
+    auto deadline = next_deadline(Clock::now() + std::chrono::seconds(1));
     if (!timers_.empty()) {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
       deadline = std::min(deadline, at);

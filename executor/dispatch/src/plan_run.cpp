@@ -73,18 +73,13 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
     }
   };
   int last_done = -1;
-  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, double now) {
+  ro.on_progress = [&](const std::vector<bt::StepRecord>&, const bt::StepCounts& counts, double now) {
     if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
       settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
       facts_sent = std::chrono::steady_clock::now();
       facts_due = -1.0;
     }
-    int done = 0, running = 0, failed = 0;
-    for (const auto& s : steps) {
-      done += s.state == bt::StepState::succeeded;
-      running += s.state == bt::StepState::running || s.state == bt::StepState::done;
-      failed += s.state == bt::StepState::failed;
-    }
+    const int done = counts.succeeded, running = counts.running + counts.done, failed = counts.failed;
     if (done != last_done || running != status.steps_running) {
       status.steps_succeeded = done;
       status.steps_running = running;

@@ -28,6 +28,21 @@ enum class Status { success, failure, running };
 enum class StepState { pending, running, done, succeeded, failed, cancelled };
 const char* to_string(StepState s);
 
+// How many steps are in each state (kept as they move: a progress report need not count).
+struct StepCounts {
+  int pending = 0, running = 0, done = 0, succeeded = 0, failed = 0, cancelled = 0;
+  void add(StepState s, int n) {
+    switch (s) {
+      case StepState::pending: pending += n; break;
+      case StepState::running: running += n; break;
+      case StepState::done: done += n; break;
+      case StepState::succeeded: succeeded += n; break;
+      case StepState::failed: failed += n; break;
+      case StepState::cancelled: cancelled += n; break;
+    }
+  }
+};
+
 struct StepRecord {
   StepState state = StepState::pending;
   double start = -1;  // START happening applied
@@ -65,7 +80,7 @@ struct RunOptions {
   std::vector<int> resume_succeeded;
   std::vector<int> resume_running;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
-  std::function<void(const std::vector<StepRecord>&, double now)> on_progress;
+  std::function<void(const std::vector<StepRecord>&, const StepCounts&, double now)> on_progress;
 };
 
 struct RunResult {
@@ -96,6 +111,8 @@ class Runtime {
   void cancel_running();
   void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "", double work = -1);
   bool all_succeeded() const;
+  void set_state(int step, StepState state);  // every change of a step's state goes through here
+  void prune_underway();                      // drops the steps no longer running or done
   void resume();
   bool end_edges_met(int step) const;
   StepCall call_of(int step) const;
@@ -111,6 +128,8 @@ class Runtime {
   RunOptions options_;
   pddl::KnowledgeBase kb_;
   std::vector<StepRecord> steps_;
+  StepCounts counts_;
+  std::vector<int> underway_;  // steps that started (running or done among them): what the watches walk
   std::vector<bool> happened_;  // per graph node
   std::vector<bool> til_applied_;
   std::vector<bool> prepared_;  // per step: announced to the dispatcher ahead of its START

@@ -178,6 +178,13 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // it only holds (reservations).
   std::pair<int, int> load(const std::string& agent) const;
   void finish(int step, Assignment& a);       // an assignment ended: no longer the agent's load
+  void record(Assignment a);                  // a new assignment (of a step not assigned, or whose last one finished)
+  void forget(std::map<int, Assignment>::iterator it);  // a finished assignment is dropped (the step is auctioned again)
+  // What the executor waits on and when it must look again: the deadlines of open windows and
+  // of live assignments (unacknowledged: resend; acknowledged: silence).
+  bool outstanding() const;
+  std::chrono::steady_clock::time_point next_deadline(std::chrono::steady_clock::time_point limit) const;
+  std::string describe_outstanding() const;  // for the log when nothing has moved for long
   void check_deadlines();
   // The call addressed to an assignment's agent: assign (again) or cancel.
   bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
@@ -208,7 +215,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
   std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
   std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
-  std::map<int, Assignment> assigned_;        // by step
+  std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
+  std::set<int> live_;                        // the steps of assigned_ not finished: what the loops per event walk
   std::set<double> timers_;                   // plan times
   std::deque<bt::StepEvent> ready_;
   std::uint64_t call_counter_ = 0;
