@@ -45,8 +45,8 @@ target_compile_definitions(pddl_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE
 set_target_properties(pddl_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(pddl_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS unit)
 
-# planner_bridge: external planners (scripts stand in for the binaries) and parex-plan solve.
-add_executable(planner_tests planner/external_test.cpp)
+# planner_bridge: the embedded planner, external planners (scripts stand in for the binaries) and parex-plan solve.
+add_executable(planner_tests planner/external_test.cpp planner/builtin_test.cpp)
 target_link_libraries(planner_tests PRIVATE parex_planner GTest::gtest_main parex_warnings)
 target_compile_definitions(planner_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(planner_tests parex-plan)

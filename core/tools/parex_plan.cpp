@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <optional>
 
@@ -19,6 +20,7 @@
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/pddl/validator.hpp"
+#include "parex/planner/builtin.hpp"
 #include "parex/planner/external.hpp"
 
 namespace {
@@ -125,29 +127,53 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
               double timeout_s, const std::string& out_path) {
   using namespace parex;
   // The input first: a located error before any planner runs.
-  const pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
-  (void)task;
-  if (planner_spec == "builtin") {
-    fmt::print(stderr,
-               "parex-plan solve: the embedded planner (--planner builtin) is not built yet (issue 14); "
-               "use --planner popf|optic|tfd|lpg|fd or --planner 'cmd:TEMPLATE'\n");
-    return 2;
-  }
-  const planner::ExternalPlanner p = planner::external_planner(planner_spec, planner_path);
+  pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
   const bool tty = isatty(2) != 0;
-  const auto progress = [tty](double s) {
-    if (tty) fmt::print(stderr, "\r  planning: {:.0f} s", s);
-  };
-  const auto o = planner::run_external(p, domain, problem, std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)), progress);
-  if (tty && o.seconds >= 1.0) fmt::print(stderr, "\n");
-  const auto report_planner = [&] {
-    fmt::print(stderr, "  planner: {} (exit {}, {:.2f} s)\n", p.name, o.exit_code, o.seconds);
-    if (!o.stderr_tail.empty()) fmt::print(stderr, "  its stderr ends:\n{}\n", o.stderr_tail);
-  };
-  if (o.kind != planner::ExternalOutcome::Kind::plan) {
-    fmt::print("NO PLAN: {}\n", o.message);
-    report_planner();
-    return 1;
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  planner::ExternalOutcome o;
+  planner::ExternalPlanner p;
+  std::function<void()> report_planner;
+  if (planner_spec == "builtin") {
+    p.name = "builtin";
+    planner::BuiltinOptions bo;
+    bo.timeout = timeout;
+    bo.progress = [tty](const planner::SearchProgress& s) {
+      if (tty) fmt::print(stderr, "\r  planning: {:.0f} s, {} states expanded, {} generated, best h {:.1f}", s.seconds, s.expanded, s.generated, s.best_h);
+    };
+    const planner::BuiltinOutcome b = planner::solve_builtin(task, bo);
+    if (tty && b.stats.seconds >= 1.0) fmt::print(stderr, "\n");
+    report_planner = [b] {
+      fmt::print(stderr, "  planner: builtin ({} ground actions, {} states expanded, {} generated, {:.2f} s)\n", b.ground_actions,
+                 b.stats.expanded, b.stats.generated, b.stats.seconds);
+    };
+    if (b.kind == planner::BuiltinOutcome::Kind::unsupported) {
+      fmt::print(stderr, "{}\n", b.message);
+      return 2;
+    }
+    if (b.kind != planner::BuiltinOutcome::Kind::plan) {
+      fmt::print("NO PLAN: {}\n", b.message);
+      report_planner();
+      return 1;
+    }
+    o.kind = planner::ExternalOutcome::Kind::plan;
+    o.plan = b.plan;
+    o.seconds = b.stats.seconds;
+  } else {
+    p = planner::external_planner(planner_spec, planner_path);
+    const auto progress = [tty](double s) {
+      if (tty) fmt::print(stderr, "\r  planning: {:.0f} s", s);
+    };
+    o = planner::run_external(p, domain, problem, timeout, progress);
+    if (tty && o.seconds >= 1.0) fmt::print(stderr, "\n");
+    report_planner = [&] {
+      fmt::print(stderr, "  planner: {} (exit {}, {:.2f} s)\n", p.name, o.exit_code, o.seconds);
+      if (!o.stderr_tail.empty()) fmt::print(stderr, "  its stderr ends:\n{}\n", o.stderr_tail);
+    };
+    if (o.kind != planner::ExternalOutcome::Kind::plan) {
+      fmt::print("NO PLAN: {}\n", o.message);
+      report_planner();
+      return 1;
+    }
   }
   // Checked with the code of `parex-plan check` before it is called a plan.
   std::optional<pddl::LoadedPlan> loaded_plan;
@@ -233,14 +259,14 @@ int main(int argc, char** argv) {
 
   std::string planner_spec = "builtin", planner_path, out_path;
   double timeout_s = 60.0;
-  auto* solve_cmd = app.add_subcommand("solve", "make a plan (an external planner today) and check it before printing it");
+  auto* solve_cmd = app.add_subcommand("solve", "make a plan (the embedded planner, or an external one) and check it before printing it");
   solve_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("--planner", planner_spec,
-                        "builtin (not built yet), popf, optic, tfd, lpg, fd, or 'cmd:TEMPLATE' with {domain} {problem} [{plan}]")
+                        "builtin (the embedded planner), popf, optic, tfd, lpg, fd, or 'cmd:TEMPLATE' with {domain} {problem} [{plan}]")
       ->capture_default_str();
   solve_cmd->add_option("--planner-path", planner_path, "the planner binary, when it is not on PATH under its usual name");
-  solve_cmd->add_option("--timeout", timeout_s, "seconds for the whole planner process group")->check(CLI::PositiveNumber)->capture_default_str();
+  solve_cmd->add_option("--timeout", timeout_s, "seconds for the search (an external planner: for its whole process group)")->check(CLI::PositiveNumber)->capture_default_str();
   solve_cmd->add_option("-o,--out", out_path, "write the plan here (default: standard output)");
 
   try {

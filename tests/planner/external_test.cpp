@@ -153,7 +153,8 @@ TEST_F(Scripts, SolveChecksThePlanBeforeItClaimsSuccess) {
                        " {domain} {problem}'");
   EXPECT_EQ(late.code, 1) << late.out;
   EXPECT_NE(late.out.find("time limit"), std::string::npos) << late.out;
+  // Without --planner: the embedded one (its own tests are in builtin_test.cpp).
   const Shell builtin = run(kBin + "/parex-plan solve '" + domain() + "' '" + problem() + "'");
-  EXPECT_EQ(builtin.code, 2) << builtin.out;
-  EXPECT_NE(builtin.out.find("not built yet"), std::string::npos) << builtin.out;
+  EXPECT_EQ(builtin.code, 0) << builtin.out;
+  EXPECT_NE(builtin.out.find("VALID plan"), std::string::npos) << builtin.out;
 }

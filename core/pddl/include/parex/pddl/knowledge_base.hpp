@@ -33,6 +33,9 @@ class KnowledgeBase {
   void apply(const std::vector<GroundEffect>& effects, double duration = std::numeric_limits<double>::quiet_NaN());
 
   std::vector<FactId> true_facts() const;
+  // The raw state, for a search that hashes and compares states (fluents compared bitwise: NaN too).
+  const std::vector<char>& fact_bits() const { return facts_; }
+  const std::vector<double>& fluent_bits() const { return fluents_; }
   std::vector<std::pair<FluentId, double>> fluent_values() const;  // the defined ones
 
  private:

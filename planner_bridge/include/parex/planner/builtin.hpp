@@ -1,0 +1,53 @@
+// The embedded temporal planner (`parex-plan solve --planner builtin`).
+//
+// Grounding with static-fact and relaxed-reachability pruning; forward greedy best-first search
+// over snap-action states (a state holds the facts, the fluents and the actions under way with
+// the time each one ends; a successor starts an action now or lets time pass to the next END or
+// timed literal), with an FF relaxed-plan heuristic and helpful actions in a second open list.
+// Happenings are 0.001 apart, every over-all condition is checked at every happening while its
+// action runs, so an action that must run inside another (required concurrency) is found by the
+// search itself. The step sequence found is then scheduled as early as the plan's causal and
+// threat order allows (the planning graph of core/graph), and the result is checked with the
+// code of `parex-plan check`; a plan that does not check is never returned.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <string>
+
+#include "parex/pddl/task.hpp"
+
+namespace parex::planner {
+
+struct SearchProgress {
+  std::size_t expanded = 0;
+  std::size_t generated = 0;
+  double best_h = 0.0;  // the smallest heuristic value seen
+  double seconds = 0.0;
+};
+
+struct BuiltinOptions {
+  std::chrono::milliseconds timeout{60000};
+  std::size_t max_states = 4'000'000;   // states kept; the search stops with "out of memory budget" past it
+  std::size_t memory_mb = 2048;         // bound on the states' memory, whichever comes first
+  double separation = 0.001;            // between happenings (plan seconds)
+  bool reschedule = true;               // schedule the steps as early as the planning graph allows
+  std::function<void(const SearchProgress&)> progress;  // about once a second
+};
+
+struct BuiltinOutcome {
+  enum class Kind { plan, unsolvable, timed_out, out_of_memory, unsupported };
+  Kind kind = Kind::unsolvable;
+  std::string plan;     // timed plan lines, "0.000: (move r a b) [2.000]"
+  std::string message;  // for a user; located (file:line:col) when a feature is refused
+  SearchProgress stats;
+  std::size_t ground_actions = 0;
+  double makespan = 0.0;
+  double search_makespan = 0.0;  // before rescheduling
+};
+
+// The task is not changed except for interning the atoms of the actions it grounds.
+BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options = {});
+
+}  // namespace parex::planner

@@ -1,0 +1,800 @@
+// The embedded temporal planner: grounding, relaxed reachability, snap-action greedy
+// best-first search with the FF heuristic and helpful actions, rescheduling on the planning
+// graph, and a check of the result. See builtin.hpp.
+#include "parex/planner/builtin.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <queue>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/grounded_plan.hpp"
+#include "parex/pddl/knowledge_base.hpp"
+#include "parex/pddl/plan.hpp"
+#include "parex/pddl/validator.hpp"
+
+namespace parex::planner {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using pddl::FactId;
+using pddl::GroundAction;
+using pddl::GroundCondition;
+using pddl::GroundEffect;
+using pddl::KnowledgeBase;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------------------------------------
+// Grounding
+
+void effect_predicates(const pddl::Effect& e, std::set<std::string>& out) {
+  if (e.kind == pddl::Effect::Kind::add || e.kind == pddl::Effect::Kind::del) out.insert(e.predicate);
+  for (const auto& c : e.children) effect_predicates(c, out);
+}
+
+// Positive atoms and (in)equalities that every binding must satisfy: the top-level conjunction
+// of an action's condition (timed parts included), where a static atom can be checked on the
+// initial state as soon as its variables are bound.
+void required_literals(const pddl::Condition& c, bool negated, std::vector<std::pair<const pddl::Condition*, bool>>& out) {
+  using K = pddl::Condition::Kind;
+  switch (c.kind) {
+    case K::and_:
+      if (!negated)
+        for (const auto& ch : c.children) required_literals(ch, false, out);
+      break;
+    case K::timed: required_literals(c.children[0], negated, out); break;
+    case K::not_: required_literals(c.children[0], !negated, out); break;
+    case K::atom:
+    case K::equals: out.emplace_back(&c, negated); break;
+    default: break;
+  }
+}
+
+struct Grounder {
+  pddl::Task& task;
+  std::set<std::string> fluent_predicates;  // changed by some effect or timed literal
+  std::unordered_set<FactId> initial;
+  std::vector<GroundAction> out;
+  std::size_t limit;
+
+  explicit Grounder(pddl::Task& t, std::size_t max_actions) : task(t), limit(max_actions) {
+    for (const auto& a : task.domain().actions)
+      if (a.effect) effect_predicates(*a.effect, fluent_predicates);
+    for (const auto& til : task.problem().timed_literals) fluent_predicates.insert(til.atom.predicate);
+    for (FactId f : task.initial_facts()) initial.insert(f);
+  }
+
+  // nullopt: not bound yet
+  std::optional<pddl::ObjectId> value(const pddl::Term& t, const std::map<std::string, pddl::ObjectId>& env) const {
+    if (!t.is_variable()) return task.find_object(t.name);
+    auto it = env.find(t.name);
+    if (it == env.end()) return std::nullopt;
+    return it->second;
+  }
+
+  // false when a literal whose terms are all bound is false for every state
+  bool consistent(const std::vector<std::pair<const pddl::Condition*, bool>>& lits, const std::map<std::string, pddl::ObjectId>& env) const {
+    for (const auto& [c, negated] : lits) {
+      std::vector<pddl::ObjectId> args;
+      bool bound = true;
+      for (const auto& t : c->args) {
+        auto v = value(t, env);
+        if (!v) {
+          bound = false;
+          break;
+        }
+        args.push_back(*v);
+      }
+      if (!bound) continue;
+      if (c->kind == pddl::Condition::Kind::equals) {
+        if ((args[0] == args[1]) == negated) return false;
+        continue;
+      }
+      if (fluent_predicates.count(c->predicate)) continue;
+      const auto f = task.find_fact(c->predicate, args);
+      const bool truth = f && initial.count(*f);
+      if (truth == negated) return false;
+    }
+    return true;
+  }
+
+  void ground_all() {
+    for (const auto& action : task.domain().actions) {
+      std::vector<std::pair<const pddl::Condition*, bool>> lits;
+      if (action.condition) required_literals(*action.condition, false, lits);
+      std::vector<std::vector<pddl::ObjectId>> domains;
+      for (const auto& p : action.parameters) domains.push_back(task.objects_of_type(p.type));
+      std::map<std::string, pddl::ObjectId> env;
+      std::vector<pddl::ObjectId> args(action.parameters.size());
+      bind(action, lits, domains, env, args, 0);
+    }
+  }
+
+  void bind(const pddl::Action& action, const std::vector<std::pair<const pddl::Condition*, bool>>& lits,
+            const std::vector<std::vector<pddl::ObjectId>>& domains, std::map<std::string, pddl::ObjectId>& env,
+            std::vector<pddl::ObjectId>& args, std::size_t i) {
+    if (out.size() >= limit) throw std::length_error("more than " + std::to_string(limit) + " ground actions");
+    if (i == action.parameters.size()) {
+      GroundAction g = task.ground(action, args);
+      if (g.at_start.kind == GroundCondition::Kind::falsity || g.over_all.kind == GroundCondition::Kind::falsity ||
+          g.at_end.kind == GroundCondition::Kind::falsity)
+        return;
+      out.push_back(std::move(g));
+      return;
+    }
+    for (pddl::ObjectId o : domains[i]) {
+      env[action.parameters[i].name] = o;
+      args[i] = o;
+      if (consistent(lits, env)) bind(action, lits, domains, env, args, i + 1);
+    }
+    env.erase(action.parameters[i].name);
+  }
+};
+
+// Facts a condition requires in every way it can hold (the top-level conjunction); false when it
+// can never hold.
+bool required_facts(const GroundCondition& c, std::vector<FactId>& out) {
+  using K = GroundCondition::Kind;
+  switch (c.kind) {
+    case K::falsity: return false;
+    case K::fact: out.push_back(c.fact); return true;
+    case K::and_:
+      for (const auto& ch : c.children)
+        if (!required_facts(ch, out)) return false;
+      return true;
+    default: return true;  // not, or, comparisons: not used by the relaxation
+  }
+}
+
+void effect_adds(const std::vector<GroundEffect>& effects, std::vector<FactId>& out) {
+  for (const auto& e : effects)
+    if (e.kind == GroundEffect::Kind::add) out.push_back(e.fact);  // conditional ones too: optimistic
+}
+
+// ---------------------------------------------------------------------------------------------
+// The relaxed task: one relaxed action per ground action (its START and END together), and
+// relaxed "ENDs" of running actions and pending timed literals, which cost half an action.
+
+struct RelaxedAction {
+  std::vector<FactId> pre;
+  std::vector<FactId> add;
+};
+
+struct Heuristic {
+  int facts = 0;
+  std::vector<RelaxedAction> actions;           // by ground action
+  std::vector<std::vector<int>> by_pre;          // fact -> actions needing it
+  std::vector<FactId> goal;
+  bool goal_possible = true;
+
+  // scratch
+  std::vector<int> fact_layer, fact_achiever, unsat, act_layer;
+  std::vector<char> marked;
+
+  struct Result {
+    double h = std::numeric_limits<double>::infinity();
+    std::vector<int> helpful;  // ground actions of the relaxed plan applicable in the relaxed state
+  };
+
+  // `extra`: facts the running actions' ENDs and the pending literals add (cost 0.5 each source).
+  Result evaluate(const KnowledgeBase& kb, const std::vector<std::vector<FactId>>& extra) {
+    Result r;
+    if (!goal_possible) return r;
+    const int n = static_cast<int>(actions.size());
+    fact_layer.assign(static_cast<std::size_t>(facts), -1);
+    fact_achiever.assign(static_cast<std::size_t>(facts), -1);
+    act_layer.assign(static_cast<std::size_t>(n), -1);
+    unsat.resize(static_cast<std::size_t>(n));
+    std::vector<FactId> frontier;
+    const auto& bits = kb.fact_bits();
+    for (int f = 0; f < facts && static_cast<std::size_t>(f) < bits.size(); ++f) {
+      if (bits[static_cast<std::size_t>(f)]) {
+        fact_layer[static_cast<std::size_t>(f)] = 0;
+        frontier.push_back(f);
+      }
+    }
+    std::vector<int> ready;
+    for (int a = 0; a < n; ++a) {
+      unsat[static_cast<std::size_t>(a)] = static_cast<int>(actions[static_cast<std::size_t>(a)].pre.size());
+      if (unsat[static_cast<std::size_t>(a)] == 0) ready.push_back(a);
+    }
+    for (FactId f : frontier)
+      for (int a : by_pre[static_cast<std::size_t>(f)])
+        if (--unsat[static_cast<std::size_t>(a)] == 0) ready.push_back(a);
+    auto goal_reached = [&] {
+      return std::all_of(goal.begin(), goal.end(), [&](FactId g) { return fact_layer[static_cast<std::size_t>(g)] >= 0; });
+    };
+    int layer = 0;
+    while (!goal_reached()) {
+      if (ready.empty() && (layer > 0 || extra.empty())) return r;  // a dead end: the goal is out of reach even relaxed
+      std::vector<FactId> next;
+      if (layer == 0) {
+        // What the running actions' ENDs and the pending literals add comes at layer 1, after
+        // what can start now: a relaxed plan prefers an idle robot to one that is busy.
+        for (std::size_t i = 0; i < extra.size(); ++i) {
+          for (FactId f : extra[i]) {
+            if (f < 0 || f >= facts || fact_layer[static_cast<std::size_t>(f)] >= 0) continue;
+            fact_layer[static_cast<std::size_t>(f)] = 1;
+            fact_achiever[static_cast<std::size_t>(f)] = -2 - static_cast<int>(i);
+            next.push_back(f);
+          }
+        }
+      }
+      for (int a : ready) {
+        act_layer[static_cast<std::size_t>(a)] = layer;
+        for (FactId f : actions[static_cast<std::size_t>(a)].add) {
+          if (fact_layer[static_cast<std::size_t>(f)] >= 0) continue;
+          fact_layer[static_cast<std::size_t>(f)] = layer + 1;
+          fact_achiever[static_cast<std::size_t>(f)] = a;
+          next.push_back(f);
+        }
+      }
+      ready.clear();
+      for (FactId f : next)
+        for (int a : by_pre[static_cast<std::size_t>(f)])
+          if (--unsat[static_cast<std::size_t>(a)] == 0) ready.push_back(a);
+      ++layer;
+    }
+    // Extract the relaxed plan backwards.
+    marked.assign(static_cast<std::size_t>(n), 0);
+    std::vector<char> used_extra(extra.size(), 0), seen(static_cast<std::size_t>(facts), 0);
+    std::vector<FactId> open(goal.begin(), goal.end());
+    double h = 0.0;
+    while (!open.empty()) {
+      const FactId f = open.back();
+      open.pop_back();
+      if (seen[static_cast<std::size_t>(f)]) continue;
+      seen[static_cast<std::size_t>(f)] = 1;
+      const int a = fact_achiever[static_cast<std::size_t>(f)];
+      if (a == -1) continue;  // true now
+      if (a <= -2) {
+        auto& u = used_extra[static_cast<std::size_t>(-2 - a)];
+        if (!u) h += 0.5;
+        u = 1;
+        continue;
+      }
+      if (marked[static_cast<std::size_t>(a)]) continue;
+      marked[static_cast<std::size_t>(a)] = 1;
+      h += 1.0;
+      if (act_layer[static_cast<std::size_t>(a)] == 0) r.helpful.push_back(a);
+      for (FactId p : actions[static_cast<std::size_t>(a)].pre) open.push_back(p);
+    }
+    r.h = h;
+    return r;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Search
+
+struct Running {
+  int action = 0;
+  double start = 0.0;
+  double duration = 0.0;
+  double end() const { return start + duration; }
+};
+
+struct State {
+  KnowledgeBase kb;
+  std::vector<Running> running;  // by end time
+  std::size_t tils_done = 0;     // timed literals applied (in time order)
+  double last = -std::numeric_limits<double>::infinity();  // time of the latest happening
+};
+
+struct Happening {
+  enum class Kind { start, end, til, none } kind = Kind::none;
+  int action = -1;
+  double time = 0.0;
+  double duration = 0.0;
+};
+
+struct Node {
+  State state;
+  int parent = -1;
+  Happening how;
+  double h = 0.0;
+  std::vector<int> helpful;  // its relaxed plan's actions applicable in the relaxed state
+};
+
+std::size_t hash_state(const State& s, bool with_time) {
+  std::size_t h = 1469598103934665603ull;
+  auto mix = [&](std::size_t v) { h = (h ^ v) * 1099511628211ull; };
+  const auto& f = s.kb.fact_bits();
+  for (std::size_t i = 0; i < f.size(); ++i)
+    if (f[i]) mix(i + 1);
+  for (double v : s.kb.fluent_bits()) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    mix(b);
+  }
+  for (const auto& r : s.running) {
+    mix(static_cast<std::size_t>(r.action) * 31 + 7);
+    const double left = r.end() - (std::isfinite(s.last) ? s.last : 0.0);
+    mix(static_cast<std::size_t>(std::llround(left * 1e6)));
+  }
+  mix(s.tils_done);
+  if (with_time) mix(static_cast<std::size_t>(std::llround((std::isfinite(s.last) ? s.last : -1.0) * 1e6)));
+  return h;
+}
+
+bool same_facts(const std::vector<char>& a, const std::vector<char>& b) {
+  const std::size_t n = std::max(a.size(), b.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const char x = i < a.size() ? a[i] : 0, y = i < b.size() ? b[i] : 0;
+    if (x != y) return false;
+  }
+  return true;
+}
+
+bool same_state(const State& a, const State& b, bool with_time) {
+  if (a.tils_done != b.tils_done || a.running.size() != b.running.size()) return false;
+  if (!same_facts(a.kb.fact_bits(), b.kb.fact_bits())) return false;
+  const auto& fa = a.kb.fluent_bits();
+  const auto& fb = b.kb.fluent_bits();
+  if (fa.size() != fb.size() || (fa.size() && std::memcmp(fa.data(), fb.data(), fa.size() * sizeof(double)) != 0)) return false;
+  const double la = std::isfinite(a.last) ? a.last : 0.0, lb = std::isfinite(b.last) ? b.last : 0.0;
+  for (std::size_t i = 0; i < a.running.size(); ++i) {
+    if (a.running[i].action != b.running[i].action) return false;
+    if (std::abs((a.running[i].end() - la) - (b.running[i].end() - lb)) > 1e-6) return false;
+  }
+  if (with_time && std::abs(la - lb) > 1e-6) return false;
+  return true;
+}
+
+class Search {
+ public:
+  Search(pddl::Task& task, std::vector<GroundAction> actions, const BuiltinOptions& options)
+      : task_(task), actions_(std::move(actions)), options_(options) {
+    eps_ = options.separation;
+    tils_ = task.timed_facts();
+    std::stable_sort(tils_.begin(), tils_.end(), [](const auto& a, const auto& b) { return a.time < b.time; });
+    with_time_ = !tils_.empty();
+    heur_.facts = task.fact_count();
+    heur_.by_pre.assign(static_cast<std::size_t>(heur_.facts), {});
+    for (std::size_t a = 0; a < actions_.size(); ++a) {
+      const auto& g = actions_[a];
+      RelaxedAction ra;
+      std::vector<FactId> start_adds;
+      effect_adds(g.start_effects, start_adds);
+      std::vector<FactId> pre;
+      required_facts(g.at_start, ra.pre);
+      required_facts(g.over_all, pre);
+      required_facts(g.at_end, pre);
+      for (FactId f : pre)
+        if (std::find(start_adds.begin(), start_adds.end(), f) == start_adds.end()) ra.pre.push_back(f);
+      std::sort(ra.pre.begin(), ra.pre.end());
+      ra.pre.erase(std::unique(ra.pre.begin(), ra.pre.end()), ra.pre.end());
+      ra.add = start_adds;
+      effect_adds(g.end_effects, ra.add);
+      for (FactId f : ra.pre) heur_.by_pre[static_cast<std::size_t>(f)].push_back(static_cast<int>(a));
+      heur_.actions.push_back(std::move(ra));
+      end_adds_.emplace_back();
+      effect_adds(g.end_effects, end_adds_.back());
+    }
+    heur_.goal_possible = required_facts(task.goal(), heur_.goal);
+    std::sort(heur_.goal.begin(), heur_.goal.end());
+    heur_.goal.erase(std::unique(heur_.goal.begin(), heur_.goal.end()), heur_.goal.end());
+    state_bytes_ = static_cast<std::size_t>(task.fact_count()) + static_cast<std::size_t>(task.fluent_count()) * 8 + 160;
+  }
+
+  BuiltinOutcome run() {
+    BuiltinOutcome out;
+    out.ground_actions = actions_.size();
+    t0_ = Clock::now();
+    State init;
+    init.kb = KnowledgeBase(task_);
+    const std::size_t max_nodes = std::min(options_.max_states, options_.memory_mb * 1024 * 1024 / std::max<std::size_t>(state_bytes_, 1));
+    auto r0 = evaluate(init);
+    if (!std::isfinite(r0.h)) {
+      out.kind = BuiltinOutcome::Kind::unsolvable;
+      out.message = "the goal is unreachable, even when deletes are ignored";
+      return out;
+    }
+    best_h_ = r0.h;
+    if (is_goal(init)) {
+      out.kind = BuiltinOutcome::Kind::plan;  // the empty plan
+      out.stats = stats();
+      return out;
+    }
+    add(std::move(init), -1, {}, r0);
+    auto last_report = Clock::now();
+    bool out_of_memory = false;
+    while (!open_all_.empty() || !open_pref_.empty()) {
+      const auto now = Clock::now();
+      if (now - t0_ > options_.timeout) {
+        out.kind = BuiltinOutcome::Kind::timed_out;
+        out.message = fmt::format("no plan within {:.1f} s ({} states expanded, best heuristic {:.1f})",
+                                  std::chrono::duration<double>(options_.timeout).count(), expanded_, best_h_);
+        out.stats = stats();
+        return out;
+      }
+      if (options_.progress && now - last_report >= std::chrono::seconds(1)) {
+        options_.progress(stats());
+        last_report = now;
+      }
+      // Alternate the lists; the preferred one gets more turns after progress (FD's boost).
+      bool from_pref = !open_pref_.empty() && (open_all_.empty() || pref_turns_ > 0 || (turn_++ % 2 == 0));
+      if (pref_turns_ > 0) --pref_turns_;
+      auto& q = from_pref ? open_pref_ : open_all_;
+      const int n = q.top().node;
+      q.pop();
+      if (closed_[static_cast<std::size_t>(n)]) continue;
+      closed_[static_cast<std::size_t>(n)] = 1;
+      ++expanded_;
+      if (nodes_.size() >= max_nodes) {
+        out_of_memory = true;
+        break;
+      }
+      if (int goal = expand(n); goal >= 0) {
+        out.kind = BuiltinOutcome::Kind::plan;
+        out.stats = stats();
+        extract(goal, out);
+        return out;
+      }
+    }
+    out.stats = stats();
+    if (out_of_memory) {
+      out.kind = BuiltinOutcome::Kind::out_of_memory;
+      out.message = fmt::format("the search kept {} states, its memory budget ({} MB), without reaching the goal",
+                                nodes_.size(), options_.memory_mb);
+    } else {
+      out.kind = BuiltinOutcome::Kind::unsolvable;
+      out.message = fmt::format(
+          "every reachable state was explored ({} states; actions start only at the times other "
+          "happenings occur, so a plan that needs a start at another time is out of this planner's reach)",
+          expanded_);
+    }
+    return out;
+  }
+
+ private:
+  struct QueueEntry {
+    double h;
+    std::size_t order;
+    int node;
+    bool operator<(const QueueEntry& o) const { return h != o.h ? h > o.h : order > o.order; }
+  };
+
+  SearchProgress stats() const {
+    return {expanded_, nodes_.size(), best_h_, std::chrono::duration<double>(Clock::now() - t0_).count()};
+  }
+
+  Heuristic::Result evaluate(const State& s) {
+    std::vector<std::vector<FactId>> extra;
+    for (const auto& r : s.running) extra.push_back(end_adds_[static_cast<std::size_t>(r.action)]);
+    for (std::size_t i = s.tils_done; i < tils_.size(); ++i)
+      if (tils_[i].positive) extra.push_back({tils_[i].fact});
+    return heur_.evaluate(s.kb, extra);
+  }
+
+  double next_event(const State& s) const {
+    double t = std::numeric_limits<double>::infinity();
+    if (!s.running.empty()) t = s.running.front().end();
+    if (s.tils_done < tils_.size()) t = std::min(t, tils_[s.tils_done].time);
+    return t;
+  }
+
+  bool invariants_hold(const State& s, int except = -1) const {
+    for (const auto& r : s.running) {
+      if (r.action == except) continue;
+      if (!s.kb.holds(actions_[static_cast<std::size_t>(r.action)].over_all, r.duration)) return false;
+    }
+    return true;
+  }
+
+  // The duration this planner gives an action in a state: the fixed one, else the smallest the
+  // constraints allow (the largest when there is only an upper bound). NaN when none fits.
+  double duration_of(const GroundAction& g, const KnowledgeBase& kb) const {
+    if (g.duration.empty()) return 0.0;
+    double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+    bool has_lo = false;
+    for (const auto& d : g.duration) {
+      const double v = kb.evaluate(d.value);
+      if (std::isnan(v)) return kNaN;
+      switch (d.op) {
+        case pddl::Comparison::eq: lo = std::max(lo, v), hi = std::min(hi, v), has_lo = true; break;
+        case pddl::Comparison::ge: lo = std::max(lo, v), has_lo = true; break;
+        case pddl::Comparison::gt: lo = std::max(lo, v + eps_), has_lo = true; break;
+        case pddl::Comparison::le: hi = std::min(hi, v); break;
+        case pddl::Comparison::lt: hi = std::min(hi, v - eps_); break;
+      }
+    }
+    const double d = has_lo ? lo : hi;
+    if (!std::isfinite(d) || d > hi + 1e-9 || d < lo - 1e-9) return kNaN;
+    return d;
+  }
+
+  // Adds a node unless an equal state was seen; returns whether it was added.
+  bool add(State s, int parent, Happening how, const Heuristic::Result& r, bool preferred = false) {
+    const std::size_t key = hash_state(s, with_time_);
+    auto& bucket = seen_[key];
+    for (int other : bucket)
+      if (same_state(nodes_[static_cast<std::size_t>(other)].state, s, with_time_)) return false;
+    const int id = static_cast<int>(nodes_.size());
+    bucket.push_back(id);
+    nodes_.push_back(Node{std::move(s), parent, how, r.h, r.helpful});
+    closed_.push_back(0);
+    open_all_.push({r.h, order_++, id});
+    if (preferred) open_pref_.push({r.h, order_++, id});
+    if (r.h < best_h_) {
+      best_h_ = r.h;
+      pref_turns_ += 1000;
+    }
+    return true;
+  }
+
+  bool is_goal(const State& s) const { return s.running.empty() && s.kb.holds(task_.goal()); }
+
+  // Returns the id of a goal node among the successors, or -1.
+  int expand(int n) {
+    const State s = nodes_[static_cast<std::size_t>(n)].state;  // nodes_ grows below
+    std::vector<char> helpful(actions_.size(), 0);
+    for (int a : nodes_[static_cast<std::size_t>(n)].helpful) helpful[static_cast<std::size_t>(a)] = 1;
+    std::vector<int>().swap(nodes_[static_cast<std::size_t>(n)].helpful);  // not needed again
+    const double t = std::isfinite(s.last) ? s.last + eps_ : 0.0;
+    const double next = next_event(s);
+    std::vector<char> running(actions_.size(), 0);
+    for (const auto& r : s.running) running[static_cast<std::size_t>(r.action)] = 1;
+    // Start an action now.
+    if (t <= next - eps_ + 1e-9) {
+      for (std::size_t a = 0; a < actions_.size(); ++a) {
+        if (running[a]) continue;
+        const GroundAction& g = actions_[a];
+        const double d = duration_of(g, s.kb);
+        if (std::isnan(d)) continue;
+        if (!s.kb.holds(g.at_start, d)) continue;
+        const bool durative = !g.duration.empty();
+        if (durative && d < eps_) continue;
+        if (durative) {
+          // Its END must not fall within a separation of another scheduled event.
+          const double end = t + d;
+          bool clash = false;
+          for (const auto& r : s.running) clash = clash || std::abs(r.end() - end) < eps_ - 1e-9;
+          for (std::size_t i = s.tils_done; i < tils_.size() && !clash; ++i) clash = std::abs(tils_[i].time - end) < eps_ - 1e-9;
+          if (clash) continue;
+        }
+        State c = s;
+        c.kb.apply(g.start_effects, d);
+        c.last = t;
+        if (durative) {
+          if (!c.kb.holds(g.over_all, d)) continue;
+          Running r{static_cast<int>(a), t, d};
+          c.running.insert(std::upper_bound(c.running.begin(), c.running.end(), r, [](const Running& x, const Running& y) { return x.end() < y.end(); }), r);
+          if (!invariants_hold(c)) continue;
+        } else if (!invariants_hold(c)) {
+          continue;
+        }
+        if (int g2 = consider(std::move(c), n, {Happening::Kind::start, static_cast<int>(a), t, d}, helpful[a] != 0); g2 >= 0) return g2;
+      }
+    }
+    // Or let time pass to the next event: a timed literal, or the first END.
+    if (std::isfinite(next)) {
+      const bool til_first = s.tils_done < tils_.size() && (s.running.empty() || tils_[s.tils_done].time <= s.running.front().end());
+      if (next >= (std::isfinite(s.last) ? s.last + eps_ - 1e-9 : -std::numeric_limits<double>::infinity())) {
+        State c = s;
+        c.last = next;
+        Happening how;
+        bool ok = true;
+        if (til_first) {
+          while (c.tils_done < tils_.size() && std::abs(tils_[c.tils_done].time - next) < 1e-9) {
+            c.kb.set(tils_[c.tils_done].fact, tils_[c.tils_done].positive);
+            ++c.tils_done;
+          }
+          how = {Happening::Kind::til, -1, next, 0.0};
+          ok = invariants_hold(c);
+        } else {
+          const Running r = c.running.front();
+          const GroundAction& g = actions_[static_cast<std::size_t>(r.action)];
+          ok = c.kb.holds(g.at_end, r.duration);
+          if (ok) {
+            c.running.erase(c.running.begin());
+            c.kb.apply(g.end_effects, r.duration);
+            ok = invariants_hold(c);
+          }
+          how = {Happening::Kind::end, r.action, next, r.duration};
+        }
+        if (ok) {
+          if (int g2 = consider(std::move(c), n, how, true); g2 >= 0) return g2;
+        }
+      }
+    }
+    return -1;
+  }
+
+  int consider(State c, int parent, Happening how, bool preferred) {
+    const bool goal = is_goal(c);
+    auto r = goal ? Heuristic::Result{0.0, {}} : evaluate(c);
+    if (!std::isfinite(r.h)) return -1;
+    if (!add(std::move(c), parent, how, r, preferred)) return -1;
+    return goal ? static_cast<int>(nodes_.size()) - 1 : -1;
+  }
+
+  void extract(int goal, BuiltinOutcome& out) {
+    std::vector<Happening> path;
+    for (int n = goal; n >= 0; n = nodes_[static_cast<std::size_t>(n)].parent) {
+      if (nodes_[static_cast<std::size_t>(n)].how.kind == Happening::Kind::start) path.push_back(nodes_[static_cast<std::size_t>(n)].how);
+    }
+    std::reverse(path.begin(), path.end());
+    steps_.clear();
+    for (const auto& h : path) steps_.push_back({h.action, h.time, h.duration});
+    double makespan = 0.0;
+    for (const auto& st : steps_) makespan = std::max(makespan, st.start + st.duration);
+    out.search_makespan = makespan;
+  }
+
+ public:
+  struct Step {
+    int action;
+    double start;
+    double duration;
+  };
+  std::vector<Step> steps_;  // the plan found: its STARTs in order
+  const std::vector<GroundAction>& actions() const { return actions_; }
+
+ private:
+  pddl::Task& task_;
+  std::vector<GroundAction> actions_;
+  BuiltinOptions options_;
+  double eps_ = 0.001;
+  std::vector<pddl::TimedFact> tils_;
+  bool with_time_ = false;
+  Heuristic heur_;
+  std::vector<std::vector<FactId>> end_adds_;
+  std::vector<Node> nodes_;
+  std::vector<char> closed_;
+  std::unordered_map<std::size_t, std::vector<int>> seen_;
+  std::priority_queue<QueueEntry> open_all_, open_pref_;
+  std::size_t order_ = 0, expanded_ = 0, turn_ = 0;
+  int pref_turns_ = 0;
+  double best_h_ = std::numeric_limits<double>::infinity();
+  std::size_t state_bytes_ = 0;
+  Clock::time_point t0_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Output and rescheduling
+
+std::string fmt_time(double t) {
+  const double r = std::round(t * 1000.0) / 1000.0;
+  if (std::abs(r - t) < 1e-7) return fmt::format("{:.3f}", r);
+  return fmt::format("{:.6f}", t);
+}
+
+std::string plan_text(const pddl::Task& task, const std::vector<GroundAction>& actions, std::vector<Search::Step> steps) {
+  std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
+  std::string out;
+  for (const auto& s : steps) {
+    const GroundAction& g = actions[static_cast<std::size_t>(s.action)];
+    out += fmt_time(std::max(0.0, s.start)) + ": " + task.describe_action(*g.schema, g.args) + " [" + fmt_time(s.duration) + "]\n";
+  }
+  return out;
+}
+
+struct Checked {
+  bool valid = false;
+  double makespan = 0.0;
+  std::string why;
+  std::optional<pddl::GroundPlan> ground;
+};
+
+Checked check_text(pddl::Task& task, const std::string& text) {
+  Checked c;
+  try {
+    const pddl::Plan plan = pddl::parse_plan(pddl::make_source("builtin.plan", text));
+    c.ground = pddl::ground_plan(task, plan);
+    const pddl::CheckResult r = pddl::check_plan(task, *c.ground, {});
+    c.valid = r.valid;
+    c.makespan = r.makespan;
+    if (!r.valid) c.why = pddl::describe(*r.violation);
+  } catch (const std::exception& e) {
+    c.why = e.what();
+  }
+  return c;
+}
+
+// The least schedule that keeps every edge of the plan's graph (0.001 apart), every timed
+// literal release, and every step's duration.
+std::vector<Search::Step> reschedule(const pddl::Task& task, const pddl::GroundPlan& ground, const std::vector<Search::Step>& sorted,
+                                     double eps) {
+  const graph::PlanGraph g = graph::PlanGraph::build(task, ground);
+  const int n = g.step_count();
+  std::vector<double> x(static_cast<std::size_t>(2 * n), 0.0);
+  auto dur = [&](int s) { return sorted[static_cast<std::size_t>(s)].duration; };
+  for (int s = 0; s < n; ++s) x[static_cast<std::size_t>(2 * s + 1)] = dur(s);
+  for (int pass = 0; pass <= 2 * n + 1; ++pass) {
+    bool changed = false;
+    for (int v : g.topological_order()) {
+      double lo = std::max(0.0, g.release(v) > 0 ? g.release(v) + eps : 0.0);
+      for (int p : g.preds(v)) {
+        if (graph::step_of(p) == graph::step_of(v)) continue;  // START -> END of one step: the duration
+        lo = std::max(lo, x[static_cast<std::size_t>(p)] + eps);
+      }
+      const int s = graph::step_of(v);
+      const auto sv = static_cast<std::size_t>(2 * s), ev = sv + 1;
+      if (graph::at_of(v) == graph::At::start) {
+        if (lo > x[sv] + 1e-12) {
+          x[sv] = lo;
+          x[ev] = lo + dur(s);
+          changed = true;
+        }
+      } else if (lo > x[ev] + 1e-12) {
+        x[ev] = lo;
+        x[sv] = lo - dur(s);
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  std::vector<Search::Step> out = sorted;
+  for (int s = 0; s < n; ++s) out[static_cast<std::size_t>(s)].start = std::round(x[static_cast<std::size_t>(2 * s)] * 1e6) / 1e6;
+  return out;
+}
+
+void refuse_unsupported(const pddl::Task& task) {
+  const auto& d = task.domain();
+  if (!d.derived.empty()) {
+    throw pddl::ParseError(d.derived.front().loc, "derived predicates are not supported by the embedded planner yet");
+  }
+}
+
+}  // namespace
+
+BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
+  BuiltinOutcome out;
+  try {
+    refuse_unsupported(task);
+  } catch (const pddl::ParseError& e) {
+    out.kind = BuiltinOutcome::Kind::unsupported;
+    out.message = e.formatted();
+    return out;
+  }
+  Grounder grounder(task, 2'000'000);
+  try {
+    grounder.ground_all();
+  } catch (const std::length_error& e) {
+    out.kind = BuiltinOutcome::Kind::out_of_memory;
+    out.message = std::string("grounding stopped at ") + e.what();
+    return out;
+  }
+  Search search(task, std::move(grounder.out), options);
+  out = search.run();
+  if (out.kind != BuiltinOutcome::Kind::plan) return out;
+  std::vector<Search::Step> steps = search.steps_;
+  std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
+  const std::string found = plan_text(task, search.actions(), steps);
+  Checked first = check_text(task, found);
+  if (!first.valid) {
+    // A bug of this planner, never a plan to print.
+    out.kind = BuiltinOutcome::Kind::unsolvable;
+    out.message = "internal error: the plan the search found does not check (" + first.why + "); please report it";
+    out.plan.clear();
+    return out;
+  }
+  out.plan = found;
+  out.makespan = first.makespan;
+  if (options.reschedule && !steps.empty()) {
+    try {
+      const auto early = reschedule(task, *first.ground, steps, options.separation);
+      const std::string text = plan_text(task, search.actions(), early);
+      Checked second = check_text(task, text);
+      if (second.valid && second.makespan <= first.makespan + 1e-9) {
+        out.plan = text;
+        out.makespan = second.makespan;
+      }
+    } catch (const std::exception&) {
+      // keep the search's schedule, which checked
+    }
+  }
+  return out;
+}
+
+}  // namespace parex::planner

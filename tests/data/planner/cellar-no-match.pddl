@@ -1,0 +1,5 @@
+(define (problem cellar-no-match)
+  (:domain cellar)
+  (:objects m1 - match f1 - fuse)
+  (:init (handfree))
+  (:goal (mended f1)))

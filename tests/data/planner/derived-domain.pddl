@@ -1,0 +1,5 @@
+(define (domain derived)
+  (:requirements :strips :derived-predicates)
+  (:predicates (a) (b))
+  (:derived (b) (a))
+  (:action make-a :parameters () :precondition (and) :effect (a)))

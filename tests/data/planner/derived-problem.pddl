@@ -1,0 +1,4 @@
+(define (problem derived-1)
+  (:domain derived)
+  (:init)
+  (:goal (b)))

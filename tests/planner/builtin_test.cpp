@@ -1,0 +1,174 @@
+// The embedded planner: the SciRoc problems of 1-4 robots, a problem that needs one action to
+// run inside another, numbers with a timed literal, unsolvable problems (relaxed-unreachable and
+// proven by exhausting the search), a refused feature; every plan it returns passes the checker,
+// strict mode too. Then parex-plan solve's exit codes.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "parex/pddl/grounded_plan.hpp"
+#include "parex/pddl/loader.hpp"
+#include "parex/pddl/plan.hpp"
+#include "parex/pddl/validator.hpp"
+#include "parex/planner/builtin.hpp"
+
+using namespace parex;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kData = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "planner";
+const fs::path kSciroc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+const std::string kBin = PAREX_BIN_DIR;
+
+pddl::Task load(const fs::path& domain, const fs::path& problem) {
+  return pddl::load_task(pddl::load_source(domain.string()), pddl::load_source(problem.string()));
+}
+
+planner::BuiltinOutcome solve(const fs::path& domain, const fs::path& problem, double seconds = 60) {
+  pddl::Task task = load(domain, problem);
+  planner::BuiltinOptions o;
+  o.timeout = std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+  return planner::solve_builtin(task, o);
+}
+
+// The plan checked afresh, on a task loaded again, as `parex-plan check [--strict]` would.
+pddl::CheckResult check(const fs::path& domain, const fs::path& problem, const std::string& plan, bool strict) {
+  pddl::Task task = load(domain, problem);
+  const pddl::GroundPlan g = pddl::ground_plan(task, pddl::parse_plan(pddl::make_source("solved.plan", plan)));
+  pddl::CheckOptions o;
+  o.strict = strict;
+  return pddl::check_plan(task, g, o);
+}
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+void expect_valid(const fs::path& domain, const fs::path& problem, const planner::BuiltinOutcome& o) {
+  ASSERT_EQ(o.kind, planner::BuiltinOutcome::Kind::plan) << o.message;
+  const auto r = check(domain, problem, o.plan, false);
+  EXPECT_TRUE(r.valid) << (r.violation ? pddl::describe(*r.violation) : "") << "\n" << o.plan;
+  const auto strict = check(domain, problem, o.plan, true);
+  EXPECT_TRUE(strict.valid) << (strict.violation ? pddl::describe(*strict.violation) : "") << "\n" << o.plan;
+  EXPECT_NEAR(r.makespan, o.makespan, 1e-6);
+}
+
+struct Shell {
+  int code = -1;
+  std::string out;
+};
+
+Shell run(const std::string& command) {
+  Shell r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace
+
+TEST(BuiltinPlanner, SolvesTheSciRocProblemsForOneToFourRobotsAndEveryPlanChecks) {
+  for (int robots = 1; robots <= 4; ++robots) {
+    SCOPED_TRACE(robots);
+    const fs::path domain = kSciroc / "domain.pddl", problem = kSciroc / ("problem-" + std::to_string(robots) + ".pddl");
+    const auto o = solve(domain, problem);
+    expect_valid(domain, problem, o);
+    EXPECT_GT(lines(o.plan), 0);
+    // Rescheduled on the planning graph: never later than the search's own schedule.
+    EXPECT_LE(o.makespan, o.search_makespan + 1e-9);
+  }
+}
+
+TEST(BuiltinPlanner, MoreRobotsMakeTheSciRocPlanShorter) {
+  // The planning graph lets independent robots work at once: 4 robots finish before 1 does.
+  const auto one = solve(kSciroc / "domain.pddl", kSciroc / "problem-1.pddl");
+  const auto four = solve(kSciroc / "domain.pddl", kSciroc / "problem-4.pddl");
+  ASSERT_EQ(one.kind, planner::BuiltinOutcome::Kind::plan) << one.message;
+  ASSERT_EQ(four.kind, planner::BuiltinOutcome::Kind::plan) << four.message;
+  EXPECT_LT(four.makespan, one.makespan) << one.plan << "\n" << four.plan;
+}
+
+TEST(BuiltinPlanner, FindsAPlanThatNeedsOneActionInsideAnother) {
+  const auto o = solve(kData / "cellar-domain.pddl", kData / "cellar-3fuses.pddl");
+  expect_valid(kData / "cellar-domain.pddl", kData / "cellar-3fuses.pddl", o);
+  // Three mends inside two matches.
+  EXPECT_EQ(lines(o.plan), 5) << o.plan;
+  EXPECT_NE(o.plan.find("light-match"), std::string::npos);
+}
+
+TEST(BuiltinPlanner, RespectsNumbersAndWaitsForATimedLiteral) {
+  const auto o = solve(kData / "deliver-domain.pddl", kData / "deliver-problem.pddl");
+  expect_valid(kData / "deliver-domain.pddl", kData / "deliver-problem.pddl", o);
+  EXPECT_NE(o.plan.find("(charge r1 home)"), std::string::npos) << o.plan;
+  // The move into the office ends after it opens at 12.
+  EXPECT_GT(o.makespan, 12.0) << o.plan;
+}
+
+TEST(BuiltinPlanner, ReportsAGoalOutOfReachAsUnsolvable) {
+  const auto o = solve(kData / "cellar-domain.pddl", kData / "cellar-no-match.pddl");
+  EXPECT_EQ(o.kind, planner::BuiltinOutcome::Kind::unsolvable) << o.plan;
+  EXPECT_NE(o.message.find("unreachable"), std::string::npos) << o.message;
+}
+
+TEST(BuiltinPlanner, ProvesUnsolvableByExhaustingTheSearch) {
+  // Relaxed, one match lights every mend; really it burns out after two.
+  const auto o = solve(kData / "cellar-domain.pddl", kData / "cellar-one-match.pddl");
+  EXPECT_EQ(o.kind, planner::BuiltinOutcome::Kind::unsolvable) << o.plan;
+  EXPECT_NE(o.message.find("every reachable state"), std::string::npos) << o.message;
+  EXPECT_GT(o.stats.expanded, 1u);
+}
+
+TEST(BuiltinPlanner, RefusesDerivedPredicatesWithTheirLocation) {
+  // Not evaluated yet anywhere in parex: the task refuses them where they are used.
+  try {
+    solve(kData / "derived-domain.pddl", kData / "derived-problem.pddl");
+    FAIL() << "a task with a derived predicate in its goal was accepted";
+  } catch (const pddl::ParseError& e) {
+    EXPECT_NE(e.formatted().find("derived-problem.pddl:4:"), std::string::npos) << e.formatted();
+    EXPECT_NE(e.formatted().find("derived predicate"), std::string::npos) << e.formatted();
+  }
+}
+
+TEST(BuiltinPlanner, StopsAtItsTimeLimit) {
+  // Four robots with a limit far below what the search needs.
+  pddl::Task task = load(kSciroc / "domain.pddl", kSciroc / "problem-4.pddl");
+  planner::BuiltinOptions o;
+  o.timeout = std::chrono::milliseconds(0);
+  const auto r = planner::solve_builtin(task, o);
+  EXPECT_EQ(r.kind, planner::BuiltinOutcome::Kind::timed_out) << r.plan;
+  EXPECT_TRUE(r.plan.empty());
+}
+
+TEST(BuiltinPlanner, GivesTheSamePlanEveryTime) {
+  const auto a = solve(kSciroc / "domain.pddl", kSciroc / "problem-3.pddl");
+  const auto b = solve(kSciroc / "domain.pddl", kSciroc / "problem-3.pddl");
+  ASSERT_EQ(a.kind, planner::BuiltinOutcome::Kind::plan);
+  EXPECT_EQ(a.plan, b.plan);
+}
+
+TEST(PlanSolveBuiltin, ExitCodesForSolvedUnsolvableAndRefused) {
+  const fs::path out = fs::temp_directory_path() / ("parex-builtin-" + std::to_string(::getpid()) + ".plan");
+  const Shell solved = run(kBin + "/parex-plan solve '" + (kSciroc / "domain.pddl").string() + "' '" +
+                           (kSciroc / "problem-2.pddl").string() + "' -o '" + out.string() + "'");
+  EXPECT_EQ(solved.code, 0) << solved.out;
+  EXPECT_NE(solved.out.find("VALID plan"), std::string::npos) << solved.out;
+  const Shell checked = run(kBin + "/parex-plan check --strict '" + (kSciroc / "domain.pddl").string() + "' '" +
+                            (kSciroc / "problem-2.pddl").string() + "' '" + out.string() + "'");
+  EXPECT_EQ(checked.code, 0) << checked.out;
+  fs::remove(out);
+
+  const Shell none = run(kBin + "/parex-plan solve '" + (kData / "cellar-domain.pddl").string() + "' '" +
+                         (kData / "cellar-one-match.pddl").string() + "'");
+  EXPECT_EQ(none.code, 1) << none.out;
+  EXPECT_NE(none.out.find("NO PLAN"), std::string::npos) << none.out;
+
+  const Shell refused = run(kBin + "/parex-plan solve '" + (kData / "derived-domain.pddl").string() + "' '" +
+                            (kData / "derived-problem.pddl").string() + "'");
+  EXPECT_EQ(refused.code, 2) << refused.out;
+  EXPECT_NE(refused.out.find("derived predicate"), std::string::npos) << refused.out;
+}
