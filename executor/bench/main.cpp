@@ -11,6 +11,7 @@
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
+#include "solve.hpp"
 #include "sciroc.hpp"
 
 namespace {
@@ -96,6 +97,13 @@ int main(int argc, char** argv) {
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
 
+  bench::SolveOptions solve;
+  auto* solve_cmd = app.add_subcommand("solve", "the embedded planner on every problem of the corpus: solved, states, time, makespan beside POPF's");
+  solve_cmd->add_option("--corpus", solve.corpus, "folders of domain.pddl, pNN.pddl and pNN.popf.plan (default: ../shared/corpus)");
+  solve_cmd->add_option("--timeout", solve.timeout_s, "seconds per problem")->check(CLI::PositiveNumber)->capture_default_str();
+  solve_cmd->add_option("--only", solve.filter, "only the folders whose name contains this");
+  solve_cmd->add_option("--out", solve.out_dir, "where solve.csv goes")->capture_default_str();
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -113,6 +121,7 @@ int main(int argc, char** argv) {
   try {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
+    if (*solve_cmd) return bench::run_solve(solve);
     if (*fleet_cmd) {
       const std::string exe = self_exe();
       fleet.bin_dir = exe.substr(0, exe.rfind('/'));

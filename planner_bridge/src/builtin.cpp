@@ -160,6 +160,40 @@ void effect_adds(const std::vector<GroundEffect>& effects, std::vector<FactId>& 
     if (e.kind == GroundEffect::Kind::add) out.push_back(e.fact);  // conditional ones too: optimistic
 }
 
+// Relaxed reachability: the actions whose required facts can all become true when deletes are
+// ignored (from the initial state and the timed literals); the others can never start.
+std::vector<GroundAction> reachable_actions(const pddl::Task& task, std::vector<GroundAction> actions) {
+  std::vector<char> reached(static_cast<std::size_t>(task.fact_count()), 0);
+  for (FactId f : task.initial_facts()) reached[static_cast<std::size_t>(f)] = 1;
+  for (const auto& til : task.timed_facts())
+    if (til.positive) reached[static_cast<std::size_t>(til.fact)] = 1;
+  std::vector<std::vector<FactId>> pre(actions.size()), add(actions.size());
+  std::vector<char> possible(actions.size(), 1), used(actions.size(), 0);
+  for (std::size_t a = 0; a < actions.size(); ++a) {
+    possible[a] = required_facts(actions[a].at_start, pre[a]) && required_facts(actions[a].over_all, pre[a]) &&
+                  required_facts(actions[a].at_end, pre[a]);
+    effect_adds(actions[a].start_effects, add[a]);
+    effect_adds(actions[a].end_effects, add[a]);
+    // a fact the action adds at its start may be what its END needs
+    pre[a].erase(std::remove_if(pre[a].begin(), pre[a].end(), [&](FactId f) { return std::find(add[a].begin(), add[a].end(), f) != add[a].end(); }),
+                 pre[a].end());
+  }
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t a = 0; a < actions.size(); ++a) {
+      if (used[a] || !possible[a]) continue;
+      if (!std::all_of(pre[a].begin(), pre[a].end(), [&](FactId f) { return reached[static_cast<std::size_t>(f)] != 0; })) continue;
+      used[a] = 1;
+      changed = true;
+      for (FactId f : add[a]) reached[static_cast<std::size_t>(f)] = 1;
+    }
+  }
+  std::vector<GroundAction> out;
+  for (std::size_t a = 0; a < actions.size(); ++a)
+    if (used[a]) out.push_back(std::move(actions[a]));
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // The relaxed task: one relaxed action per ground action (its START and END together), and
 // relaxed "ENDs" of running actions and pending timed literals, which cost half an action.
@@ -552,8 +586,9 @@ class Search {
         const double d = duration_of(g, s.kb);
         if (std::isnan(d)) continue;
         if (!s.kb.holds(g.at_start, d)) continue;
-        const bool durative = !g.duration.empty();
-        if (durative && d < eps_) continue;
+        // A durative action of duration 0 starts and ends at one instant, as an instantaneous one.
+        const bool durative = !g.duration.empty() && d >= eps_;
+        if (!g.duration.empty() && d > 1e-9 && d < eps_) continue;  // shorter than the separation
         if (durative) {
           // Its END must not fall within a separation of another scheduled event.
           const double end = t + d;
@@ -570,8 +605,12 @@ class Search {
           Running r{static_cast<int>(a), t, d};
           c.running.insert(std::upper_bound(c.running.begin(), c.running.end(), r, [](const Running& x, const Running& y) { return x.end() < y.end(); }), r);
           if (!invariants_hold(c)) continue;
-        } else if (!invariants_hold(c)) {
-          continue;
+        } else {
+          if (!g.duration.empty()) {
+            if (!c.kb.holds(g.at_end, d)) continue;
+            c.kb.apply(g.end_effects, d);
+          }
+          if (!invariants_hold(c)) continue;
         }
         if (int g2 = consider(std::move(c), n, {Happening::Kind::start, static_cast<int>(a), t, d}, helpful[a] != 0); g2 >= 0) return g2;
       }
@@ -765,7 +804,7 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     out.message = std::string("grounding stopped at ") + e.what();
     return out;
   }
-  Search search(task, std::move(grounder.out), options);
+  Search search(task, reachable_actions(task, std::move(grounder.out)), options);
   out = search.run();
   if (out.kind != BuiltinOutcome::Kind::plan) return out;
   std::vector<Search::Step> steps = search.steps_;
