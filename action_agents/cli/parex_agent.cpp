@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   using namespace parex;
   CLI::App app{"parex-agent: a simulated robot agent that bids for, runs and reports plan steps over DDS"};
   std::string fleet_path, vendor = "fastdds", partition, durations = "paper";
-  std::vector<std::string> ids, can;
+  std::vector<std::string> ids, can, fail_on;
   int domain = 0, concurrency = 1, crash_after = 0, lease_ms = 1000;
   double time_scale = 1.0, fail_prob = 0.0;
   std::uint64_t seed = 1;
@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "seed of the duration draws")->capture_default_str();
   app.add_option("--concurrency", concurrency, "steps run at once")->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--fail-prob", fail_prob, "probability that a step fails (tests)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--fail-on", fail_on, "steps that always fail, as capability patterns: 'move r depot home' (tests, replanning demos)")
+      ->allow_extra_args(false);
   app.add_option("--crash-after", crash_after, "abort the process during its N-th action (tests)")->check(CLI::NonNegativeNumber);
   app.add_option("--lease", lease_ms, "liveliness lease, milliseconds")->check(CLI::Range(50, 600000))->capture_default_str();
   try {
@@ -72,6 +74,7 @@ int main(int argc, char** argv) {
       work.durations = durations;
       work.seed = seed;
       work.fail_prob = fail_prob;
+      for (const auto& pattern : fail_on) work.fail_on.push_back(bus::parse_capability(pattern));
       work.time_scale = time_scale;
       if (fleet) {
         const auto* fa = fleet->find(id);

@@ -309,6 +309,7 @@ class SimulatedPerformer final : public Performer {
     }
     std::uniform_real_distribution<double> u(0.0, 1.0);
     fails_ = u(rng) < cfg.fail_prob;
+    for (const auto& c : cfg.fail_on) fails_ = fails_ || bus::matches(c, call.action, call.args);
   }
   double estimate(const bus::Call&) const override { return planned_; }
   void start(const bus::Call&) override { started_ = Clock::now(); }

@@ -124,7 +124,7 @@ std::string read_text(const std::string& path) {
 }
 
 int run_solve(const std::string& domain, const std::string& problem, const std::string& planner_spec, const std::string& planner_path,
-              double timeout_s, const std::string& out_path) {
+              double timeout_s, std::size_t improve_states, const std::string& out_path) {
   using namespace parex;
   // The input first: a located error before any planner runs.
   pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
@@ -133,10 +133,12 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
   planner::ExternalOutcome o;
   planner::ExternalPlanner p;
   std::function<void()> report_planner;
+  std::string detail;  // the embedded planner's figures
   if (planner_spec == "builtin") {
     p.name = "builtin";
     planner::BuiltinOptions bo;
     bo.timeout = timeout;
+    bo.improve_states = improve_states;
     bo.progress = [tty](const planner::SearchProgress& s) {
       if (tty) fmt::print(stderr, "\r  planning: {:.0f} s, {} states expanded, {} generated, best h {:.1f}", s.seconds, s.expanded, s.generated, s.best_h);
     };
@@ -158,6 +160,8 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
     o.kind = planner::ExternalOutcome::Kind::plan;
     o.plan = b.plan;
     o.seconds = b.stats.seconds;
+    detail = fmt::format("; {} ground actions, {} states expanded, {} plan(s) found{}", b.ground_actions, b.stats.expanded, b.plans_found,
+                         b.proven_best ? ", none shorter in the search's model of time" : "");
   } else {
     p = planner::external_planner(planner_spec, planner_path);
     const auto progress = [tty](double s) {
@@ -200,8 +204,8 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
     f << o.plan;
     if (!f.flush()) throw std::runtime_error("cannot write " + out_path);
   }
-  fmt::print(stderr, "VALID plan: {} steps, makespan {:.3f} ({} in {:.2f} s){}\n", loaded.ground.steps.size(), r.makespan, p.name,
-             o.seconds, out_path.empty() ? "" : ", written to " + out_path);
+  fmt::print(stderr, "VALID plan: {} steps, makespan {:.3f} ({} in {:.2f} s{}){}\n", loaded.ground.steps.size(), r.makespan, p.name,
+             o.seconds, detail, out_path.empty() ? "" : ", written to " + out_path);
   return 0;
 }
 
@@ -259,6 +263,7 @@ int main(int argc, char** argv) {
 
   std::string planner_spec = "builtin", planner_path, out_path;
   double timeout_s = 60.0;
+  std::size_t improve_states = parex::planner::BuiltinOptions{}.improve_states;
   auto* solve_cmd = app.add_subcommand("solve", "make a plan (the embedded planner, or an external one) and check it before printing it");
   solve_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
@@ -267,6 +272,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   solve_cmd->add_option("--planner-path", planner_path, "the planner binary, when it is not on PATH under its usual name");
   solve_cmd->add_option("--timeout", timeout_s, "seconds for the search (an external planner: for its whole process group)")->check(CLI::PositiveNumber)->capture_default_str();
+  solve_cmd->add_option("--improve", improve_states,
+                        "builtin: states the search may expand after its first plan, looking for a shorter makespan (0: the first plan)")
+      ->capture_default_str();
   solve_cmd->add_option("-o,--out", out_path, "write the plan here (default: standard output)");
 
   try {
@@ -280,7 +288,7 @@ int main(int argc, char** argv) {
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
-    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, out_path);
+    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;

@@ -5,8 +5,12 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
@@ -16,6 +20,7 @@
 #include "parex/dispatch/plan_run.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
+#include "parex/planner/replan.hpp"
 #include "parex/sim/simulation.hpp"
 
 namespace {
@@ -34,7 +39,22 @@ struct Flags {
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
+  std::string replan, planner_path;  // --replan [PLANNER]: empty = a failure ends the run
+  int max_replans = 3;
+  double replan_timeout = 60.0;
 };
+
+// A JSON Lines record of a replan in the trace: the run that failed, the run that continues it.
+std::string replan_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
+  nlohmann::ordered_json j;
+  j["event"] = "replan";
+  j["run"] = run;
+  j["next"] = next;
+  j["step"] = step;
+  j["t"] = t;
+  j["message"] = message;
+  return j.dump();
+}
 
 void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
   if (!r.success) {
@@ -105,6 +125,13 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   return o;
 }
 
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
   dispatch::DispatchOptions dopt = dispatch_options(f);
   dopt.run_id = f.resume.empty() ? bt::new_run_id() : f.resume;
@@ -151,7 +178,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     for (auto o : loaded.ground.steps[static_cast<std::size_t>(step)].action.args) a.push_back(loaded.task.object_name(o));
     return a;
   };
-  const int total = static_cast<int>(loaded.ground.steps.size());
+  int total = static_cast<int>(loaded.ground.steps.size());
   dispatch::PlanRunSettings rs;
   rs.run_id = dopt.run_id;
   if (!f.resume.empty()) {
@@ -191,16 +218,83 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
                now * f.time_scale);
     last_print = t;
   };
-  const dispatch::PlanRunOutcome out = dispatch::run_plan(d, loaded, g, rs);
-  if (tty) fmt::print(stderr, "\n");
-  const bt::RunResult& r = out.result;
-  const auto& m = out.metrics;
-  if (!f.quiet) {
-    fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, rs.run.mode == bt::Mode::bt ? f.builder : "no tree",
-               total, f.vendor, f.domain_id, f.time_scale);
+  // With --replan, a run whose step failed is planned again from the state it left, and the new
+  // plan runs under a new run id that names the old one (trace, parex/plan).
+  const pddl::LoadedPlan* current = &loaded;
+  const graph::PlanGraph* current_graph = &g;
+  std::optional<pddl::LoadedPlan> replanned;
+  std::optional<graph::PlanGraph> replanned_graph;
+  std::string domain_text;
+  std::vector<std::string> avoid;
+  for (int attempt = 0;; ++attempt) {
+    const dispatch::PlanRunOutcome out = dispatch::run_plan(d, *current, *current_graph, rs);
+    if (tty) fmt::print(stderr, "\n");
+    const bt::RunResult& r = out.result;
+    if (!f.quiet) {
+      fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, rs.run.mode == bt::Mode::bt ? f.builder : "no tree",
+                 total, f.vendor, f.domain_id, f.time_scale);
+    }
+    print_summary(out.metrics, r);
+    if (r.success || f.replan.empty() || r.failed_step < 0) return r.success ? 0 : 1;
+    if (attempt >= f.max_replans) {
+      fmt::print("not replanning again: --max-replans {} reached\n", f.max_replans);
+      return 1;
+    }
+    // Plan from here: the failed step and those cancelled with it undone, what failed avoided.
+    const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
+    avoid.push_back(failed.text);
+    if (domain_text.empty()) domain_text = read_file(f.domain);
+    planner::ReplanRequest q;
+    q.domain_path = f.domain;
+    q.domain_text = domain_text;
+    q.task = &current->task;
+    q.plan = &current->ground;
+    q.state = out.knowledge;
+    for (std::size_t s = 0; s < r.steps.size(); ++s) {
+      if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
+    }
+    q.avoid = avoid;
+    q.now = out.plan_time;
+    q.name = fmt::format("replan-{}", attempt + 1);
+    q.planner = f.replan;
+    q.planner_path = f.planner_path;
+    q.timeout = std::chrono::milliseconds(static_cast<long>(f.replan_timeout * 1000));
+    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", out.plan_time, failed.text, f.replan);
+    std::fflush(stdout);
+    planner::ReplanResult p;
+    try {
+      p = planner::replan(q);
+    } catch (const std::exception& e) {
+      p.message = e.what();
+    }
+    if (!p.ok) {
+      fmt::print("FAILED to replan: {}\n", p.message);
+      return 1;
+    }
+    replanned_graph.reset();
+    replanned.emplace(pddl::load_plan_texts(f.domain, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
+    replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
+    current = &*replanned;
+    current_graph = &*replanned_graph;
+    total = static_cast<int>(current->ground.steps.size());
+    dispatch::DispatchOptions next = dispatch_options(f);
+    next.run_id = bt::new_run_id();
+    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed.text + " failed";
+    if (trace) *trace << replan_line(rs.run_id, next.run_id, r.failed_step, out.plan_time, reason + "; " + p.message) << std::endl;
+    // The failed run's last status names its successor.
+    bus::PlanStatus ended = out.status;
+    ended.message += "; replanned as run " + next.run_id;
+    plans->write(ended);
+    fmt::print("replanned: {} as run {}\n", p.message, next.run_id);
+    fmt::print(stderr, "run {} (replans {})\n", next.run_id, rs.run_id);
+    d.reset(next);
+    rs.run_id = next.run_id;
+    rs.replans = out.status.run_id;
+    rs.replan_reason = reason;
+    rs.announce_steps = true;
+    rs.run.resume_succeeded.clear();
+    rs.run.resume_running.clear();
   }
-  print_summary(m, r);
-  return r.success ? 0 : 1;
 }
 
 // --serve: the daemon, until SIGINT/SIGTERM (running steps cancelled, queued runs answered).
@@ -289,6 +383,19 @@ int main(int argc, char** argv) {
   dds->add_option("--on-agent-loss", f.on_agent_loss, "when the agent running a step is lost: rebid (to the others) or fail")
       ->check(CLI::IsMember({"rebid", "fail"}))
       ->capture_default_str();
+  auto* replan = app.add_option_group("Replanning", "when a step fails (over DDS): plan again from the state the run left");
+  auto* replan_opt = replan->add_option("--replan", f.replan,
+                                        "plan again with PLANNER (builtin when none is named; popf, optic, tfd, lpg, fd, cmd:TEMPLATE) "
+                                        "and go on with the new plan; what failed is left out of it")
+                         ->expected(0, 1)
+                         ->check([](const std::string& v) {
+                           static const std::vector<std::string> names{"builtin", "popf", "optic", "tfd", "lpg", "fd"};
+                           if (v.empty() || v.rfind("cmd:", 0) == 0 || std::find(names.begin(), names.end(), v) != names.end()) return std::string();
+                           return "'" + v + "' is no planner: builtin, popf, optic, tfd, lpg, fd or cmd:TEMPLATE (give --replan after the files, or --replan=NAME)";
+                         });
+  replan->add_option("--max-replans", f.max_replans, "replans per run at most")->check(CLI::Range(0, 100))->capture_default_str();
+  replan->add_option("--replan-timeout", f.replan_timeout, "seconds for each replan")->check(CLI::PositiveNumber)->capture_default_str();
+  replan->add_option("--planner-path", f.planner_path, "the external planner's binary, when not on PATH");
   app.add_option("--overrun", f.overrun, "cancel and fail a step running longer than its planned duration times this (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -305,6 +412,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (replan_opt->count() && f.replan.empty()) f.replan = "builtin";
+  if (!f.replan.empty() && (f.sim || f.serve)) {
+    fmt::print(stderr, "parex-executor: error: --replan works with a one-shot run over DDS (not with --sim or --serve yet)\n");
+    return 2;
   }
   if (f.serve != f.domain.empty() || (!f.serve && (f.problem.empty() || f.plan.empty()))) {
     fmt::print(stderr, "parex-executor: error: {}\nRun with --help for more information.\n",

@@ -336,6 +336,7 @@ struct Node {
   int parent = -1;
   Happening how;
   double h = 0.0;
+  double f = 0.0;  // the improving phase: the makespan bound
   std::vector<int> helpful;  // its relaxed plan's actions applicable in the relaxed state
 };
 
@@ -386,6 +387,12 @@ bool same_state(const State& a, const State& b, bool with_time) {
 
 class Search {
  public:
+  struct Step {
+    int action;
+    double start;
+    double duration;
+  };
+
   Search(pddl::Task& task, std::vector<GroundAction> actions, const BuiltinOptions& options)
       : task_(task), actions_(std::move(actions)), options_(options) {
     eps_ = options.separation;
@@ -413,6 +420,32 @@ class Search {
       heur_.actions.push_back(std::move(ra));
       end_adds_.emplace_back();
       effect_adds(g.end_effects, end_adds_.back());
+      // The temporal relaxation (time_estimate).
+      std::vector<FactId> ps, pe;
+      required_facts(g.at_start, ps);
+      required_facts(g.over_all, ps);
+      required_facts(g.at_end, pe);
+      auto own = [&](FactId f) { return std::find(start_adds.begin(), start_adds.end(), f) != start_adds.end(); };
+      ps.erase(std::remove_if(ps.begin(), ps.end(), own), ps.end());
+      pe.erase(std::remove_if(pe.begin(), pe.end(), own), pe.end());
+      std::vector<FactId> all(ps);
+      all.insert(all.end(), pe.begin(), pe.end());
+      std::sort(all.begin(), all.end());
+      all.erase(std::unique(all.begin(), all.end()), all.end());
+      tpre_start_.push_back(std::move(ps));
+      tpre_end_.push_back(std::move(pe));
+      tpre_all_.push_back(std::move(all));
+      tstart_add_.push_back(start_adds);
+    }
+    tby_pre_.assign(static_cast<std::size_t>(heur_.facts), {});
+    for (std::size_t a = 0; a < actions_.size(); ++a)
+      for (FactId f : tpre_all_[a]) tby_pre_[static_cast<std::size_t>(f)].push_back(static_cast<int>(a));
+    {
+      const KnowledgeBase init(task);
+      for (const auto& g : actions_) {
+        const double d = duration_of(g, init);
+        dur_.push_back(std::isnan(d) ? 0.0 : d);
+      }
     }
     heur_.goal_possible = required_facts(task.goal(), heur_.goal);
     std::sort(heur_.goal.begin(), heur_.goal.end());
@@ -470,8 +503,11 @@ class Search {
       }
       if (int goal = expand(n); goal >= 0) {
         out.kind = BuiltinOutcome::Kind::plan;
-        out.stats = stats();
         extract(goal, out);
+        candidates_.push_back(steps_);
+        bound_ = nodes_[static_cast<std::size_t>(goal)].state.last;
+        improve(max_nodes);
+        out.stats = stats();
         return out;
       }
     }
@@ -492,17 +528,115 @@ class Search {
 
  private:
   struct QueueEntry {
-    double h;
+    double h;   // greedy: the relaxed plan's size; improving: the makespan bound
+    double h2;  // improving: the relaxed plan's size
     std::size_t order;
     int node;
-    bool operator<(const QueueEntry& o) const { return h != o.h ? h > o.h : order > o.order; }
+    bool operator<(const QueueEntry& o) const { return h != o.h ? h > o.h : h2 != o.h2 ? h2 > o.h2 : order > o.order; }
   };
+
+  // A lower bound on the makespan of any plan through this state (deletes ignored, every action
+  // at its initial-state duration): facts reached in time order from what holds now, what the
+  // running actions' ENDs and the pending literals add at their times, each action starting once
+  // its start and over-all conditions are reached and adding at its START and its END.
+  //
+  // The same pass gives the heuristic (temporal_ff): each fact's achiever is the one that reaches
+  // it first in time, so a relaxed plan prefers an idle robot to a busy one, as POPF's temporal
+  // relaxed planning graph does.
+  double time_estimate(const State& s) {
+    const double now = std::isfinite(s.last) ? s.last : 0.0;
+    const double inf = std::numeric_limits<double>::infinity();
+    ft_.assign(static_cast<std::size_t>(heur_.facts), inf);
+    fach_.assign(static_cast<std::size_t>(heur_.facts), -1);
+    ast_.assign(actions_.size(), inf);
+    using Item = std::pair<double, FactId>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+    auto relax = [&](FactId f, double t, int achiever) {
+      if (t < ft_[static_cast<std::size_t>(f)]) {
+        ft_[static_cast<std::size_t>(f)] = t;
+        fach_[static_cast<std::size_t>(f)] = achiever;
+        heap.emplace(t, f);
+      }
+    };
+    const auto& bits = s.kb.fact_bits();
+    for (std::size_t f = 0; f < bits.size() && f < ft_.size(); ++f)
+      if (bits[f]) relax(static_cast<FactId>(f), now, -1);
+    double last_end = now;
+    for (std::size_t i = 0; i < s.running.size(); ++i) {
+      const auto& r = s.running[i];
+      last_end = std::max(last_end, r.end());
+      for (FactId f : end_adds_[static_cast<std::size_t>(r.action)]) relax(f, r.end(), -2 - static_cast<int>(i));
+    }
+    for (std::size_t i = s.tils_done; i < tils_.size(); ++i)
+      if (tils_[i].positive) relax(tils_[i].fact, tils_[i].time, -1);
+    auto fire = [&](std::size_t a) {
+      double st = now;
+      for (FactId p : tpre_start_[a]) st = std::max(st, ft_[static_cast<std::size_t>(p)]);
+      double en = st + dur_[a];
+      for (FactId p : tpre_end_[a]) en = std::max(en, ft_[static_cast<std::size_t>(p)]);
+      ast_[a] = st;
+      for (FactId f : tstart_add_[a]) relax(f, st, static_cast<int>(a));
+      for (FactId f : end_adds_[a]) relax(f, en, static_cast<int>(a));
+    };
+    tunsat_.resize(actions_.size());
+    for (std::size_t a = 0; a < actions_.size(); ++a) {
+      tunsat_[a] = static_cast<int>(tpre_all_[a].size());
+      if (tunsat_[a] == 0) fire(a);
+    }
+    while (!heap.empty()) {
+      const auto [t, f] = heap.top();
+      heap.pop();
+      if (t > ft_[static_cast<std::size_t>(f)]) continue;
+      for (int a : tby_pre_[static_cast<std::size_t>(f)])
+        if (--tunsat_[static_cast<std::size_t>(a)] == 0) fire(static_cast<std::size_t>(a));
+    }
+    double g = last_end;
+    for (FactId f : heur_.goal) g = std::max(g, ft_[static_cast<std::size_t>(f)]);
+    return g;
+  }
+
+  // The relaxed plan of time_estimate's pass, extracted backwards from the goal: its size (a
+  // running action whose END it uses counts one half), and its actions that can start now.
+  Heuristic::Result temporal_ff(const State& s, double* bound) {
+    Heuristic::Result r;
+    const double b = time_estimate(s);
+    if (bound) *bound = b;
+    if (!std::isfinite(b) || !heur_.goal_possible) return r;
+    const double now = std::isfinite(s.last) ? s.last : 0.0;
+    mark_.assign(actions_.size(), 0);
+    std::vector<char> used_running(s.running.size(), 0), seen(static_cast<std::size_t>(heur_.facts), 0);
+    std::vector<FactId> open(heur_.goal.begin(), heur_.goal.end());
+    double h = 0.0;
+    while (!open.empty()) {
+      const FactId f = open.back();
+      open.pop_back();
+      if (seen[static_cast<std::size_t>(f)]) continue;
+      seen[static_cast<std::size_t>(f)] = 1;
+      const int a = fach_[static_cast<std::size_t>(f)];
+      if (a == -1) continue;
+      if (a <= -2) {
+        auto& u = used_running[static_cast<std::size_t>(-2 - a)];
+        if (!u) h += 0.5;
+        u = 1;
+        continue;
+      }
+      if (mark_[static_cast<std::size_t>(a)]) continue;
+      mark_[static_cast<std::size_t>(a)] = 1;
+      h += 1.0;
+      if (ast_[static_cast<std::size_t>(a)] <= now + 1e-9) r.helpful.push_back(a);
+      for (FactId p : tpre_all_[static_cast<std::size_t>(a)]) open.push_back(p);
+    }
+    r.h = h;
+    return r;
+  }
 
   SearchProgress stats() const {
     return {expanded_, nodes_.size(), best_h_, std::chrono::duration<double>(Clock::now() - t0_).count()};
   }
 
-  Heuristic::Result evaluate(const State& s) {
+  Heuristic::Result evaluate(const State& s, double* bound = nullptr) {
+    if (options_.heuristic == BuiltinOptions::Heuristic::temporal) return temporal_ff(s, bound);
+    if (bound) *bound = time_estimate(s);
     std::vector<std::vector<FactId>> extra;
     for (const auto& r : s.running) extra.push_back(end_adds_[static_cast<std::size_t>(r.action)]);
     for (std::size_t i = s.tils_done; i < tils_.size(); ++i)
@@ -548,17 +682,23 @@ class Search {
   }
 
   // Adds a node unless an equal state was seen; returns whether it was added.
-  bool add(State s, int parent, Happening how, const Heuristic::Result& r, bool preferred = false) {
+  bool add(State s, int parent, Happening how, const Heuristic::Result& r, bool preferred = false, double f = 0.0) {
     const std::size_t key = hash_state(s, with_time_);
     auto& bucket = seen_[key];
     for (int other : bucket)
       if (same_state(nodes_[static_cast<std::size_t>(other)].state, s, with_time_)) return false;
     const int id = static_cast<int>(nodes_.size());
     bucket.push_back(id);
-    nodes_.push_back(Node{std::move(s), parent, how, r.h, r.helpful});
+    nodes_.push_back(Node{std::move(s), parent, how, r.h, f, r.helpful});
     closed_.push_back(0);
-    open_all_.push({r.h, order_++, id});
-    if (preferred) open_pref_.push({r.h, order_++, id});
+    if (improving_) {
+      // Weighted on time: what has passed plus w times the bound of what is left.
+      const double now = std::isfinite(nodes_.back().state.last) ? nodes_.back().state.last : 0.0;
+      open_all_.push({now + options_.improve_weight * (f - now), r.h, order_++, id});
+      return true;
+    }
+    open_all_.push({r.h, 0.0, order_++, id});
+    if (preferred) open_pref_.push({r.h, 0.0, order_++, id});
     if (r.h < best_h_) {
       best_h_ = r.h;
       pref_turns_ += 1000;
@@ -651,12 +791,70 @@ class Search {
 
   int consider(State c, int parent, Happening how, bool preferred) {
     const bool goal = is_goal(c);
-    auto r = goal ? Heuristic::Result{0.0, {}} : evaluate(c);
+    double f = 0.0;
+    if (improving_) {
+    }
+    double est = 0.0;
+    auto r = goal ? Heuristic::Result{0.0, {}} : evaluate(c, &est);
+    if (improving_) {
+      f = goal ? c.last : est;
+      if (!(f < bound_ - 1e-6)) return -1;  // cannot beat the best plan found
+    }
     if (!std::isfinite(r.h)) return -1;
-    if (!add(std::move(c), parent, how, r, preferred)) return -1;
-    return goal ? static_cast<int>(nodes_.size()) - 1 : -1;
+    if (!add(std::move(c), parent, how, r, preferred, f)) return -1;
+    if (!goal) return -1;
+    const int id = static_cast<int>(nodes_.size()) - 1;
+    if (improving_) {
+      // A better plan: kept, and the bound tightens; the search goes on.
+      bound_ = nodes_.back().state.last;
+      BuiltinOutcome scratch;
+      extract(id, scratch);
+      candidates_.push_back(steps_);
+      return -1;
+    }
+    return id;
   }
 
+  // Branch and bound after the first plan, for at most options_.improve_states: best-first on the
+  // makespan bound of time_estimate (ties: the relaxed plan's size), every state that cannot beat
+  // the best plan found pruned. Each better plan found is kept (candidates_).
+  void improve(std::size_t max_nodes) {
+    const auto until = t0_ + options_.timeout;
+    if (options_.improve_states == 0) return;
+    const std::size_t stop = expanded_ + options_.improve_states;
+    nodes_.clear();
+    seen_.clear();
+    closed_.clear();
+    open_all_ = {};
+    open_pref_ = {};
+    improving_ = true;
+    State init;
+    init.kb = KnowledgeBase(task_);
+    const auto r0 = evaluate(init);
+    add(std::move(init), -1, {}, r0, false, 0.0);
+    auto last_report = Clock::now();
+    while (!open_all_.empty() && nodes_.size() < max_nodes) {
+      const auto now = Clock::now();
+      if (now >= until || expanded_ >= stop) return;
+      if (options_.progress && now - last_report >= std::chrono::seconds(1)) {
+        options_.progress(stats());
+        last_report = now;
+      }
+      const QueueEntry e = open_all_.top();
+      open_all_.pop();
+      if (closed_[static_cast<std::size_t>(e.node)] || !(nodes_[static_cast<std::size_t>(e.node)].f < bound_ - 1e-6)) continue;
+      closed_[static_cast<std::size_t>(e.node)] = 1;
+      ++expanded_;
+      expand(e.node);
+    }
+    proven_ = open_all_.empty();
+  }
+
+ public:
+  std::vector<std::vector<Step>> candidates_;  // plans found, each better than the one before
+  bool proven_ = false;  // the improving phase ran out of states: no better plan in this model
+
+ private:
   void extract(int goal, BuiltinOutcome& out) {
     std::vector<Happening> path;
     for (int n = goal; n >= 0; n = nodes_[static_cast<std::size_t>(n)].parent) {
@@ -671,11 +869,6 @@ class Search {
   }
 
  public:
-  struct Step {
-    int action;
-    double start;
-    double duration;
-  };
   std::vector<Step> steps_;  // the plan found: its STARTs in order
   const std::vector<GroundAction>& actions() const { return actions_; }
 
@@ -688,6 +881,16 @@ class Search {
   bool with_time_ = false;
   Heuristic heur_;
   std::vector<std::vector<FactId>> end_adds_;
+  // the temporal relaxation
+  std::vector<std::vector<FactId>> tpre_start_, tpre_end_, tpre_all_, tstart_add_;
+  std::vector<std::vector<int>> tby_pre_;
+  std::vector<int> tunsat_;
+  std::vector<double> dur_, ft_, ast_;
+  std::vector<int> fach_;
+  std::vector<char> mark_;
+  // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan
+  bool improving_ = false;
+  double bound_ = std::numeric_limits<double>::infinity();
   std::vector<Node> nodes_;
   std::vector<char> closed_;
   std::unordered_map<std::size_t, std::vector<int>> seen_;
@@ -804,34 +1007,59 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     out.message = std::string("grounding stopped at ") + e.what();
     return out;
   }
+  if (!options.avoid.empty()) {
+    std::vector<GroundAction> kept;
+    for (auto& g : grounder.out)
+      if (std::find(options.avoid.begin(), options.avoid.end(), task.describe_action(*g.schema, g.args)) == options.avoid.end())
+        kept.push_back(std::move(g));
+    grounder.out = std::move(kept);
+  }
   Search search(task, reachable_actions(task, std::move(grounder.out)), options);
   out = search.run();
-  if (out.kind != BuiltinOutcome::Kind::plan) return out;
-  std::vector<Search::Step> steps = search.steps_;
-  std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
-  const std::string found = plan_text(task, search.actions(), steps);
-  Checked first = check_text(task, found);
-  if (!first.valid) {
+  if (out.kind != BuiltinOutcome::Kind::plan || search.candidates_.empty()) return out;  // (empty: the goal holds already)
+  out.plans_found = static_cast<int>(search.candidates_.size());
+  out.proven_best = search.proven_;
+  // Every plan found, checked, then scheduled as early as its planning graph allows (kept when
+  // that checks too): the shortest wins; the search's own makespan is reported beside it.
+  bool any = false;
+  std::string first_failure;
+  for (auto steps : search.candidates_) {
+    std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
+    const std::string found = plan_text(task, search.actions(), steps);
+    Checked first = check_text(task, found);
+    if (!first.valid) {
+      if (first_failure.empty()) first_failure = first.why;
+      continue;
+    }
+    std::string best_text = found;
+    double best = first.makespan;
+    if (options.reschedule && !steps.empty()) {
+      try {
+        const auto early = reschedule(task, *first.ground, steps, options.separation);
+        const std::string text = plan_text(task, search.actions(), early);
+        Checked second = check_text(task, text);
+        if (second.valid && second.makespan <= first.makespan + 1e-9) {
+          best_text = text;
+          best = second.makespan;
+        }
+      } catch (const std::exception&) {
+        // keep the search's schedule, which checked
+      }
+    }
+    if (!any || best < out.makespan - 1e-9) {
+      out.plan = best_text;
+      out.makespan = best;
+      double sm = 0.0;
+      for (const auto& st : steps) sm = std::max(sm, st.start + st.duration);
+      out.search_makespan = sm;
+      any = true;
+    }
+  }
+  if (!any) {
     // A bug of this planner, never a plan to print.
     out.kind = BuiltinOutcome::Kind::unsolvable;
-    out.message = "internal error: the plan the search found does not check (" + first.why + "); please report it";
+    out.message = "internal error: the plan the search found does not check (" + first_failure + "); please report it";
     out.plan.clear();
-    return out;
-  }
-  out.plan = found;
-  out.makespan = first.makespan;
-  if (options.reschedule && !steps.empty()) {
-    try {
-      const auto early = reschedule(task, *first.ground, steps, options.separation);
-      const std::string text = plan_text(task, search.actions(), early);
-      Checked second = check_text(task, text);
-      if (second.valid && second.makespan <= first.makespan + 1e-9) {
-        out.plan = text;
-        out.makespan = second.makespan;
-      }
-    } catch (const std::exception&) {
-      // keep the search's schedule, which checked
-    }
   }
   return out;
 }

@@ -48,6 +48,8 @@ inline constexpr int kFirstCallBase = 100;  // +0..3: (executor vendor, agent ve
 inline constexpr int kDaemonLargeAhead = 104;
 inline constexpr int kAgentsInOneProcess = 105;
 inline constexpr int kDispatcherLateBid = 106;
+inline constexpr int kReplan = 107;
+inline constexpr int kReplanLimit = 108;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -45,6 +45,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   status.state = bus::PlanState::running;
   status.steps_total = total;
   status.start_time = wall_seconds();
+  if (!settings.replans.empty()) status.message = "replans run " + settings.replans + (settings.replan_reason.empty() ? "" : ": " + settings.replan_reason);
   d.begin(total, settings.announce_steps);
   settings.plans->write(status);
 
@@ -97,10 +98,12 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   status.state = out.result.success ? bus::PlanState::succeeded : cancelled ? bus::PlanState::cancelled : bus::PlanState::failed;
   status.end_time = wall_seconds();
   status.steps_running = 0;
-  status.message = out.result.failure;
+  status.message = out.result.failure.empty() && !settings.replans.empty() ? "replans run " + settings.replans : out.result.failure;
   settings.plans->write(status);
   if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, out.result.makespan));
   out.metrics = bt::measure(g, out.result.steps);
+  out.knowledge = runtime.knowledge();
+  out.plan_time = d.now();
   out.status = status;
   return out;
 }

@@ -117,11 +117,12 @@ class Agent {
 };
 
 // A simulated robot: takes the drawn duration (N(3/4 t, 1/8 t) or t), scaled to wall time;
-// fails with probability `fail_prob`.
+// fails with probability `fail_prob`, and always on the steps `fail_on` matches.
 struct SimulatedWork {
   std::string durations = "paper";  // paper | fixed
   std::uint64_t seed = 1;
   double fail_prob = 0.0;
+  std::vector<bus::Capability> fail_on;  // steps that always fail ('move r depot home'): a broken road, a locked door
   double time_scale = 1.0;
   // Optional: the expected duration of a call (a map's move time); the call's own otherwise.
   std::function<std::optional<double>(const bus::Call&)> estimate;

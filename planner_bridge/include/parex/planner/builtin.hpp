@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "parex/pddl/task.hpp"
 
@@ -33,7 +34,17 @@ struct BuiltinOptions {
   std::size_t memory_mb = 2048;         // bound on the states' memory, whichever comes first
   double separation = 0.001;            // between happenings (plan seconds)
   bool reschedule = true;               // schedule the steps as early as the planning graph allows
+  // After the first plan: branch and bound on the makespan for at most this many states
+  // expanded (a count, not a time, so that one input gives one plan; the timeout still ends it);
+  // 0 returns the first plan.
+  std::size_t improve_states = 100000;
+  double improve_weight = 2.0;  // its order: time passed + weight x the bound on the time left
+  // temporal: the relaxed plan of a temporal relaxation (each fact's achiever the earliest in
+  // time: idle robots before busy ones); ff: FF's layered relaxed plan, time ignored.
+  enum class Heuristic { temporal, ff };
+  Heuristic heuristic = Heuristic::temporal;
   std::function<void(const SearchProgress&)> progress;  // about once a second
+  std::vector<std::string> avoid;  // ground actions left out, "(move r depot home)": what failed when a run replans
 };
 
 struct BuiltinOutcome {
@@ -45,6 +56,8 @@ struct BuiltinOutcome {
   std::size_t ground_actions = 0;
   double makespan = 0.0;
   double search_makespan = 0.0;  // before rescheduling
+  int plans_found = 0;           // the first and each better one the improving phase found
+  bool proven_best = false;      // the improving phase ran out of states (best in its model of time)
 };
 
 // The task is not changed except for interning the atoms of the actions it grounds.

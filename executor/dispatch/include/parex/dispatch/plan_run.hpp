@@ -38,12 +38,17 @@ struct PlanRunSettings {
   std::function<void(const bus::PlanStatus&, double)> on_progress;
   // Called once, when the first step is handed to the dispatcher (for latency figures).
   std::function<void()> on_first_dispatch;
+  // A replan: the run this one continues (its plan status says so while it runs).
+  std::string replans;
+  std::string replan_reason;
 };
 
 struct PlanRunOutcome {
   bt::RunResult result;
   bt::RunMetrics metrics;
   bus::PlanStatus status;  // the final one, as published
+  pddl::KnowledgeBase knowledge;  // the state the run left (a replan starts from it)
+  double plan_time = 0.0;         // the plan clock when the run ended
 };
 
 PlanRunOutcome run_plan(DdsDispatcher& dispatcher, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,

@@ -1,0 +1,90 @@
+// Planning again from a failed run's state. See replan.hpp.
+#include "parex/planner/replan.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "parex/pddl/loader.hpp"
+#include "parex/pddl/state_problem.hpp"
+#include "parex/pddl/validator.hpp"
+#include "parex/planner/builtin.hpp"
+#include "parex/planner/external.hpp"
+
+namespace parex::planner {
+
+namespace fs = std::filesystem;
+
+void undo_start(const pddl::GroundStep& step, pddl::KnowledgeBase& kb) {
+  using K = pddl::GroundEffect::Kind;
+  for (const auto& e : step.action.start_effects) {
+    if (e.when) continue;  // whether it happened is not known now
+    switch (e.kind) {
+      case K::add: kb.set(e.fact, false); break;
+      case K::del: kb.set(e.fact, true); break;
+      case K::numeric: {
+        const double v = kb.evaluate(e.value, step.duration);
+        if (e.op == pddl::AssignOp::increase) kb.set_value(e.fluent, kb.value(e.fluent) - v);
+        if (e.op == pddl::AssignOp::decrease) kb.set_value(e.fluent, kb.value(e.fluent) + v);
+        break;
+      }
+    }
+  }
+}
+
+ReplanResult replan(const ReplanRequest& r) {
+  ReplanResult out;
+  pddl::KnowledgeBase kb = r.state;
+  for (int s : r.interrupted) undo_start(r.plan->steps.at(static_cast<std::size_t>(s)), kb);
+  out.problem_text = pddl::state_problem(*r.task, kb, r.name, r.now);
+  const auto domain = pddl::make_source(r.domain_path, r.domain_text);
+  const auto problem = pddl::make_source(r.name + ".pddl", out.problem_text);
+  std::string plan;
+  if (r.planner == "builtin") {
+    pddl::Task task = pddl::load_task(domain, problem);
+    BuiltinOptions o;
+    o.timeout = r.timeout;
+    o.avoid = r.avoid;
+    const BuiltinOutcome b = solve_builtin(task, o);
+    if (b.kind != BuiltinOutcome::Kind::plan) {
+      out.message = "the embedded planner found no plan from the current state: " + b.message;
+      return out;
+    }
+    plan = b.plan;
+  } else {
+    // An external planner reads files: the new problem goes into a directory of its own.
+    const fs::path dir = fs::temp_directory_path() / fmt::format("parex-replan-{}-{}", ::getpid(), r.name);
+    fs::create_directories(dir);
+    const fs::path pf = dir / (r.name + ".pddl");
+    std::ofstream(pf) << out.problem_text;
+    const ExternalOutcome e = run_external(external_planner(r.planner, r.planner_path), r.domain_path, pf.string(), r.timeout);
+    fs::remove_all(dir);
+    if (e.kind != ExternalOutcome::Kind::plan) {
+      out.message = r.planner + " found no plan from the current state: " + e.message;
+      return out;
+    }
+    plan = e.plan;
+    // An external planner does not know what failed: a plan that uses it again is refused.
+    for (const auto& a : r.avoid) {
+      if (plan.find(a) != std::string::npos) {
+        out.message = r.planner + "'s new plan uses " + a + " again, which failed";
+        return out;
+      }
+    }
+  }
+  // Checked against the new problem before anything runs.
+  pddl::LoadedPlan loaded = pddl::load_plan_texts(r.domain_path, r.domain_text, r.name + ".pddl", out.problem_text, r.name + ".plan", plan);
+  const pddl::CheckResult c = pddl::check_plan(loaded.task, loaded.ground, {});
+  if (!c.valid) {
+    out.message = "the new plan is INVALID: " + pddl::describe(*c.violation);
+    return out;
+  }
+  out.plan_text = plan;
+  out.ok = true;
+  out.message = fmt::format("{} step(s), makespan {:.3f}", loaded.ground.steps.size(), c.makespan);
+  return out;
+}
+
+}  // namespace parex::planner

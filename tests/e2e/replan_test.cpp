@@ -1,0 +1,105 @@
+// Replanning on processes: the only agent fails one specific step (the road home -> depot is
+// closed); with --replan the executor plans again from the state the run left, without that
+// step, and reaches the goal through the yard under a new run id that names the old one.
+// Nothing runs twice. Without --replan, and past --max-replans, the failure ends the run.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+
+#include "child_process.hpp"
+#include "domains.hpp"
+#include "e2e_support.hpp"
+#include "parex/bt/trace.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+using test::kBidding;
+using test::kBin;
+
+const fs::path kReplan = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "replan";
+
+fs::path temp_file(const std::string& name) { return fs::temp_directory_path() / ("parex-replan-" + std::to_string(::getpid()) + "-" + name); }
+
+test::ChildProcess courier(int domain, const std::vector<std::string>& fail_on) {
+  std::vector<std::string> args{"--id", "zeta", "--can", "move r * *", "--domain-id", std::to_string(domain), "--time-scale", "0.05",
+                                "--durations", "fixed"};
+  for (const auto& f : fail_on) {
+    args.push_back("--fail-on");
+    args.push_back(f);
+  }
+  return test::ChildProcess(kBin + "/parex-agent", args);
+}
+
+std::vector<std::string> executor_args(int domain, const fs::path& trace, std::vector<std::string> extra) {
+  std::vector<std::string> a{(kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(), (kReplan / "plan.plan").string(),
+                             "--domain-id", std::to_string(domain), "--time-scale", "0.05", "--wait-agents", "1", "--agent-timeout", "30",
+                             "--trace", trace.string()};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+}  // namespace
+
+TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
+  const int d = test::domain::kReplan;
+  auto agent = courier(d, {"move r home depot"});
+  const auto trace = temp_file("around.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor", executor_args(d, trace, {"--replan"}));
+  const std::string out = exec.read_all(90s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("replanning from the state"), std::string::npos) << out;
+  EXPECT_NE(out.find("without (move r home depot)"), std::string::npos) << out;
+
+  std::vector<std::string> runs;
+  std::map<std::string, std::map<std::string, int>> events;  // run -> event -> count
+  std::map<std::string, std::vector<std::string>> started;   // run -> actions started
+  for (const auto& r : bt::read_trace(trace.string())) {
+    if (runs.empty() || runs.back() != r.run) runs.push_back(r.run);
+    ++events[r.run][r.event];
+    if (r.event == "start") {
+      std::string a = "(" + r.action;
+      for (const auto& x : r.args) a += " " + x;
+      started[r.run].push_back(a + ")");
+    }
+  }
+  ASSERT_GE(runs.size(), 2u) << out;
+  const std::string first = runs.front(), second = runs.back();
+  EXPECT_NE(first, second);
+  // The first run: its one step started, failed; then the replan record.
+  EXPECT_EQ(started[first], (std::vector<std::string>{"(move r home depot)"}));
+  EXPECT_EQ(events[first]["fail"], 1);
+  EXPECT_EQ(events[first]["replan"], 1);
+  // The second: through the yard, each step started and ended once, the closed road never again.
+  EXPECT_EQ(started[second], (std::vector<std::string>{"(move r home yard)", "(move r yard depot)"}));
+  EXPECT_EQ(events[second]["end"], 2);
+  EXPECT_EQ(events[second]["fail"], 0);
+  EXPECT_NE(out.find("replanned: 2 step(s)"), std::string::npos) << out;
+  fs::remove(trace);
+}
+
+TEST(Replan, WithoutReplanOrPastMaxReplansTheFailureEndsTheRun) {
+  const int d = test::domain::kReplanLimit;
+  // Both roads out of home are closed: the replan's plan fails too, and --max-replans 1 stops there.
+  auto agent = courier(d, {"move r home depot", "move r home yard"});
+  const auto trace = temp_file("limit.jsonl");
+  {
+    test::ChildProcess exec(kBin + "/parex-executor", executor_args(d, trace, {}));
+    const std::string out = exec.read_all(60s);
+    EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
+    EXPECT_EQ(out.find("replanning"), std::string::npos) << out;
+  }
+  test::ChildProcess exec(kBin + "/parex-executor", executor_args(d, trace, {"--max-replans", "1", "--replan", "builtin"}));
+  const std::string out = exec.read_all(90s);
+  EXPECT_EQ(exec.wait_exit(10s).value_or(-1), 1) << out;
+  EXPECT_NE(out.find("without (move r home depot)"), std::string::npos) << out;
+  EXPECT_NE(out.find("not replanning again: --max-replans 1 reached"), std::string::npos) << out;
+  int starts = 0;
+  for (const auto& r : bt::read_trace(trace.string())) starts += r.event == "start";
+  EXPECT_EQ(starts, 2) << out;  // home -> depot once, home -> yard once: nothing twice
+  fs::remove(trace);
+}
