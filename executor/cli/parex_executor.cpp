@@ -36,6 +36,7 @@ struct Flags {
   bool sim = false, quiet = false, serve = false, no_bid_ahead = false;
   std::string name, trace_dir;
   int max_runs = 1, check_threads = 2;
+  double plan_timeout = 60.0;  // --serve: a request without a plan
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
@@ -315,6 +316,7 @@ int serve(const Flags& f) {
   o.max_runs = f.max_runs;
   o.max_text = f.max_text;
   o.check_threads = f.check_threads;
+  o.plan_timeout = std::chrono::milliseconds(static_cast<long>(f.plan_timeout * 1000));
   o.time_scale = f.time_scale;
   o.trace_dir = f.trace_dir;
   o.wait_agents = f.wait_agents;
@@ -356,6 +358,9 @@ int main(int argc, char** argv) {
   daemon_group->add_option("--max-runs", f.max_runs, "runs at once, for requests that allow it (--concurrent)")->check(CLI::Range(1, 64))->capture_default_str();
   daemon_group->add_option("--max-text", f.max_text, "largest domain, problem or plan text accepted, bytes")
       ->check(CLI::Range(std::size_t{1}, parex::bus::kTextMax))
+      ->capture_default_str();
+  daemon_group->add_option("--plan-timeout", f.plan_timeout, "seconds the embedded planner may take for a request without a plan")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   daemon_group->add_option("--check-threads", f.check_threads, "requests checked at once, off the serving thread")
       ->check(CLI::Range(1, 16))

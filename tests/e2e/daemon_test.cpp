@@ -429,3 +429,29 @@ TEST(Daemon, ARunPastItsDeadlineIsCancelled) {
   EXPECT_NE(r.out.find("deadline passed"), std::string::npos) << r.out;
   ASSERT_EQ(daemon.stop(), 0);
 }
+
+// A request with a domain and a problem and no plan: the daemon plans it first (embedded
+// planner, on a checker thread) and runs the plan; an unsolvable one is rejected, saying so.
+TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
+  const int d = test::domain::kDaemonPlans;
+  auto agents = test::sciroc_agents("cyclonedds", d, 0.02, {"--durations", "fixed"});
+  DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.02", "--wait-agents", "4"});
+  const std::string id = std::to_string(d);
+  const auto problem = sciroc(3);
+  const CtlResult run = ctl({"--dds", "cyclonedds", "--domain-id", id, "submit", problem[0], problem[1], "--wait"}, 120s);
+  ASSERT_EQ(run.code, 0) << run.out;
+  const std::string run_id = first_line(run.out);
+  // The goal holds at the end: the daemon's knowledge base, read back as a problem.
+  const fs::path state = fs::temp_directory_path() / ("parex-planned-" + std::to_string(::getpid()) + ".pddl");
+  const CtlResult now = ctl({"--dds", "cyclonedds", "--domain-id", id, "problem", run_id, problem[0], problem[1], "-o", state.string()});
+  ASSERT_EQ(now.code, 0) << now.out;
+  const pddl::Task end = pddl::load_task(pddl::load_source(problem[0]), pddl::load_source(state.string()));
+  EXPECT_TRUE(pddl::KnowledgeBase(end).holds(end.goal()));
+  fs::remove(state);
+  const fs::path planner_data = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "planner";
+  const CtlResult none = ctl({"--dds", "cyclonedds", "--domain-id", id, "submit", (planner_data / "cellar-domain.pddl").string(),
+                              (planner_data / "cellar-one-match.pddl").string()});
+  EXPECT_EQ(none.code, 2) << none.out;
+  EXPECT_NE(none.out.find("cellar-one-match.pddl: no plan"), std::string::npos) << none.out;
+  ASSERT_EQ(daemon.stop(), 0);
+}

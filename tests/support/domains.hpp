@@ -50,6 +50,7 @@ inline constexpr int kAgentsInOneProcess = 105;
 inline constexpr int kDispatcherLateBid = 106;
 inline constexpr int kReplan = 107;
 inline constexpr int kReplanLimit = 108;
+inline constexpr int kDaemonPlans = 109;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

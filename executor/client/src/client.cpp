@@ -51,7 +51,8 @@ struct DaemonSeen {
 }  // namespace
 
 Submission Submission::from_files(const std::string& domain, const std::string& problem, const std::string& plan) {
-  return from_texts(domain, read_file(domain), problem, read_file(problem), plan, read_file(plan));
+  // No plan file: the daemon plans first.
+  return from_texts(domain, read_file(domain), problem, read_file(problem), plan, plan.empty() ? std::string() : read_file(plan));
 }
 
 Submission Submission::from_texts(std::string domain_name, std::string domain, std::string problem_name, std::string problem,

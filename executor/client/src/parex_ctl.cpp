@@ -254,7 +254,7 @@ int main(int argc, char** argv) {
   auto* sub = app.add_subcommand("submit", "send a plan; prints its run id");
   sub->add_option("DOMAIN", f.domain, "domain file")->required()->check(CLI::ExistingFile);
   sub->add_option("PROBLEM", f.problem, "problem file")->required()->check(CLI::ExistingFile);
-  sub->add_option("PLAN", f.plan, "plan file")->required()->check(CLI::ExistingFile);
+  sub->add_option("PLAN", f.plan, "plan file; without it the daemon plans first, with its embedded planner")->check(CLI::ExistingFile);
   sub->add_option("--mode", f.mode, "bt (default), timestamp, sequential")->check(CLI::IsMember({"bt", "timestamp", "sequential"}));
   sub->add_option("--builder", f.builder, "compact (default) or paper")->check(CLI::IsMember({"compact", "paper"}));
   sub->add_option("--time-scale", f.time_scale, "wall seconds per plan second (default: the daemon's)")->check(CLI::PositiveNumber);

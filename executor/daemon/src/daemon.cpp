@@ -190,7 +190,7 @@ class Daemon::Impl {
         r = std::move(checks_.front());
         checks_.pop_front();
       }
-      auto result = std::make_shared<CheckedRequest>(check_request(r.request, options_.max_text));
+      auto result = std::make_shared<CheckedRequest>(check_request(r.request, options_.max_text, options_.plan_timeout));
       enqueue(Checked{std::move(r), std::move(result)});
     }
   }
@@ -294,10 +294,11 @@ class Daemon::Impl {
     Job job{bt::new_run_id(), req, std::move(*c.result), c.received.at};
     const int steps = static_cast<int>(job.checked.loaded->ground.steps.size());
     const std::size_t ahead = queue_.size();
-    publish_plan(job.run_id, bus::PlanState::pending, steps, "");
-    reply(req.request_id, true, job.run_id, "");
-    log(fmt::format("accepted request {} from {}: run {}, {} steps{}", req.request_id, req.client, job.run_id, steps,
-                    ahead ? fmt::format(" (queued behind {})", ahead) : ""));
+    const std::string planned = job.checked.planned;
+    publish_plan(job.run_id, bus::PlanState::pending, steps, planned);
+    reply(req.request_id, true, job.run_id, planned);
+    log(fmt::format("accepted request {} from {}: run {}, {} steps{}{}", req.request_id, req.client, job.run_id, steps,
+                    ahead ? fmt::format(" (queued behind {})", ahead) : "", planned.empty() ? "" : " (" + planned + ")"));
     queue_.push_back(std::move(job));
     publish_info();
   }

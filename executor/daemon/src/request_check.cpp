@@ -1,8 +1,11 @@
 // What a daemon checks before it accepts a plan request: the same as `parex-plan check`.
 #include <fmt/core.h>
 
+#include <algorithm>
+
 #include "parex/daemon/daemon.hpp"
 #include "parex/pddl/validator.hpp"
+#include "parex/planner/builtin.hpp"
 
 namespace parex::daemon {
 
@@ -32,14 +35,31 @@ std::string or_default(const std::string& name, const char* fallback) { return n
 
 }  // namespace
 
-CheckedRequest check_request(const bus::PlanRequest& r, std::size_t max_text) {
+CheckedRequest check_request(const bus::PlanRequest& r, std::size_t max_text, std::chrono::milliseconds plan_timeout) {
   CheckedRequest out;
   out.error = check_fields(r, max_text);
   if (!out.error.empty()) return out;
-  const std::string plan_name = or_default(r.plan_name, "plan");
+  std::string plan_name = or_default(r.plan_name, "plan");
   try {
+    std::string plan = r.plan;
+    if (plan.find_first_not_of(" \t\r\n") == std::string::npos) {
+      // No plan: the embedded planner makes one (here, on a checker thread, off the serving one).
+      pddl::Task task = pddl::load_task(pddl::make_source(or_default(r.domain_name, "domain"), r.domain),
+                                        pddl::make_source(or_default(r.problem_name, "problem"), r.problem));
+      planner::BuiltinOptions o;
+      o.timeout = plan_timeout;
+      const planner::BuiltinOutcome b = planner::solve_builtin(task, o);
+      if (b.kind != planner::BuiltinOutcome::Kind::plan) {
+        out.error = or_default(r.problem_name, "problem") + ": no plan: " + b.message;
+        return out;
+      }
+      plan = b.plan;
+      plan_name = "planned.plan";
+      out.planned = fmt::format("planned by the embedded planner: {} step(s), makespan {:.3f}, in {:.2f} s", std::count(plan.begin(), plan.end(), '\n'),
+                                b.makespan, b.stats.seconds);
+    }
     out.loaded = std::make_unique<pddl::LoadedPlan>(pddl::load_plan_texts(or_default(r.domain_name, "domain"), r.domain,
-                                                                         or_default(r.problem_name, "problem"), r.problem, plan_name, r.plan));
+                                                                         or_default(r.problem_name, "problem"), r.problem, plan_name, plan));
     // Graph building replays the plan as `parex-plan check` does and throws on the first violation.
     out.graph = std::make_unique<graph::PlanGraph>(graph::PlanGraph::build(out.loaded->task, out.loaded->ground));
   } catch (const graph::PlanGraphError& e) {

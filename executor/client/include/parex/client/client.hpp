@@ -42,7 +42,8 @@ struct Submission {
   double deadline = 0.0;    // wall seconds since the epoch; 0: none
   bool concurrent = false;  // may run beside other runs
 
-  // Reads the three files (their names go along, for the daemon's error messages).
+  // Reads the three files (their names go along, for the daemon's error messages). An empty
+  // plan path (or text) asks the daemon to plan first, with its embedded planner.
   static Submission from_files(const std::string& domain, const std::string& problem, const std::string& plan);
   // The three texts as they are, with the names the daemon's messages give them.
   static Submission from_texts(std::string domain_name, std::string domain, std::string problem_name, std::string problem,

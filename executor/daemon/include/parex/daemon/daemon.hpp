@@ -27,6 +27,9 @@ struct DaemonOptions {
   int max_runs = 1;                     // runs at once, when their requests allow it
   std::size_t max_text = bus::kTextMax; // bytes of each of domain, problem and plan
   int check_threads = 2;                // requests checked at once, off the serving thread
+  // A request without a plan is planned by the embedded planner on a checker thread, for at
+  // most this long (a SIGTERM waits for the plans under way).
+  std::chrono::milliseconds plan_timeout{std::chrono::seconds(60)};
   double time_scale = 1.0;              // for requests that give none
   std::string trace_dir;                // each run's trace as DIR/RUN_ID.jsonl; empty: none
   int wait_agents = 0;                  // before each run, wait until this many agents answer
@@ -48,11 +51,14 @@ struct CheckedRequest {
   std::string error;  // empty when acceptable; otherwise what a user acts on (file:line:col)
   std::unique_ptr<pddl::LoadedPlan> loaded;
   std::unique_ptr<graph::PlanGraph> graph;  // refers to *loaded
+  std::string planned;  // set when the request had no plan and the daemon made one: what it made
 };
 
 // Checks a request as the daemon does before accepting it: sizes, mode and builder, then the
-// texts parsed, grounded and replayed as `parex-plan check` does.
-CheckedRequest check_request(const bus::PlanRequest& request, std::size_t max_text);
+// texts parsed, grounded and replayed as `parex-plan check` does. A request without a plan is
+// planned first by the embedded planner (within `plan_timeout`).
+CheckedRequest check_request(const bus::PlanRequest& request, std::size_t max_text,
+                             std::chrono::milliseconds plan_timeout = std::chrono::seconds(60));
 
 // What the daemon reports when a run ends.
 struct RunReport {
