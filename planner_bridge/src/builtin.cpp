@@ -549,8 +549,8 @@ class Search {
     ft_.assign(static_cast<std::size_t>(heur_.facts), inf);
     fach_.assign(static_cast<std::size_t>(heur_.facts), -1);
     ast_.assign(actions_.size(), inf);
-    using Item = std::pair<double, FactId>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+    auto& heap = heap_;
+    heap = {};
     auto relax = [&](FactId f, double t, int achiever) {
       if (t < ft_[static_cast<std::size_t>(f)]) {
         ft_[static_cast<std::size_t>(f)] = t;
@@ -604,8 +604,11 @@ class Search {
     if (!std::isfinite(b) || !heur_.goal_possible) return r;
     const double now = std::isfinite(s.last) ? s.last : 0.0;
     mark_.assign(actions_.size(), 0);
-    std::vector<char> used_running(s.running.size(), 0), seen(static_cast<std::size_t>(heur_.facts), 0);
-    std::vector<FactId> open(heur_.goal.begin(), heur_.goal.end());
+    std::vector<char> used_running(s.running.size(), 0);
+    auto& seen = seen_facts_;
+    seen.assign(static_cast<std::size_t>(heur_.facts), 0);
+    auto& open = open_facts_;
+    open.assign(heur_.goal.begin(), heur_.goal.end());
     double h = 0.0;
     while (!open.empty()) {
       const FactId f = open.back();
@@ -887,7 +890,10 @@ class Search {
   std::vector<int> tunsat_;
   std::vector<double> dur_, ft_, ast_;
   std::vector<int> fach_;
-  std::vector<char> mark_;
+  std::vector<char> mark_, seen_facts_;
+  std::vector<FactId> open_facts_;
+  using TimedFact = std::pair<double, FactId>;
+  std::priority_queue<TimedFact, std::vector<TimedFact>, std::greater<>> heap_;
   // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan
   bool improving_ = false;
   double bound_ = std::numeric_limits<double>::infinity();

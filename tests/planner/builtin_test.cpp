@@ -28,10 +28,13 @@ pddl::Task load(const fs::path& domain, const fs::path& problem) {
   return pddl::load_task(pddl::load_source(domain.string()), pddl::load_source(problem.string()));
 }
 
-planner::BuiltinOutcome solve(const fs::path& domain, const fs::path& problem, double seconds = 60) {
+// A smaller improving phase than parex-plan's default keeps the sanitized pass short; the plans
+// are still those of a complete search.
+planner::BuiltinOutcome solve(const fs::path& domain, const fs::path& problem, std::size_t improve_states = 20000) {
   pddl::Task task = load(domain, problem);
   planner::BuiltinOptions o;
-  o.timeout = std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+  o.timeout = std::chrono::seconds(60);
+  o.improve_states = improve_states;
   return planner::solve_builtin(task, o);
 }
 
