@@ -457,33 +457,88 @@ class Search {
     BuiltinOutcome out;
     out.ground_actions = actions_.size();
     t0_ = Clock::now();
-    State init;
-    init.kb = KnowledgeBase(task_);
     const std::size_t max_nodes = std::min(options_.max_states, options_.memory_mb * 1024 * 1024 / std::max<std::size_t>(state_bytes_, 1));
-    auto r0 = evaluate(init);
-    if (!std::isfinite(r0.h)) {
-      out.kind = BuiltinOutcome::Kind::unsolvable;
-      out.message = "the goal is unreachable, even when deletes are ignored";
-      return out;
-    }
-    best_h_ = r0.h;
-    if (is_goal(init)) {
-      out.kind = BuiltinOutcome::Kind::plan;  // the empty plan
-      out.stats = stats();
-      return out;
-    }
-    add(std::move(init), -1, {}, r0);
-    auto last_report = Clock::now();
+    // The temporal heuristic first (it plans for makespan); should it run out of time or memory,
+    // FF's layered one (it scales further on some domains) with what is left. Each try gets half.
+    std::vector<BuiltinOptions::Heuristic> tries{options_.heuristic};
+    if (options_.heuristic == BuiltinOptions::Heuristic::temporal) tries.push_back(BuiltinOptions::Heuristic::ff);
     bool out_of_memory = false;
-    while (!open_all_.empty() || !open_pref_.empty()) {
-      const auto now = Clock::now();
-      if (now - t0_ > options_.timeout) {
-        out.kind = BuiltinOutcome::Kind::timed_out;
-        out.message = fmt::format("no plan within {:.1f} s ({} states expanded, best heuristic {:.1f})",
-                                  std::chrono::duration<double>(options_.timeout).count(), expanded_, best_h_);
+    for (std::size_t i = 0; i < tries.size(); ++i) {
+      heuristic_ = tries[i];
+      const bool last = i + 1 == tries.size();
+      const auto until = last ? t0_ + options_.timeout : t0_ + options_.timeout / 2;
+      const std::size_t nodes = last ? max_nodes : max_nodes / 2;
+      reset();
+      State init;
+      init.kb = KnowledgeBase(task_);
+      auto r0 = evaluate(init);
+      if (!std::isfinite(r0.h)) {
+        out.kind = BuiltinOutcome::Kind::unsolvable;
+        out.message = "the goal is unreachable, even when deletes are ignored";
+        return out;
+      }
+      best_h_ = r0.h;
+      if (is_goal(init)) {
+        out.kind = BuiltinOutcome::Kind::plan;  // the empty plan
         out.stats = stats();
         return out;
       }
+      add(std::move(init), -1, {}, r0);
+      int goal = -1;
+      const End e = greedy(until, nodes, goal);
+      if (e == End::found) {
+        out.kind = BuiltinOutcome::Kind::plan;
+        extract(goal, out);
+        candidates_.push_back(steps_);
+        bound_ = nodes_[static_cast<std::size_t>(goal)].state.last;
+        improve(max_nodes);
+        out.stats = stats();
+        return out;
+      }
+      if (e == End::exhausted) {
+        out.kind = BuiltinOutcome::Kind::unsolvable;
+        out.stats = stats();
+        out.message = fmt::format(
+            "every reachable state was explored ({} states; actions start only at the times other "
+            "happenings occur, so a plan that needs a start at another time is out of this planner's reach)",
+            nodes_.size());
+        return out;
+      }
+      out_of_memory = e == End::memory;
+    }
+    out.stats = stats();
+    if (out_of_memory) {
+      out.kind = BuiltinOutcome::Kind::out_of_memory;
+      out.message = fmt::format("the search kept {} states, its memory budget ({} MB), without reaching the goal", nodes_.size(),
+                                options_.memory_mb);
+    } else {
+      out.kind = BuiltinOutcome::Kind::timed_out;
+      out.message = fmt::format("no plan within {:.1f} s ({} states expanded, best heuristic {:.1f})",
+                                std::chrono::duration<double>(options_.timeout).count(), expanded_, best_h_);
+    }
+    return out;
+  }
+
+ private:
+  enum class End { found, exhausted, timeout, memory };
+
+  void reset() {
+    nodes_.clear();
+    seen_.clear();
+    closed_.clear();
+    open_all_ = {};
+    open_pref_ = {};
+    pref_turns_ = 0;
+    best_h_ = std::numeric_limits<double>::infinity();
+  }
+
+  // Greedy best-first until a goal (its node in `goal`), the open lists run dry, `until`, or
+  // `max_nodes` states kept.
+  End greedy(Clock::time_point until, std::size_t max_nodes, int& goal) {
+    auto last_report = Clock::now();
+    while (!open_all_.empty() || !open_pref_.empty()) {
+      const auto now = Clock::now();
+      if (now >= until) return End::timeout;
       if (options_.progress && now - last_report >= std::chrono::seconds(1)) {
         options_.progress(stats());
         last_report = now;
@@ -497,36 +552,15 @@ class Search {
       if (closed_[static_cast<std::size_t>(n)]) continue;
       closed_[static_cast<std::size_t>(n)] = 1;
       ++expanded_;
-      if (nodes_.size() >= max_nodes) {
-        out_of_memory = true;
-        break;
-      }
-      if (int goal = expand(n); goal >= 0) {
-        out.kind = BuiltinOutcome::Kind::plan;
-        extract(goal, out);
-        candidates_.push_back(steps_);
-        bound_ = nodes_[static_cast<std::size_t>(goal)].state.last;
-        improve(max_nodes);
-        out.stats = stats();
-        return out;
+      if (nodes_.size() >= max_nodes) return End::memory;
+      if (int g = expand(n); g >= 0) {
+        goal = g;
+        return End::found;
       }
     }
-    out.stats = stats();
-    if (out_of_memory) {
-      out.kind = BuiltinOutcome::Kind::out_of_memory;
-      out.message = fmt::format("the search kept {} states, its memory budget ({} MB), without reaching the goal",
-                                nodes_.size(), options_.memory_mb);
-    } else {
-      out.kind = BuiltinOutcome::Kind::unsolvable;
-      out.message = fmt::format(
-          "every reachable state was explored ({} states; actions start only at the times other "
-          "happenings occur, so a plan that needs a start at another time is out of this planner's reach)",
-          expanded_);
-    }
-    return out;
+    return End::exhausted;
   }
 
- private:
   struct QueueEntry {
     double h;   // greedy: the relaxed plan's size; improving: the makespan bound
     double h2;  // improving: the relaxed plan's size
@@ -638,7 +672,7 @@ class Search {
   }
 
   Heuristic::Result evaluate(const State& s, double* bound = nullptr) {
-    if (options_.heuristic == BuiltinOptions::Heuristic::temporal) return temporal_ff(s, bound);
+    if (heuristic_ == BuiltinOptions::Heuristic::temporal) return temporal_ff(s, bound);
     if (bound) *bound = time_estimate(s);
     std::vector<std::vector<FactId>> extra;
     for (const auto& r : s.running) extra.push_back(end_adds_[static_cast<std::size_t>(r.action)]);
@@ -825,11 +859,7 @@ class Search {
     const auto until = t0_ + options_.timeout;
     if (options_.improve_states == 0) return;
     const std::size_t stop = expanded_ + options_.improve_states;
-    nodes_.clear();
-    seen_.clear();
-    closed_.clear();
-    open_all_ = {};
-    open_pref_ = {};
+    reset();
     improving_ = true;
     State init;
     init.kb = KnowledgeBase(task_);
@@ -896,6 +926,7 @@ class Search {
   std::priority_queue<TimedFact, std::vector<TimedFact>, std::greater<>> heap_;
   // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan
   bool improving_ = false;
+  BuiltinOptions::Heuristic heuristic_ = BuiltinOptions::Heuristic::temporal;
   double bound_ = std::numeric_limits<double>::infinity();
   std::vector<Node> nodes_;
   std::vector<char> closed_;
