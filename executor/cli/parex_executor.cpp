@@ -10,7 +10,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
@@ -126,13 +125,6 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   return o;
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
   dispatch::DispatchOptions dopt = dispatch_options(f);
   dopt.run_id = f.resume.empty() ? bt::new_run_id() : f.resume;
@@ -244,7 +236,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     // Plan from here: the failed step and those cancelled with it undone, what failed avoided.
     const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
     avoid.push_back(failed.text);
-    if (domain_text.empty()) domain_text = read_file(f.domain);
+    if (domain_text.empty()) domain_text = pddl::load_source(f.domain)->text;
     planner::ReplanRequest q;
     q.domain_path = f.domain;
     q.domain_text = domain_text;

@@ -203,6 +203,52 @@ struct RelaxedAction {
   std::vector<FactId> add;
 };
 
+struct HeuristicResult {
+  double h = std::numeric_limits<double>::infinity();
+  std::vector<int> helpful;  // ground actions of the relaxed plan that can start now
+};
+
+// Scratch of extract_relaxed_plan, kept between calls.
+struct PlanScratch {
+  std::vector<char> seen, marked, used_extra;
+  std::vector<FactId> open;
+};
+
+// A relaxed plan, extracted backwards from `goal`: achiever[f] is -1 (true now), -2 - i (extra
+// source i: a running action's END, worth half an action) or an action, whose `pre(a)` become
+// subgoals. Its size, and its actions for which `now(a)` holds (helpful).
+template <class Pre, class Now>
+HeuristicResult extract_relaxed_plan(const std::vector<FactId>& goal, const std::vector<int>& achiever, std::size_t actions,
+                                     std::size_t extras, PlanScratch& w, Pre pre, Now now) {
+  HeuristicResult r;
+  w.seen.assign(achiever.size(), 0);
+  w.marked.assign(actions, 0);
+  w.used_extra.assign(extras, 0);
+  w.open.assign(goal.begin(), goal.end());
+  double h = 0.0;
+  while (!w.open.empty()) {
+    const FactId f = w.open.back();
+    w.open.pop_back();
+    if (w.seen[static_cast<std::size_t>(f)]) continue;
+    w.seen[static_cast<std::size_t>(f)] = 1;
+    const int a = achiever[static_cast<std::size_t>(f)];
+    if (a == -1) continue;  // true now
+    if (a <= -2) {
+      auto& u = w.used_extra[static_cast<std::size_t>(-2 - a)];
+      if (!u) h += 0.5;
+      u = 1;
+      continue;
+    }
+    if (w.marked[static_cast<std::size_t>(a)]) continue;
+    w.marked[static_cast<std::size_t>(a)] = 1;
+    h += 1.0;
+    if (now(a)) r.helpful.push_back(a);
+    for (FactId p : pre(a)) w.open.push_back(p);
+  }
+  r.h = h;
+  return r;
+}
+
 struct Heuristic {
   int facts = 0;
   std::vector<RelaxedAction> actions;           // by ground action
@@ -212,12 +258,9 @@ struct Heuristic {
 
   // scratch
   std::vector<int> fact_layer, fact_achiever, unsat, act_layer;
-  std::vector<char> marked;
+  PlanScratch scratch;
 
-  struct Result {
-    double h = std::numeric_limits<double>::infinity();
-    std::vector<int> helpful;  // ground actions of the relaxed plan applicable in the relaxed state
-  };
+  using Result = HeuristicResult;
 
   // `extra`: facts the running actions' ENDs and the pending literals add (cost 0.5 each source).
   Result evaluate(const KnowledgeBase& kb, const std::vector<std::vector<FactId>>& extra) {
@@ -278,32 +321,9 @@ struct Heuristic {
           if (--unsat[static_cast<std::size_t>(a)] == 0) ready.push_back(a);
       ++layer;
     }
-    // Extract the relaxed plan backwards.
-    marked.assign(static_cast<std::size_t>(n), 0);
-    std::vector<char> used_extra(extra.size(), 0), seen(static_cast<std::size_t>(facts), 0);
-    std::vector<FactId> open(goal.begin(), goal.end());
-    double h = 0.0;
-    while (!open.empty()) {
-      const FactId f = open.back();
-      open.pop_back();
-      if (seen[static_cast<std::size_t>(f)]) continue;
-      seen[static_cast<std::size_t>(f)] = 1;
-      const int a = fact_achiever[static_cast<std::size_t>(f)];
-      if (a == -1) continue;  // true now
-      if (a <= -2) {
-        auto& u = used_extra[static_cast<std::size_t>(-2 - a)];
-        if (!u) h += 0.5;
-        u = 1;
-        continue;
-      }
-      if (marked[static_cast<std::size_t>(a)]) continue;
-      marked[static_cast<std::size_t>(a)] = 1;
-      h += 1.0;
-      if (act_layer[static_cast<std::size_t>(a)] == 0) r.helpful.push_back(a);
-      for (FactId p : actions[static_cast<std::size_t>(a)].pre) open.push_back(p);
-    }
-    r.h = h;
-    return r;
+    return extract_relaxed_plan(goal, fact_achiever, actions.size(), extra.size(), scratch,
+                                [&](int a) -> const std::vector<FactId>& { return actions[static_cast<std::size_t>(a)].pre; },
+                                [&](int a) { return act_layer[static_cast<std::size_t>(a)] == 0; });
   }
 };
 
@@ -637,34 +657,9 @@ class Search {
     if (bound) *bound = b;
     if (!std::isfinite(b) || !heur_.goal_possible) return r;
     const double now = std::isfinite(s.last) ? s.last : 0.0;
-    mark_.assign(actions_.size(), 0);
-    std::vector<char> used_running(s.running.size(), 0);
-    auto& seen = seen_facts_;
-    seen.assign(static_cast<std::size_t>(heur_.facts), 0);
-    auto& open = open_facts_;
-    open.assign(heur_.goal.begin(), heur_.goal.end());
-    double h = 0.0;
-    while (!open.empty()) {
-      const FactId f = open.back();
-      open.pop_back();
-      if (seen[static_cast<std::size_t>(f)]) continue;
-      seen[static_cast<std::size_t>(f)] = 1;
-      const int a = fach_[static_cast<std::size_t>(f)];
-      if (a == -1) continue;
-      if (a <= -2) {
-        auto& u = used_running[static_cast<std::size_t>(-2 - a)];
-        if (!u) h += 0.5;
-        u = 1;
-        continue;
-      }
-      if (mark_[static_cast<std::size_t>(a)]) continue;
-      mark_[static_cast<std::size_t>(a)] = 1;
-      h += 1.0;
-      if (ast_[static_cast<std::size_t>(a)] <= now + 1e-9) r.helpful.push_back(a);
-      for (FactId p : tpre_all_[static_cast<std::size_t>(a)]) open.push_back(p);
-    }
-    r.h = h;
-    return r;
+    return extract_relaxed_plan(heur_.goal, fach_, actions_.size(), s.running.size(), scratch_,
+                                [&](int a) -> const std::vector<FactId>& { return tpre_all_[static_cast<std::size_t>(a)]; },
+                                [&](int a) { return ast_[static_cast<std::size_t>(a)] <= now + 1e-9; });
   }
 
   SearchProgress stats() const {
@@ -920,8 +915,7 @@ class Search {
   std::vector<int> tunsat_;
   std::vector<double> dur_, ft_, ast_;
   std::vector<int> fach_;
-  std::vector<char> mark_, seen_facts_;
-  std::vector<FactId> open_facts_;
+  PlanScratch scratch_;
   using TimedFact = std::pair<double, FactId>;
   std::priority_queue<TimedFact, std::vector<TimedFact>, std::greater<>> heap_;
   // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan

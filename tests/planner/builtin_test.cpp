@@ -13,6 +13,7 @@
 #include "parex/pddl/loader.hpp"
 #include "parex/pddl/plan.hpp"
 #include "parex/pddl/validator.hpp"
+#include "shell.hpp"
 #include "parex/planner/builtin.hpp"
 
 using namespace parex;
@@ -58,20 +59,8 @@ void expect_valid(const fs::path& domain, const fs::path& problem, const planner
   EXPECT_NEAR(r.makespan, o.makespan, 1e-6);
 }
 
-struct Shell {
-  int code = -1;
-  std::string out;
-};
-
-Shell run(const std::string& command) {
-  Shell r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::run;
+using test::Shell;
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "shell.hpp"
 #include "parex/planner/external.hpp"
 
 using namespace parex;
@@ -43,20 +44,8 @@ class Scripts : public ::testing::Test {
   fs::path dir_;
 };
 
-struct Shell {
-  int code = -1;
-  std::string out;
-};
-
-Shell run(const std::string& command) {
-  Shell r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::run;
+using test::Shell;
 
 }  // namespace
 
