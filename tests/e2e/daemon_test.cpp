@@ -438,7 +438,8 @@ TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
   DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.02", "--wait-agents", "4"});
   const std::string id = std::to_string(d);
   const auto problem = sciroc(3);
-  const CtlResult run = ctl({"--dds", "cyclonedds", "--domain-id", id, "submit", problem[0], problem[1], "--wait"}, 120s);
+  // No --timeout: without a plan, parex-ctl waits for the daemon's planning (75 s, not 10).
+  const CtlResult run = ctl({"--dds", "cyclonedds", "--domain-id", id, "submit", problem[0], problem[1], "--wait"}, 150s);
   ASSERT_EQ(run.code, 0) << run.out;
   const std::string run_id = first_line(run.out);
   // The goal holds at the end: the daemon's knowledge base, read back as a problem.
@@ -450,7 +451,7 @@ TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
   fs::remove(state);
   const fs::path planner_data = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "planner";
   const CtlResult none = ctl({"--dds", "cyclonedds", "--domain-id", id, "submit", (planner_data / "cellar-domain.pddl").string(),
-                              (planner_data / "cellar-one-match.pddl").string()});
+                              (planner_data / "cellar-one-match.pddl").string()}, 150s);
   EXPECT_EQ(none.code, 2) << none.out;
   EXPECT_NE(none.out.find("cellar-one-match.pddl: no plan"), std::string::npos) << none.out;
   ASSERT_EQ(daemon.stop(), 0);

@@ -249,7 +249,7 @@ int main(int argc, char** argv) {
   app.add_option("--lease", f.lease_ms, "the daemon's --lease, ms (Fast DDS matches only writers whose lease is not longer)")
       ->check(CLI::Range(50, 600000))
       ->capture_default_str();
-  app.add_option("--timeout", f.timeout, "seconds to wait for a daemon and for each answer")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--timeout", f.timeout, "seconds to wait for a daemon and for each answer (a submit without a plan: 75 s by default, the daemon plans first)")->check(CLI::PositiveNumber)->capture_default_str();
 
   auto* sub = app.add_subcommand("submit", "send a plan; prints its run id");
   sub->add_option("DOMAIN", f.domain, "domain file")->required()->check(CLI::ExistingFile);
@@ -287,6 +287,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  // Without a plan the daemon plans before it answers (up to its --plan-timeout, 60 s by
+  // default): the answer is awaited that long unless --timeout says otherwise.
+  if (sub->parsed() && f.plan.empty() && app.count("--timeout") == 0) f.timeout = 75.0;
   try {
     if (sub->parsed()) return submit(f);
     if (can->parsed()) return cancel(f);
