@@ -1,6 +1,6 @@
 # core/pddl: PDDL lexer/parser/AST, grounding, plan files, knowledge base, plan checker.
 add_library(parex_pddl STATIC
-  src/source.cpp src/sexpr.cpp src/formulas.cpp src/parser.cpp src/task.cpp
+  src/source.cpp src/sexpr.cpp src/formulas.cpp src/parser.cpp src/task.cpp src/derived.cpp
   src/schema_check.cpp src/describe.cpp
   src/knowledge_base.cpp src/state_problem.cpp src/plan.cpp src/grounded_plan.cpp src/validator.cpp src/loader.cpp)
 target_include_directories(parex_pddl PUBLIC include)

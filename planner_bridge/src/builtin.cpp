@@ -70,6 +70,7 @@ struct Grounder {
     for (const auto& a : task.domain().actions)
       if (a.effect) effect_predicates(*a.effect, fluent_predicates);
     for (const auto& til : task.problem().timed_literals) fluent_predicates.insert(til.atom.predicate);
+    for (const auto& d : task.domain().derived) fluent_predicates.insert(d.head.name);  // they follow the others
     for (FactId f : task.initial_facts()) initial.insert(f);
   }
 
@@ -160,8 +161,39 @@ void effect_adds(const std::vector<GroundEffect>& effects, std::vector<FactId>& 
     if (e.kind == GroundEffect::Kind::add) out.push_back(e.fact);  // conditional ones too: optimistic
 }
 
+struct RelaxedAction {
+  std::vector<FactId> pre;
+  std::vector<FactId> add;
+};
+
+// Derived rules as relaxed actions that cost nothing: one per alternative of a rule's body (an
+// exists or an or), needing that alternative's required facts and adding the rule's head.
+std::vector<RelaxedAction> relaxed_rules(const pddl::Task& task) {
+  std::vector<RelaxedAction> out;
+  const auto& rules = task.derived_rules();
+  if (!rules) return out;
+  for (const auto& r : rules->rules) {
+    std::vector<const GroundCondition*> alternatives;
+    if (r.body.kind == GroundCondition::Kind::or_) {
+      for (const auto& ch : r.body.children) alternatives.push_back(&ch);
+    } else {
+      alternatives.push_back(&r.body);
+    }
+    for (const GroundCondition* alt : alternatives) {
+      RelaxedAction ra;
+      if (!required_facts(*alt, ra.pre)) continue;
+      std::sort(ra.pre.begin(), ra.pre.end());
+      ra.pre.erase(std::unique(ra.pre.begin(), ra.pre.end()), ra.pre.end());
+      ra.add = {r.head};
+      out.push_back(std::move(ra));
+    }
+  }
+  return out;
+}
+
 // Relaxed reachability: the actions whose required facts can all become true when deletes are
-// ignored (from the initial state and the timed literals); the others can never start.
+// ignored (from the initial state and the timed literals, through the derived rules); the others
+// can never start.
 std::vector<GroundAction> reachable_actions(const pddl::Task& task, std::vector<GroundAction> actions) {
   std::vector<char> reached(static_cast<std::size_t>(task.fact_count()), 0);
   for (FactId f : task.initial_facts()) reached[static_cast<std::size_t>(f)] = 1;
@@ -178,9 +210,16 @@ std::vector<GroundAction> reachable_actions(const pddl::Task& task, std::vector<
     pre[a].erase(std::remove_if(pre[a].begin(), pre[a].end(), [&](FactId f) { return std::find(add[a].begin(), add[a].end(), f) != add[a].end(); }),
                  pre[a].end());
   }
+  const std::vector<RelaxedAction> rules = relaxed_rules(task);
+  for (const auto& r : rules) {
+    pre.push_back(r.pre);
+    add.push_back(r.add);
+    possible.push_back(1);
+    used.push_back(0);
+  }
   for (bool changed = true; changed;) {
     changed = false;
-    for (std::size_t a = 0; a < actions.size(); ++a) {
+    for (std::size_t a = 0; a < pre.size(); ++a) {
       if (used[a] || !possible[a]) continue;
       if (!std::all_of(pre[a].begin(), pre[a].end(), [&](FactId f) { return reached[static_cast<std::size_t>(f)] != 0; })) continue;
       used[a] = 1;
@@ -198,11 +237,6 @@ std::vector<GroundAction> reachable_actions(const pddl::Task& task, std::vector<
 // The relaxed task: one relaxed action per ground action (its START and END together), and
 // relaxed "ENDs" of running actions and pending timed literals, which cost half an action.
 
-struct RelaxedAction {
-  std::vector<FactId> pre;
-  std::vector<FactId> add;
-};
-
 struct HeuristicResult {
   double h = std::numeric_limits<double>::infinity();
   std::vector<int> helpful;  // ground actions of the relaxed plan that can start now
@@ -216,10 +250,11 @@ struct PlanScratch {
 
 // A relaxed plan, extracted backwards from `goal`: achiever[f] is -1 (true now), -2 - i (extra
 // source i: a running action's END, worth half an action) or an action, whose `pre(a)` become
-// subgoals. Its size, and its actions for which `now(a)` holds (helpful).
+// subgoals. Its size, and its actions for which `now(a)` holds (helpful). Actions from `counted`
+// on are derived rules: they cost nothing and are never helpful.
 template <class Pre, class Now>
 HeuristicResult extract_relaxed_plan(const std::vector<FactId>& goal, const std::vector<int>& achiever, std::size_t actions,
-                                     std::size_t extras, PlanScratch& w, Pre pre, Now now) {
+                                     std::size_t counted, std::size_t extras, PlanScratch& w, Pre pre, Now now) {
   HeuristicResult r;
   w.seen.assign(achiever.size(), 0);
   w.marked.assign(actions, 0);
@@ -241,8 +276,10 @@ HeuristicResult extract_relaxed_plan(const std::vector<FactId>& goal, const std:
     }
     if (w.marked[static_cast<std::size_t>(a)]) continue;
     w.marked[static_cast<std::size_t>(a)] = 1;
-    h += 1.0;
-    if (now(a)) r.helpful.push_back(a);
+    if (static_cast<std::size_t>(a) < counted) {
+      h += 1.0;
+      if (now(a)) r.helpful.push_back(a);
+    }
     for (FactId p : pre(a)) w.open.push_back(p);
   }
   r.h = h;
@@ -251,7 +288,8 @@ HeuristicResult extract_relaxed_plan(const std::vector<FactId>& goal, const std:
 
 struct Heuristic {
   int facts = 0;
-  std::vector<RelaxedAction> actions;           // by ground action
+  std::vector<RelaxedAction> actions;           // by ground action, then the derived rules
+  std::size_t ground = 0;                        // how many are ground actions
   std::vector<std::vector<int>> by_pre;          // fact -> actions needing it
   std::vector<FactId> goal;
   bool goal_possible = true;
@@ -321,7 +359,7 @@ struct Heuristic {
           if (--unsat[static_cast<std::size_t>(a)] == 0) ready.push_back(a);
       ++layer;
     }
-    return extract_relaxed_plan(goal, fact_achiever, actions.size(), extra.size(), scratch,
+    return extract_relaxed_plan(goal, fact_achiever, actions.size(), ground, extra.size(), scratch,
                                 [&](int a) -> const std::vector<FactId>& { return actions[static_cast<std::size_t>(a)].pre; },
                                 [&](int a) { return act_layer[static_cast<std::size_t>(a)] == 0; });
   }
@@ -457,8 +495,19 @@ class Search {
       tpre_all_.push_back(std::move(all));
       tstart_add_.push_back(start_adds);
     }
+    // Derived rules: relaxed actions of no cost and no duration, after the ground actions.
+    heur_.ground = actions_.size();
+    for (auto& r : relaxed_rules(task)) {
+      for (FactId f : r.pre) heur_.by_pre[static_cast<std::size_t>(f)].push_back(static_cast<int>(heur_.actions.size()));
+      tpre_start_.push_back(r.pre);
+      tpre_end_.emplace_back();
+      tpre_all_.push_back(r.pre);
+      tstart_add_.push_back(r.add);
+      end_adds_.emplace_back();
+      heur_.actions.push_back(std::move(r));
+    }
     tby_pre_.assign(static_cast<std::size_t>(heur_.facts), {});
-    for (std::size_t a = 0; a < actions_.size(); ++a)
+    for (std::size_t a = 0; a < tpre_all_.size(); ++a)
       for (FactId f : tpre_all_[a]) tby_pre_[static_cast<std::size_t>(f)].push_back(static_cast<int>(a));
     {
       const KnowledgeBase init(task);
@@ -466,6 +515,7 @@ class Search {
         const double d = duration_of(g, init);
         dur_.push_back(std::isnan(d) ? 0.0 : d);
       }
+      dur_.resize(tpre_all_.size(), 0.0);
     }
     heur_.goal_possible = required_facts(task.goal(), heur_.goal);
     std::sort(heur_.goal.begin(), heur_.goal.end());
@@ -602,7 +652,7 @@ class Search {
     const double inf = std::numeric_limits<double>::infinity();
     ft_.assign(static_cast<std::size_t>(heur_.facts), inf);
     fach_.assign(static_cast<std::size_t>(heur_.facts), -1);
-    ast_.assign(actions_.size(), inf);
+    ast_.assign(tpre_all_.size(), inf);
     auto& heap = heap_;
     heap = {};
     auto relax = [&](FactId f, double t, int achiever) {
@@ -632,8 +682,8 @@ class Search {
       for (FactId f : tstart_add_[a]) relax(f, st, static_cast<int>(a));
       for (FactId f : end_adds_[a]) relax(f, en, static_cast<int>(a));
     };
-    tunsat_.resize(actions_.size());
-    for (std::size_t a = 0; a < actions_.size(); ++a) {
+    tunsat_.resize(tpre_all_.size());
+    for (std::size_t a = 0; a < tpre_all_.size(); ++a) {
       tunsat_[a] = static_cast<int>(tpre_all_[a].size());
       if (tunsat_[a] == 0) fire(a);
     }
@@ -657,7 +707,7 @@ class Search {
     if (bound) *bound = b;
     if (!std::isfinite(b) || !heur_.goal_possible) return r;
     const double now = std::isfinite(s.last) ? s.last : 0.0;
-    return extract_relaxed_plan(heur_.goal, fach_, actions_.size(), s.running.size(), scratch_,
+    return extract_relaxed_plan(heur_.goal, fach_, tpre_all_.size(), actions_.size(), s.running.size(), scratch_,
                                 [&](int a) -> const std::vector<FactId>& { return tpre_all_[static_cast<std::size_t>(a)]; },
                                 [&](int a) { return ast_[static_cast<std::size_t>(a)] <= now + 1e-9; });
   }
@@ -798,6 +848,7 @@ class Search {
         if (til_first) {
           while (c.tils_done < tils_.size() && std::abs(tils_[c.tils_done].time - next) < 1e-9) {
             c.kb.set(tils_[c.tils_done].fact, tils_[c.tils_done].positive);
+            c.kb.derive();
             ++c.tils_done;
           }
           how = {Happening::Kind::til, -1, next, 0.0};
@@ -1012,27 +1063,17 @@ std::vector<Search::Step> reschedule(const pddl::Task& task, const pddl::GroundP
   return out;
 }
 
-void refuse_unsupported(const pddl::Task& task) {
-  const auto& d = task.domain();
-  if (!d.derived.empty()) {
-    throw pddl::ParseError(d.derived.front().loc, "derived predicates are not supported by the embedded planner yet");
-  }
-}
-
 }  // namespace
 
 BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
   BuiltinOutcome out;
-  try {
-    refuse_unsupported(task);
-  } catch (const pddl::ParseError& e) {
-    out.kind = BuiltinOutcome::Kind::unsupported;
-    out.message = e.formatted();
-    return out;
-  }
   Grounder grounder(task, 2'000'000);
   try {
     grounder.ground_all();
+  } catch (const pddl::ParseError& e) {  // a construct grounding refuses, with its location
+    out.kind = BuiltinOutcome::Kind::unsupported;
+    out.message = e.formatted();
+    return out;
   } catch (const std::length_error& e) {
     out.kind = BuiltinOutcome::Kind::out_of_memory;
     out.message = std::string("grounding stopped at ") + e.what();

@@ -32,6 +32,7 @@ void undo_start(const pddl::GroundStep& step, pddl::KnowledgeBase& kb) {
       }
     }
   }
+  kb.derive();
 }
 
 ReplanResult replan(const ReplanRequest& r) {

@@ -115,15 +115,14 @@ TEST(BuiltinPlanner, ProvesUnsolvableByExhaustingTheSearch) {
   EXPECT_GT(o.stats.expanded, 1u);
 }
 
-TEST(BuiltinPlanner, RefusesDerivedPredicatesWithTheirLocation) {
-  // Not evaluated yet anywhere in parex: the task refuses them where they are used.
-  try {
-    solve(kData / "derived-domain.pddl", kData / "derived-problem.pddl");
-    FAIL() << "a task with a derived predicate in its goal was accepted";
-  } catch (const pddl::ParseError& e) {
-    EXPECT_NE(e.formatted().find("derived-problem.pddl:4:"), std::string::npos) << e.formatted();
-    EXPECT_NE(e.formatted().find("derived predicate"), std::string::npos) << e.formatted();
-  }
+TEST(BuiltinPlanner, PlansWithDerivedPredicatesRecursiveAndNegated) {
+  // Where the robot can go is derived through the doors it opened; the goal reads a predicate
+  // derived under a negation. Doors open one after another, as their conditions chain.
+  const fs::path d = fs::path(PAREX_SOURCE_DIR) / "tests/data/derived";
+  const auto o = solve(d / "doors-domain.pddl", d / "doors-problem.pddl");
+  expect_valid(d / "doors-domain.pddl", d / "doors-problem.pddl", o);
+  EXPECT_NE(o.plan.find("(open-door r1 store vault)"), std::string::npos) << o.plan;
+  EXPECT_NE(o.plan.find("(inspect r1 vault)"), std::string::npos) << o.plan;
 }
 
 TEST(BuiltinPlanner, StopsAtItsTimeLimit) {
@@ -159,8 +158,9 @@ TEST(PlanSolveBuiltin, ExitCodesForSolvedUnsolvableAndRefused) {
   EXPECT_EQ(none.code, 1) << none.out;
   EXPECT_NE(none.out.find("NO PLAN"), std::string::npos) << none.out;
 
-  const Shell refused = run(kBin + "/parex-plan solve '" + (kData / "derived-domain.pddl").string() + "' '" +
-                            (kData / "derived-problem.pddl").string() + "'");
+  const Shell refused = run(kBin + "/parex-plan solve '" + (kData / "continuous-domain.pddl").string() + "' '" +
+                            (kData / "continuous-problem.pddl").string() + "'");
   EXPECT_EQ(refused.code, 2) << refused.out;
-  EXPECT_NE(refused.out.find("derived predicate"), std::string::npos) << refused.out;
+  EXPECT_NE(refused.out.find("continuous-domain.pddl:8:35"), std::string::npos) << refused.out;
+  EXPECT_NE(refused.out.find("continuous effects"), std::string::npos) << refused.out;
 }

@@ -226,6 +226,7 @@ void Runtime::apply_due_timed_literals() {
     if (til_applied_[i]) continue;
     if (tils[i].time <= loop_.now() + kEps) {
       kb_.set(tils[i].fact, tils[i].positive);
+      kb_.derive();
       til_applied_[i] = true;
       changed_ = true;
     } else {

@@ -64,6 +64,7 @@ class Builder {
         const auto& t = task_.timed_facts()[static_cast<std::size_t>(h.til)];
         write_fact(t.fact, t.positive, kTimedLiteral, t.time);
         kb_.set(t.fact, t.positive);
+        kb_.derive();
         continue;
       }
       const auto& step = plan_.steps[static_cast<std::size_t>(h.step)];
@@ -118,6 +119,18 @@ class Builder {
     for (FluentId f : r.fluents) read_fluent(f, support_node, threat_node);
   }
 
+  // A derived fact is read through every fact and fluent its rules read, at the value each has
+  // now: whatever made them so supports the reader, and whoever changes them must wait for it.
+  void read_fact(FactId f, bool value, int support_node, int threat_node) {
+    if (!task_.is_derived(f)) {
+      read_basic_fact(f, value, support_node, threat_node);
+      return;
+    }
+    const pddl::ConditionReads s = pddl::derived_support(task_, f);
+    for (FactId b : s.positive) read_basic_fact(b, fact(b).cur.value, support_node, threat_node);
+    for (FluentId b : s.fluents) read_fluent(b, support_node, threat_node);
+  }
+
   void read_expr(const pddl::GroundExpr& e, int support_node, int threat_node) {
     std::vector<FluentId> fl;
     pddl::collect_reads(e, fl);
@@ -148,7 +161,7 @@ class Builder {
     return value ? task_.fact_name(f) : "(not " + task_.fact_name(f) + ")";
   }
 
-  void read_fact(FactId f, bool value, int support_node, int threat_node) {
+  void read_basic_fact(FactId f, bool value, int support_node, int threat_node) {
     FactTrack& t = fact(f);
     if (t.cur.value == value) {
       if (t.cur.last_writer == kTimedLiteral) {

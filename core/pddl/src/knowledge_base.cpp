@@ -1,15 +1,44 @@
 // Ground state: facts as a byte vector, fluents as doubles (NaN = undefined).
 #include "parex/pddl/knowledge_base.hpp"
 
+#include <algorithm>
 #include <map>
 
 namespace parex::pddl {
 
-KnowledgeBase::KnowledgeBase(const Task& task) {
-  facts_.assign(static_cast<std::size_t>(task.fact_count()), 0);
-  fluents_.assign(static_cast<std::size_t>(task.fluent_count()), std::numeric_limits<double>::quiet_NaN());
+KnowledgeBase KnowledgeBase::empty(const Task& task) {
+  KnowledgeBase kb;
+  kb.facts_.assign(static_cast<std::size_t>(task.fact_count()), 0);
+  kb.fluents_.assign(static_cast<std::size_t>(task.fluent_count()), std::numeric_limits<double>::quiet_NaN());
+  kb.derived_ = task.derived_rules();
+  return kb;
+}
+
+KnowledgeBase::KnowledgeBase(const Task& task) : KnowledgeBase(empty(task)) {
   for (FactId f : task.initial_facts()) set(f, true);
   for (auto [f, v] : task.initial_fluents()) set_value(f, v);
+  derive();
+}
+
+// Naive fixpoint per stratum: the rule sets of robot domains are small, and a stratum's rules
+// only ever add.
+void KnowledgeBase::derive() {
+  if (!derived_) return;
+  const auto& rules = derived_->rules;
+  for (const auto& r : rules) set(r.head, false);
+  std::size_t begin = 0;
+  for (std::size_t end : derived_->stratum_end) {
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (std::size_t i = begin; i < end; ++i) {
+        if (!holds(rules[i].head) && holds(rules[i].body)) {
+          set(rules[i].head, true);
+          changed = true;
+        }
+      }
+    }
+    begin = end;
+  }
 }
 
 void KnowledgeBase::set(FactId f, bool v) {
@@ -119,6 +148,7 @@ void KnowledgeBase::apply(const std::vector<const std::vector<GroundEffect>*>& l
   for (auto [f, v] : assigned) set_value(f, v);
   for (auto [f, s] : scale) set_value(f, value(f) * s);
   for (auto [f, dv] : delta) set_value(f, value(f) + dv);
+  derive();
 }
 
 void KnowledgeBase::apply(const std::vector<GroundEffect>& effects, double duration) {
@@ -157,6 +187,36 @@ void collect_reads(const GroundCondition& c, ConditionReads& out, bool negated) 
     default:
       for (const auto& ch : c.children) collect_reads(ch, out, negated);
   }
+}
+
+ConditionReads derived_support(const Task& task, FactId derived) {
+  ConditionReads out;
+  const auto& rules = task.derived_rules();
+  if (!rules) return out;
+  std::vector<FactId> todo{derived};
+  std::vector<char> seen(rules->is_head.size(), 0);
+  while (!todo.empty()) {
+    const FactId f = todo.back();
+    todo.pop_back();
+    if (!rules->derived(f)) {
+      out.positive.push_back(f);
+      continue;
+    }
+    if (seen[static_cast<std::size_t>(f)]) continue;
+    seen[static_cast<std::size_t>(f)] = 1;
+    for (std::size_t i : rules->by_head[static_cast<std::size_t>(f)]) {
+      ConditionReads r;
+      collect_reads(rules->rules[i].body, r);
+      todo.insert(todo.end(), r.positive.begin(), r.positive.end());
+      todo.insert(todo.end(), r.negative.begin(), r.negative.end());
+      out.fluents.insert(out.fluents.end(), r.fluents.begin(), r.fluents.end());
+    }
+  }
+  std::sort(out.positive.begin(), out.positive.end());
+  out.positive.erase(std::unique(out.positive.begin(), out.positive.end()), out.positive.end());
+  std::sort(out.fluents.begin(), out.fluents.end());
+  out.fluents.erase(std::unique(out.fluents.begin(), out.fluents.end()), out.fluents.end());
+  return out;
 }
 
 }  // namespace parex::pddl

@@ -63,7 +63,8 @@ std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::
     out << ")\n";
   }
   out << "  (:init";
-  for (FactId f : kb.true_facts()) out << "\n    " << task.fact_name(f);
+  for (FactId f : kb.true_facts())
+    if (!task.is_derived(f)) out << "\n    " << task.fact_name(f);
   for (const auto& [f, v] : kb.fluent_values()) out << "\n    (= " << task.fluent_name(f) << " " << number(v) << ")";
   for (const auto& t : task.timed_facts()) {
     if (t.time <= now) continue;
@@ -77,7 +78,7 @@ std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::
 }
 
 KnowledgeBase knowledge_from_text(Task& task, const std::vector<std::string>& facts, const std::vector<FluentText>& fluents) {
-  KnowledgeBase kb;
+  KnowledgeBase kb = KnowledgeBase::empty(task);
   for (const auto& text : facts) {
     const auto [predicate, args] = split_atom(text);
     const auto* decl = declared(task.domain().predicates, predicate);
@@ -96,6 +97,7 @@ KnowledgeBase knowledge_from_text(Task& task, const std::vector<std::string>& fa
     }
     kb.set_value(task.fluent_id(function, objects_of(task, fl.name, args)), fl.value);
   }
+  kb.derive();  // the derived facts of the text are recomputed, not taken
   return kb;
 }
 

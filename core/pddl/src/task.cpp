@@ -26,6 +26,7 @@ Task::Task(Domain domain, Problem problem) : domain_(std::move(domain)), problem
   check_types();
   check_schemas();  // the domain on its own first, so its errors are reported before the problem's
   build_objects();
+  build_derived();
   build_init();
 }
 
@@ -184,6 +185,9 @@ void Task::build_init() {
   auto atom = [&](const InitAtom& a) {
     const PredicateDecl* p = domain_.find_predicate(a.predicate);
     if (!p) error_at(a.loc, "unknown predicate '" + a.predicate + "'");
+    if (is_derived_predicate(a.predicate)) {
+      error_at(a.loc, "'" + a.predicate + "' is a derived predicate: it follows from the other facts and cannot be set in the problem");
+    }
     return fact_id(a.predicate, resolve_args(a.predicate, a.args, a.loc, p->parameters, "predicate"));
   };
   std::set<FactId> init;
@@ -203,7 +207,7 @@ void Task::build_init() {
       for (const auto& t : c.args) {
         if (!t.is_variable() && !find_object(t.name)) error_at(t.loc, "unknown object '" + t.name + "'");
       }
-      if (c.kind == Condition::Kind::atom && !domain_.find_predicate(c.predicate)) {
+      if (c.kind == Condition::Kind::atom && !domain_.find_predicate(c.predicate) && !is_derived_predicate(c.predicate)) {
         error_at(c.loc, "unknown predicate '" + c.predicate + "'");
       }
       for (const auto& ch : c.children) check(ch);
@@ -224,18 +228,6 @@ ObjectId Task::bind(const Term& t, const Env& env) const {
   auto o = find_object(t.name);
   if (!o) error_at(t.loc, "unknown object '" + t.name + "'");
   return *o;
-}
-
-template <class F>
-void Task::for_each_binding(const std::vector<TypedName>& vars, Env env, std::size_t i, F&& f) {
-  if (i == vars.size()) {
-    f(env);
-    return;
-  }
-  for (ObjectId o : objects_of_type(vars[i].type)) {
-    env[vars[i].name] = o;
-    for_each_binding(vars, env, i + 1, f);
-  }
 }
 
 GroundExpr Task::ground_expr(const Expr& e, const Env& env) {
@@ -304,9 +296,6 @@ GroundCondition Task::ground_condition(const Condition& c, const Env& env, TimeS
     case K::truth: return make(G::truth);
     case K::atom: {
       if (want != TimeSpec::none && current != want) return make(G::truth);
-      for (const auto& d : domain_.derived) {
-        if (d.head.name == c.predicate) error_at(c.loc, "derived predicate '" + c.predicate + "' is parsed but cannot be evaluated yet");
-      }
       std::vector<ObjectId> args;
       for (const auto& t : c.args) args.push_back(bind(t, env));
       g.kind = G::fact;

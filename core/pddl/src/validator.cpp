@@ -354,8 +354,17 @@ class Checker {
           break;
       }
     }
-    f.reads.insert(r.positive.begin(), r.positive.end());
-    f.reads.insert(r.negative.begin(), r.negative.end());
+    for (const auto* list : {&r.positive, &r.negative}) {
+      for (FactId x : *list) {
+        if (!task_.is_derived(x)) {
+          f.reads.insert(x);
+          continue;
+        }
+        const ConditionReads s = derived_support(task_, x);
+        f.reads.insert(s.positive.begin(), s.positive.end());
+        f.fluent_reads.insert(s.fluents.begin(), s.fluents.end());
+      }
+    }
     f.fluent_reads.insert(r.fluents.begin(), r.fluents.end());
     return f;
   }

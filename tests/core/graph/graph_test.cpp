@@ -148,3 +148,19 @@ TEST(PlanGraphCorpus, EveryCorpusPlanBuildsAnAcyclicGraphConsistentWithItsSchedu
   });
   EXPECT_EQ(plans, 47);
 }
+
+TEST(PlanGraph, AConditionOnADerivedFactFollowsWhatItIsDerivedFrom) {
+  // r2 may go to the lab once the door r1 opens makes the lab reachable: the derived
+  // (reachable r2 lab) links the go to the door's END. r2's inspection is independent of r1.
+  const auto d = std::filesystem::path(PAREX_SOURCE_DIR) / "tests/data/derived";
+  const auto loaded = pddl::load_plan_texts(
+      "doors-domain.pddl", pddl::load_source((d / "doors-domain.pddl").string())->text, "two.pddl",
+      "(define (problem two) (:domain doors) (:objects hall lab - room r1 r2 - robot)\n"
+      " (:init (at r1 hall) (at r2 hall) (door hall lab)) (:goal (and (at r2 lab) (inspected hall))))",
+      "two.plan", "0.000: (open-door r1 hall lab) [2]\n0.000: (inspect r2 hall) [1]\n2.001: (go r2 hall lab) [3]\n");
+  const auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
+  const auto rows = test::order_edges(g);
+  EXPECT_NE(std::find(rows.begin(), rows.end(), EdgeRow{0, E, 2, S, C}), rows.end());
+  EXPECT_NE(std::find(rows.begin(), rows.end(), EdgeRow{1, E, 2, S, T}), rows.end());  // inspect needs r2 in the hall
+  for (const auto& r : rows) EXPECT_FALSE(std::get<0>(r) + std::get<2>(r) == 1) << "open-door and inspect are independent";
+}

@@ -13,8 +13,10 @@ namespace parex::pddl {
 class KnowledgeBase {
  public:
   KnowledgeBase() = default;
-  // The task's initial state (facts and fluent values; TILs are not applied).
+  // The task's initial state (facts and fluent values, and what they derive; TILs are not applied).
   explicit KnowledgeBase(const Task& task);
+  // No fact true and no fluent defined, with the task's derived predicates.
+  static KnowledgeBase empty(const Task& task);
 
   bool holds(FactId f) const { return f >= 0 && static_cast<std::size_t>(f) < facts_.size() && facts_[static_cast<std::size_t>(f)]; }
   void set(FactId f, bool value);
@@ -27,8 +29,11 @@ class KnowledgeBase {
   double evaluate(const GroundExpr& e, double duration = std::numeric_limits<double>::quiet_NaN()) const;
   bool holds(const GroundCondition& c, double duration = std::numeric_limits<double>::quiet_NaN()) const;
 
+  // Recomputes the derived facts from the others (apply() does it; after set(), call it).
+  void derive();
+
   // Applies one happening's effects: conditional effects and values are evaluated on the state
-  // before any of them changes; deletes are applied before adds (an add wins).
+  // before any of them changes; deletes are applied before adds (an add wins). Then derives.
   void apply(const std::vector<const std::vector<GroundEffect>*>& effect_lists, const std::vector<double>& durations);
   void apply(const std::vector<GroundEffect>& effects, double duration = std::numeric_limits<double>::quiet_NaN());
 
@@ -41,6 +46,7 @@ class KnowledgeBase {
  private:
   std::vector<char> facts_;
   std::vector<double> fluents_;
+  std::shared_ptr<const DerivedRules> derived_;
 };
 
 // Facts and fluents a condition reads; `positive` and `negative` literals separately.
@@ -51,5 +57,8 @@ struct ConditionReads {
 };
 void collect_reads(const GroundCondition& c, ConditionReads& out, bool negated = false);
 void collect_reads(const GroundExpr& e, std::vector<FluentId>& out);
+// What reading a derived fact reads: every basic fact (in `positive`) and fluent that its rules
+// read, through other derived facts too.
+ConditionReads derived_support(const Task& task, FactId derived);
 
 }  // namespace parex::pddl

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -64,6 +65,23 @@ struct GroundAction {
   std::vector<GroundDuration> duration;
 };
 
+// A derived predicate's ground rule (a PDDL 2.2 axiom): `head` holds in a state when `body`
+// holds there, and only then.
+struct DerivedRule {
+  FactId head = -1;
+  GroundCondition body;
+};
+
+// The ground rules of a task in evaluation order: stratum by stratum, each to its fixpoint, so a
+// rule that reads a derived fact under `not` sees it only once that fact is final.
+struct DerivedRules {
+  std::vector<DerivedRule> rules;
+  std::vector<std::size_t> stratum_end;           // stratum i is rules [stratum_end[i-1], stratum_end[i])
+  std::vector<char> is_head;                      // by fact: a derived fact
+  std::vector<std::vector<std::size_t>> by_head;  // by fact: its rules
+  bool derived(FactId f) const { return f >= 0 && static_cast<std::size_t>(f) < is_head.size() && is_head[static_cast<std::size_t>(f)]; }
+};
+
 struct TimedFact {
   double time = 0.0;
   FactId fact = -1;
@@ -108,6 +126,11 @@ class Task {
   const std::vector<TimedFact>& timed_facts() const { return timed_facts_; }
   const GroundCondition& goal() const { return goal_; }
 
+  // Derived predicates, grounded for every binding of their parameters; null without any.
+  const std::shared_ptr<const DerivedRules>& derived_rules() const { return derived_; }
+  bool is_derived(FactId f) const { return derived_ && derived_->derived(f); }
+  bool is_derived_predicate(const std::string& name) const;
+
   // Grounds an action with objects; the caller has checked arity and types (check_step).
   GroundAction ground(const Action& action, const std::vector<ObjectId>& args);
   // Resolves a plan step's action and arguments; throws ParseError at `loc` when the action is
@@ -131,6 +154,8 @@ class Task {
   void check_schemas();
   void build_objects();
   void build_init();
+  void build_derived();  // derived.cpp
+  std::vector<std::vector<std::string>> derived_strata() const;
   std::vector<std::string> ancestors(const std::string& type) const;
 
   GroundExpr ground_expr(const Expr& e, const Env& env);
@@ -158,6 +183,7 @@ class Task {
   std::vector<std::pair<FluentId, double>> initial_fluents_;
   std::vector<TimedFact> timed_facts_;
   GroundCondition goal_;
+  std::shared_ptr<const DerivedRules> derived_;
   std::size_t ground_nodes_ = 0;  // bounds quantifier expansion
 };
 

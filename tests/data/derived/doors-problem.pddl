@@ -1,0 +1,5 @@
+(define (problem doors-1)
+  (:domain doors)
+  (:objects hall lab store vault - room r1 - robot)
+  (:init (at r1 hall) (door hall lab) (door lab store) (door store vault))
+  (:goal (and (inspected vault) (not (cut-off lab)))))

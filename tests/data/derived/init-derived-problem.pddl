@@ -1,0 +1,5 @@
+(define (problem init-derived)
+  (:domain doors)
+  (:objects hall - room r1 - robot)
+  (:init (at r1 hall) (reachable r1 hall))
+  (:goal (inspected hall)))

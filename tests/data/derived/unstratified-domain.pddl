@@ -1,0 +1,6 @@
+(define (domain unstratified)
+  (:requirements :strips :derived-predicates :negative-preconditions)
+  (:predicates (p) (q))
+  (:derived (p) (not (q)))
+  (:derived (q) (p))
+  (:action noop :parameters () :precondition (and) :effect (and)))

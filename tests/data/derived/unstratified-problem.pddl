@@ -1,0 +1,4 @@
+(define (problem unstratified-1)
+  (:domain unstratified)
+  (:init)
+  (:goal (p)))

@@ -1,5 +1,0 @@
-(define (domain derived)
-  (:requirements :strips :derived-predicates)
-  (:predicates (a) (b))
-  (:derived (b) (a))
-  (:action make-a :parameters () :precondition (and) :effect (a)))

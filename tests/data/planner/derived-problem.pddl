@@ -1,4 +1,0 @@
-(define (problem derived-1)
-  (:domain derived)
-  (:init)
-  (:goal (b)))
