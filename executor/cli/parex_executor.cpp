@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "parex/bt/runtime.hpp"
@@ -17,9 +16,9 @@
 #include "parex/daemon/daemon.hpp"
 #include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/dispatch/plan_run.hpp"
+#include "parex/dispatch/replanning.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
-#include "parex/planner/replan.hpp"
 #include "parex/sim/simulation.hpp"
 
 namespace {
@@ -44,16 +43,13 @@ struct Flags {
   double replan_timeout = 60.0;
 };
 
-// A JSON Lines record of a replan in the trace: the run that failed, the run that continues it.
-std::string replan_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
-  nlohmann::ordered_json j;
-  j["event"] = "replan";
-  j["run"] = run;
-  j["next"] = next;
-  j["step"] = step;
-  j["t"] = t;
-  j["message"] = message;
-  return j.dump();
+dispatch::ReplanPolicy replan_policy(const Flags& f) {
+  dispatch::ReplanPolicy p;
+  p.planner = f.replan;
+  p.planner_path = f.planner_path;
+  p.max_replans = f.max_replans;
+  p.timeout = std::chrono::milliseconds(static_cast<long>(f.replan_timeout * 1000));
+  return p;
 }
 
 void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
@@ -213,81 +209,27 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   };
   // With --replan, a run whose step failed is planned again from the state it left, and the new
   // plan runs under a new run id that names the old one (trace, parex/plan).
-  const pddl::LoadedPlan* current = &loaded;
-  const graph::PlanGraph* current_graph = &g;
-  std::optional<pddl::LoadedPlan> replanned;
-  std::optional<graph::PlanGraph> replanned_graph;
-  std::string domain_text;
-  std::vector<std::string> avoid;
-  for (int attempt = 0;; ++attempt) {
-    const dispatch::PlanRunOutcome out = dispatch::run_plan(d, *current, *current_graph, rs);
+  const dispatch::ReplanPolicy policy = replan_policy(f);
+  dispatch::ReplanHooks hooks;
+  hooks.on_run_end = [&](const dispatch::PlanRunOutcome& out) {
     if (tty) fmt::print(stderr, "\n");
-    const bt::RunResult& r = out.result;
     if (!f.quiet) {
       fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, rs.run.mode == bt::Mode::bt ? f.builder : "no tree",
                  total, f.vendor, f.domain_id, f.time_scale);
     }
-    print_summary(out.metrics, r);
-    if (r.success || f.replan.empty() || r.failed_step < 0) return r.success ? 0 : 1;
-    if (attempt >= f.max_replans) {
-      fmt::print("not replanning again: --max-replans {} reached\n", f.max_replans);
-      return 1;
-    }
-    // Plan from here: the failed step and those cancelled with it undone, what failed avoided.
-    const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
-    avoid.push_back(failed.text);
-    if (domain_text.empty()) domain_text = pddl::load_source(f.domain)->text;
-    planner::ReplanRequest q;
-    q.domain_path = f.domain;
-    q.domain_text = domain_text;
-    q.task = &current->task;
-    q.plan = &current->ground;
-    q.state = out.knowledge;
-    for (std::size_t s = 0; s < r.steps.size(); ++s) {
-      if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
-    }
-    q.avoid = avoid;
-    q.now = out.plan_time;
-    q.name = fmt::format("replan-{}", attempt + 1);
-    q.planner = f.replan;
-    q.planner_path = f.planner_path;
-    q.timeout = std::chrono::milliseconds(static_cast<long>(f.replan_timeout * 1000));
-    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", out.plan_time, failed.text, f.replan);
+    print_summary(out.metrics, out.result);
+  };
+  hooks.on_note = [](const std::string& line) {
+    fmt::print("{}\n", line);
     std::fflush(stdout);
-    planner::ReplanResult p;
-    try {
-      p = planner::replan(q);
-    } catch (const std::exception& e) {
-      p.message = e.what();
-    }
-    if (!p.ok) {
-      fmt::print("FAILED to replan: {}\n", p.message);
-      return 1;
-    }
-    replanned_graph.reset();
-    replanned.emplace(pddl::load_plan_texts(f.domain, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
-    replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
-    current = &*replanned;
-    current_graph = &*replanned_graph;
-    total = static_cast<int>(current->ground.steps.size());
-    dispatch::DispatchOptions next = dispatch_options(f);
-    next.run_id = bt::new_run_id();
-    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed.text + " failed";
-    if (trace) *trace << replan_line(rs.run_id, next.run_id, r.failed_step, out.plan_time, reason + "; " + p.message) << std::endl;
-    // The failed run's last status names its successor.
-    bus::PlanStatus ended = out.status;
-    ended.message += "; replanned as run " + next.run_id;
-    plans->write(ended);
-    fmt::print("replanned: {} as run {}\n", p.message, next.run_id);
-    fmt::print(stderr, "run {} (replans {})\n", next.run_id, rs.run_id);
-    d.reset(next);
-    rs.run_id = next.run_id;
-    rs.replans = out.status.run_id;
-    rs.replan_reason = reason;
-    rs.announce_steps = true;
-    rs.run.resume_succeeded.clear();
-    rs.run.resume_running.clear();
-  }
+  };
+  hooks.on_new_run = [&](const std::string& next, const std::string& previous, const pddl::LoadedPlan& plan) {
+    total = static_cast<int>(plan.ground.steps.size());
+    fmt::print(stderr, "run {} (replans {})\n", next, previous);
+  };
+  const std::string domain_text = policy.enabled() ? pddl::load_source(f.domain)->text : "";
+  const auto r = dispatch::run_with_replanning(d, loaded, g, rs, dispatch_options(f), f.domain, domain_text, policy, hooks);
+  return r.outcome.result.success ? 0 : 1;
 }
 
 // --serve: the daemon, until SIGINT/SIGTERM (running steps cancelled, queued runs answered).
@@ -315,6 +257,7 @@ int serve(const Flags& f) {
   o.agent_timeout = std::chrono::milliseconds(static_cast<int>(f.agent_timeout * 1000));
   o.dispatch = dispatch_options(f);
   o.overrun = f.overrun;
+  o.replan = replan_policy(f);
   if (!o.trace_dir.empty()) std::filesystem::create_directories(o.trace_dir);
   auto b = make_bus(f);
   daemon::Daemon d(*b, o);
@@ -411,8 +354,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   if (replan_opt->count() && f.replan.empty()) f.replan = "builtin";
-  if (!f.replan.empty() && (f.sim || f.serve)) {
-    fmt::print(stderr, "parex-executor: error: --replan works with a one-shot run over DDS (not with --sim or --serve yet)\n");
+  if (!f.replan.empty() && f.sim) {
+    fmt::print(stderr, "parex-executor: error: --replan works with runs over DDS (one-shot or --serve), not with --sim yet\n");
     return 2;
   }
   if (f.serve != f.domain.empty() || (!f.serve && (f.problem.empty() || f.plan.empty()))) {

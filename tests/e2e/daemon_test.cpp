@@ -456,3 +456,30 @@ TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
   EXPECT_NE(none.out.find("cellar-one-match.pddl: no plan"), std::string::npos) << none.out;
   ASSERT_EQ(daemon.stop(), 0);
 }
+
+TEST(Daemon, WithReplanAFailedRunIsPlannedAgainAndTheClientFollowsIt) {
+  const int d = test::domain::kDaemonReplans;
+  const std::string id = std::to_string(d);
+  // The road home -> depot is closed: the daemon's own plan takes it, fails, and is planned again.
+  ChildProcess agent(kBin + "/parex-agent", {"--id", "zeta", "--can", "move r * *", "--fail-on", "move r home depot", "--domain-id", id,
+                                             "--time-scale", "0.05", "--durations", "fixed"});
+  DaemonProcess daemon("fastdds", d, {"--time-scale", "0.05", "--wait-agents", "1", "--replan=builtin", "--max-replans", "2"});
+  const fs::path data = fs::path(PAREX_SOURCE_DIR) / "tests" / "data";
+  const CtlResult run = ctl({"--domain-id", id, "submit", (data / "bidding" / "domain.pddl").string(),
+                             (data / "replan" / "problem.pddl").string(), "--wait"}, 150s);
+  ASSERT_EQ(run.code, 0) << run.out;
+  const std::string first = first_line(run.out);
+  // The summary names the run that reached the goal: another one.
+  const auto at = run.out.find("run ", first.size());
+  ASSERT_NE(at, std::string::npos) << run.out;
+  const std::string last = run.out.substr(at + 4, first.size());
+  EXPECT_NE(last, first) << run.out;
+  EXPECT_NE(run.out.find("run " + last + " SUCCEEDED"), std::string::npos) << run.out;
+  const CtlResult status = ctl({"--domain-id", id, "status", first});
+  EXPECT_NE(status.out.find("replanned as run " + last), std::string::npos) << status.out;
+  ASSERT_EQ(daemon.stop(), 0);
+  bool noted = false;
+  for (const auto& l : daemon.log) noted = noted || l.find("planned again: it goes on as run " + last) != std::string::npos;
+  EXPECT_TRUE(noted) << "the daemon's log does not say the run goes on as " << last;
+}
+

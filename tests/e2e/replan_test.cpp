@@ -1,7 +1,8 @@
 // Replanning on processes: the only agent fails one specific step (the road home -> depot is
 // closed); with --replan the executor plans again from the state the run left, without that
 // step, and reaches the goal through the yard under a new run id that names the old one.
-// Nothing runs twice. Without --replan, and past --max-replans, the failure ends the run.
+// Nothing runs twice. Without --replan, and past --max-replans, the failure ends the run. What
+// another robot is doing when the step fails is finished, not cancelled, and not done again.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -103,3 +104,39 @@ TEST(Replan, WithoutReplanOrPastMaxReplansTheFailureEndsTheRun) {
   EXPECT_EQ(starts, 2) << out;  // home -> depot once, home -> yard once: nothing twice
   fs::remove(trace);
 }
+
+TEST(Replan, WhatAnotherRobotIsDoingFinishesAndIsNotDoneAgain) {
+  const int d = test::domain::kReplanFinishes;
+  // r's road to the depot fails after 1 plan s; s is on its 4 s way to the yard meanwhile.
+  auto zeta = courier(d, {"move r home depot"});
+  test::ChildProcess eta(kBin + "/parex-agent", {"--id", "eta", "--can", "move s * *", "--domain-id", std::to_string(d), "--time-scale",
+                                                 "0.05", "--durations", "fixed"});
+  const auto trace = temp_file("finishes.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor",
+                          {(kReplan / "pair-domain.pddl").string(), (kReplan / "pair-problem.pddl").string(), (kReplan / "pair.plan").string(),
+                           "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2", "--agent-timeout", "30",
+                           "--trace", trace.string(), "--replan"});
+  const std::string out = exec.read_all(90s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  std::vector<std::string> runs;
+  std::map<std::string, std::map<std::string, int>> events;
+  std::map<std::string, std::vector<std::string>> started, ended;
+  for (const auto& r : bt::read_trace(trace.string())) {
+    if (runs.empty() || runs.back() != r.run) runs.push_back(r.run);
+    ++events[r.run][r.event];
+    std::string a = "(" + r.action;
+    for (const auto& x : r.args) a += " " + x;
+    if (r.event == "start") started[r.run].push_back(a + ")");
+    if (r.event == "end") ended[r.run].push_back(a + ")");
+  }
+  ASSERT_GE(runs.size(), 2u) << out;
+  const std::string first = runs.front(), second = runs.back();
+  EXPECT_EQ(events[first]["fail"], 1);
+  EXPECT_EQ(events[first]["cancel"], 0) << "s's move was cancelled instead of finishing";
+  EXPECT_EQ(ended[first], (std::vector<std::string>{"(move s home yard)"}));
+  // The new plan starts where s really is: only r moves, through the yard.
+  EXPECT_EQ(started[second], (std::vector<std::string>{"(move r home yard)", "(move r yard depot)"}));
+  EXPECT_EQ(events[second]["end"], 2);
+  fs::remove(trace);
+}
+

@@ -91,6 +91,56 @@ void Runtime::cancel_running() {
   }
 }
 
+// The END of a finished step can still happen in plan order, or never will: a predecessor of
+// it that has not happened belongs to a step that will not run any more.
+bool Runtime::end_can_happen(int step) const {
+  for (int p : graph_.preds(node_of(step, At::end))) {
+    if (happened_[static_cast<std::size_t>(p)]) continue;
+    const auto st = steps_[static_cast<std::size_t>(graph::step_of(p))].state;
+    if (st == StepState::running || st == StepState::done) return false;  // under way: wait for it
+  }
+  return true;
+}
+
+void Runtime::finish_running() {
+  for (;;) {
+    apply_due_timed_literals();
+    bool waiting = false;
+    for (bool progressed = true; progressed;) {
+      progressed = false;
+      waiting = false;
+      for (int s : underway_) {
+        auto& r = steps_[static_cast<std::size_t>(s)];
+        if (r.state == StepState::running) waiting = true;
+        if (r.state != StepState::done) continue;
+        if (!end_can_happen(s)) {
+          waiting = true;
+          continue;
+        }
+        const auto& step = plan_.steps[static_cast<std::size_t>(s)];
+        if (!kb_.holds(step.action.at_end, step.duration)) {
+          set_state(s, StepState::failed);
+          trace("fail", s, r.agent, "at-end condition " + task_.describe(step.action.at_end) + " does not hold at " + fmt_time(loop_.now()));
+        } else {
+          kb_.apply(step.action.end_effects, step.duration);
+          happened_[static_cast<std::size_t>(node_of(s, At::end))] = true;
+          set_state(s, StepState::succeeded);
+          r.end = loop_.now();
+          trace("end", s, r.agent);
+        }
+        progressed = true;
+      }
+      prune_underway();
+    }
+    if (!waiting || aborted_) return;
+    if (options_.on_progress) options_.on_progress(steps_, counts_, loop_.now());
+    watch_overrun();
+    auto e = loop_.wait();
+    if (!e) return;  // nothing can arrive: what still runs is cancelled
+    handle(*e);
+  }
+}
+
 StepCall Runtime::call_of(int s) const {
   const auto& step = plan_.steps[static_cast<std::size_t>(s)];
   StepCall call;
@@ -275,6 +325,7 @@ bool Runtime::watch_overrun() {
 
 void Runtime::handle(const StepEvent& e) {
   if (e.kind == StepEvent::Kind::abort) {
+    aborted_ = true;
     fail(-1, e.message.empty() ? "the run was interrupted" : e.message);
     return;
   }
@@ -292,6 +343,11 @@ void Runtime::handle(const StepEvent& e) {
       break;
     case StepEvent::Kind::failed:
       if (r.state != StepState::running) return;
+      if (failed_) {  // finishing what ran: a second failure is recorded, the first one stays the run's
+        set_state(e.step, StepState::failed);
+        trace("fail", e.step, r.agent, e.message);
+        return;
+      }
       fail(e.step, "step " + std::to_string(e.step) + " " + plan_.steps[static_cast<std::size_t>(e.step)].text + " failed" +
                        (r.agent.empty() ? "" : " on " + r.agent) + (e.message.empty() ? "" : ": " + e.message) + " at " +
                        fmt_time(loop_.now()));
@@ -403,6 +459,7 @@ RunResult Runtime::run(const RunOptions& options) {
     fail(-1, "the tree succeeded but some steps never ran");
     status = Status::failure;
   }
+  if (status == Status::failure && options.finish_running && !aborted_) finish_running();
   if (status == Status::failure) cancel_running();
   if (status == Status::success && !kb_.holds(task_.goal())) {
     fail(-1, "every step succeeded but the goal " + task_.describe(task_.goal()) + " does not hold");

@@ -96,6 +96,7 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   ro.builder = options.builder;
   ro.paper_budget = options.paper_budget;
   ro.overrun = options.overrun;
+  ro.finish_running = options.finish_running;
   if (options.trace) {
     ro.on_trace = [&](const bt::TraceEvent& e) {
       const auto& step = plan.steps[static_cast<std::size_t>(e.step)];

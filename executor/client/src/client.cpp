@@ -173,8 +173,7 @@ class Client::Impl {
     return reply.message;
   }
 
-  bus::PlanStatus wait(const std::string& run_id, const std::function<void(const Feedback&)>& feedback,
-                       std::chrono::milliseconds timeout) {
+  bus::PlanStatus wait(std::string run_id, const std::function<void(const Feedback&)>& feedback, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);
     watching_ = run_id;
     feedback_.clear();
@@ -193,6 +192,12 @@ class Client::Impl {
         }
       }
       auto it = plans_.find(run_id);
+      if (it != plans_.end() && terminal(it->second.state) && !bus::replanned_as(it->second).empty()) {
+        // Failed and planned again: the request goes on as the run named; follow it.
+        run_id = bus::replanned_as(it->second);
+        watching_ = run_id;
+        continue;
+      }
       if (it != plans_.end() && terminal(it->second.state)) {
         // The steps' last reports come from the agents, the run's end from the daemon: they
         // may arrive in either order. A moment for the former before returning.

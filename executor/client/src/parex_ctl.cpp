@@ -101,13 +101,21 @@ int submit(const Flags& f) {
   fmt::print("{}\n", run);
   std::fflush(stdout);
   if (!f.wait && !f.follow) return 0;
-  const auto texts = f.follow ? step_texts(f) : std::map<int, std::string>{};
+  auto texts = f.follow ? step_texts(f) : std::map<int, std::string>{};
   const double t0 = now_epoch();
   int last_done = -1, last_running = -1;
   std::map<int, bus::ActionState> seen;
+  std::string following = run;
   const bus::PlanStatus end = c.wait(run, [&](const client::Feedback& fb) {
     if (!f.follow) return;
     const double t = now_epoch() - t0;
+    if (fb.kind == client::Feedback::Kind::plan && fb.plan.run_id != following) {
+      // Planned again: a new plan, whose step numbers are its own.
+      following = fb.plan.run_id;
+      texts.clear();
+      seen.clear();
+      fmt::print("[{:7.2f} s] replanned: the request goes on as run {} ({})\n", t, following, fb.plan.message);
+    }
     if (fb.kind == client::Feedback::Kind::step) {
       const auto& a = fb.step;
       // only RUNNING and the ends: bidding and assignment are on the spy

@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -38,13 +39,21 @@ struct Checked {
 struct Finished {
   std::size_t slot;
 };
-using Item = std::variant<Received, Checked, bus::RunControl, Finished>;
+// A slot's run failed and was planned again: the request goes on under a new run id.
+struct Continued {
+  std::size_t slot;
+  std::string run_id;
+};
+using Item = std::variant<Received, Checked, bus::RunControl, Finished, Continued>;
 
 struct Job {
   std::string run_id;
   bus::PlanRequest request;
   CheckedRequest checked;
   Clock::time_point received;
+  std::vector<std::string> replans;  // the runs that continue it (serve()'s thread updates them)
+  const std::string& current() const { return replans.empty() ? run_id : replans.back(); }
+  bool answers_to(const std::string& id) const { return id == run_id || std::find(replans.begin(), replans.end(), id) != replans.end(); }
 };
 
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
@@ -244,7 +253,7 @@ class Daemon::Impl {
     d.pid = static_cast<std::int32_t>(getpid());
     d.max_runs = static_cast<std::int32_t>(slots_.size());
     for (const auto& s : slots_) {
-      if (s->job) d.running.push_back(s->job->run_id);
+      if (s->job) d.running.push_back(s->job->current());
     }
     for (const auto& j : queue_) d.queued.push_back(j.run_id);
     d.runs_finished = runs_finished_;
@@ -259,6 +268,13 @@ class Daemon::Impl {
       on_checked(std::move(*c), stopping);
     } else if (auto* c = std::get_if<bus::RunControl>(&item)) {
       on_control(*c);
+    } else if (auto* c = std::get_if<Continued>(&item)) {
+      Slot& s = *slots_[c->slot];
+      if (!s.job) return;
+      log(fmt::format("run {} failed and was planned again: it goes on as run {}", s.job->current(), c->run_id));
+      finished_.add(s.job->current(), bus::PlanState::failed);
+      s.job->replans.push_back(c->run_id);
+      publish_info();
     } else {
       finish(std::get<Finished>(item).slot);
     }
@@ -291,7 +307,7 @@ class Daemon::Impl {
     checking_.erase(req.request_id);
     if (stopping) return reject(req, "daemon " + options_.name + " is stopping and takes no more requests");
     if (!c.result->error.empty()) return reject(req, c.result->error);
-    Job job{bt::new_run_id(), req, std::move(*c.result), c.received.at};
+    Job job{bt::new_run_id(), req, std::move(*c.result), c.received.at, {}};
     const int steps = static_cast<int>(job.checked.loaded->ground.steps.size());
     const std::size_t ahead = queue_.size();
     const std::string planned = job.checked.planned;
@@ -321,7 +337,7 @@ class Daemon::Impl {
       return;
     }
     for (auto& s : slots_) {
-      if (!s->job || s->job->run_id != c.run_id) continue;
+      if (!s->job || !s->job->answers_to(c.run_id)) continue;
       cancel_running(*s, "cancelled by request " + c.request_id + ": running steps cancelled");
       reply(c.request_id, true, c.run_id, "cancelling: running steps are being cancelled");
       log(fmt::format("cancelling run {} (request {})", c.run_id, c.request_id));
@@ -395,7 +411,7 @@ class Daemon::Impl {
     log(fmt::format("run {} started (request {})", s.job->run_id, s.job->request.request_id));
     s.thread = std::thread([this, &s, index] {
       try {
-        run(s);
+        run(s, index);
       } catch (const std::exception& e) {
         // A bus or trace error ends this run, never the daemon.
         s.early_failure = std::string("the daemon could not go on with the run: ") + e.what();
@@ -406,7 +422,7 @@ class Daemon::Impl {
   }
 
   // On the slot's thread.
-  void run(Slot& s) {
+  void run(Slot& s, std::size_t index) {
     const Job& job = *s.job;
     std::ofstream trace;
     if (!options_.trace_dir.empty()) {
@@ -435,14 +451,21 @@ class Daemon::Impl {
     rs.on_first_dispatch = [&s, received] {
       s.first_dispatch_ms = std::chrono::duration<double, std::milli>(Clock::now() - received).count();
     };
-    s.outcome = dispatch::run_plan(*s.dispatcher, loaded, *job.checked.graph, rs);
+    dispatch::ReplanHooks hooks;
+    hooks.on_note = [this, &job](const std::string& line) { log(fmt::format("request {}: {}", job.request.request_id, line)); };
+    hooks.on_new_run = [this, index](const std::string& next, const std::string&, const pddl::LoadedPlan&) { enqueue(Continued{index, next}); };
+    dispatch::DispatchOptions o = options_.dispatch;
+    o.time_scale = job.request.time_scale > 0 ? job.request.time_scale : options_.time_scale;
+    s.outcome = dispatch::run_with_replanning(*s.dispatcher, loaded, *job.checked.graph, rs, o, job.request.domain_name.empty() ? "domain.pddl" : job.request.domain_name,
+                                              job.request.domain, options_.replan, hooks)
+                    .outcome;
   }
 
   void finish(std::size_t index) {
     Slot& s = *slots_[index];
     if (s.thread.joinable()) s.thread.join();
     if (!s.job) return;
-    const std::string run_id = s.job->run_id;
+    const std::string run_id = s.job->current();
     bus::PlanState state = s.outcome.status.state;
     if (!s.early_failure.empty()) {
       state = s.cancel ? bus::PlanState::cancelled : bus::PlanState::failed;
@@ -459,8 +482,9 @@ class Daemon::Impl {
       log(line);
     }
     if (owner_.on_run_end) {
-      RunReport report{run_id, s.job->request.request_id, state, s.early_failure.empty() ? s.outcome.result.failure : s.early_failure,
-                       s.outcome.metrics.makespan, s.outcome.metrics.ratio, s.first_dispatch_ms};
+      RunReport report{s.job->run_id, s.job->replans, s.job->request.request_id, state,
+                       s.early_failure.empty() ? s.outcome.result.failure : s.early_failure, s.outcome.metrics.makespan,
+                       s.outcome.metrics.ratio, s.first_dispatch_ms};
       owner_.on_run_end(report);
     }
     finished_.add(run_id, state);

@@ -99,7 +99,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   status.end_time = wall_seconds();
   status.steps_running = 0;
   status.message = out.result.failure.empty() && !settings.replans.empty() ? "replans run " + settings.replans : out.result.failure;
-  settings.plans->write(status);
+  if (status.state != bus::PlanState::failed || !settings.defer_failed_status) settings.plans->write(status);
   if (settings.facts) settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, out.result.makespan));
   out.metrics = bt::measure(g, out.result.steps);
   out.knowledge = runtime.knowledge();

@@ -119,6 +119,26 @@ TEST(Failure, AFailedStepFailsThePlanNamingItAndCancelsWhatRuns) {
   EXPECT_NE(trace.str().find("\"event\":\"cancel\",\"step\":1"), std::string::npos) << trace.str();
 }
 
+TEST(Failure, WithFinishRunningTheStepsUnderWayEndAndNothingNewStarts) {
+  // What a replan starts from: make fails at 1, hold (under way) ends at 5, make t1 t2 never starts.
+  auto b = test::tokens("0: (make t0 t1) [1]\n0: (hold t0) [5]\n1.001: (make t1 t2) [1]\n");
+  sim::SimRunOptions o;
+  o.durations = {1, 5, 1};
+  o.fail_steps[0] = "gripper jammed";
+  o.finish_running = true;
+  std::ostringstream trace;
+  o.trace = &trace;
+  const auto r = sim::simulate(b.loaded.task, b.loaded.ground, b.graph, o);
+  EXPECT_FALSE(r.result.success);
+  EXPECT_EQ(r.result.failed_step, 0);
+  EXPECT_NE(r.result.failure.find("gripper jammed"), std::string::npos) << r.result.failure;
+  EXPECT_EQ(r.result.steps[1].state, bt::StepState::succeeded);
+  EXPECT_DOUBLE_EQ(r.result.steps[1].end, 5.0);
+  EXPECT_EQ(r.result.steps[2].state, bt::StepState::pending);
+  EXPECT_EQ(trace.str().find("\"event\":\"cancel\""), std::string::npos) << trace.str();
+  EXPECT_NE(trace.str().find("\"event\":\"end\",\"step\":1"), std::string::npos) << trace.str();
+}
+
 TEST(Failure, ABrokenOverAllHaltsTheRunNamingStepConditionAndTime) {
   // A timed literal removes (has t0) at 5; hold needs it over all and overruns to 6.
   const char* problem = R"PDDL((define (problem t) (:domain tokens) (:objects t0 t1 - token)

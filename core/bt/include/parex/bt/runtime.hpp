@@ -79,6 +79,10 @@ struct RunOptions {
   // the agent's reports awaited).
   std::vector<int> resume_succeeded;
   std::vector<int> resume_running;
+  // After a step fails: false cancels the steps running; true starts nothing more but lets
+  // them finish (their ENDs are applied), so a replan starts from what the robots really did.
+  // An interrupt (abort) still cancels them.
+  bool finish_running = false;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
   std::function<void(const std::vector<StepRecord>&, const StepCounts&, double now)> on_progress;
 };
@@ -109,6 +113,8 @@ class Runtime {
   bool watch_overrun();
   void fail(int step, const std::string& why);
   void cancel_running();
+  void finish_running();  // after a failure, with RunOptions::finish_running
+  bool end_can_happen(int step) const;
   void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "", double work = -1);
   bool all_succeeded() const;
   void set_state(int step, StepState state);  // every change of a step's state goes through here
@@ -136,6 +142,7 @@ class Runtime {
   std::vector<int> plan_order_;  // step indices by planned start (sequential mode)
   bool changed_ = false;
   bool failed_ = false;
+  bool aborted_ = false;  // an interrupt: nothing may finish any more
   RunResult result_;
 };
 

@@ -79,6 +79,7 @@ struct SimRunOptions {
   std::ostream* trace = nullptr;  // JSON Lines
   std::map<int, std::string> fail_steps;
   double overrun = 0.0;
+  bool finish_running = false;  // after a failure, let the running steps finish (bt::RunOptions)
 };
 
 struct SimRun {

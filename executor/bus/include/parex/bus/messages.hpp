@@ -104,6 +104,15 @@ struct PlanStatus {
   bool operator==(const PlanStatus&) const = default;
 };
 
+// A failed run that was planned again names the run that continues it at the end of its final
+// message: "...; replanned as run ID".
+inline constexpr const char* kReplannedAs = "; replanned as run ";
+inline std::string replanned_as(const PlanStatus& status) {
+  const std::string marker = kReplannedAs;
+  const auto at = status.message.rfind(marker);
+  return at == std::string::npos ? std::string() : status.message.substr(at + marker.size());
+}
+
 // Plan texts in a PlanRequest: each at most this many bytes on the wire.
 inline constexpr std::size_t kTextMax = 4194304;
 

@@ -83,7 +83,9 @@ class Client {
   // Asks the daemon running (or queueing) the run to cancel it; returns its answer.
   std::string cancel(const std::string& run_id);
   // Blocks until the run ends (its final status), calling `feedback` on this thread. A zero
-  // timeout waits as long as the run takes; the daemon's loss ends the wait (ClientError).
+  // timeout waits as long as the run takes; the daemon's loss ends the wait (ClientError). A
+  // run that failed and was planned again is followed to the run that continues it: the status
+  // returned is the last run's (its run_id says which).
   bus::PlanStatus wait(const std::string& run_id, const std::function<void(const Feedback&)>& feedback = {},
                        std::chrono::milliseconds timeout = std::chrono::milliseconds(0));
   // The run's latest status, waiting up to `wait` for one to arrive.

@@ -17,6 +17,7 @@
 
 #include "parex/bus/bus.hpp"
 #include "parex/dispatch/dds_dispatcher.hpp"
+#include "parex/dispatch/replanning.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 
@@ -36,6 +37,9 @@ struct DaemonOptions {
   std::chrono::milliseconds agent_timeout{10000};
   dispatch::DispatchOptions dispatch;   // bid timeout, retries, agent-loss policy (run_id unused)
   double overrun = 0.0;
+  // A run whose step fails is planned again from the state it left (each replan a new run id,
+  // named on parex/plan by the run it continues); disabled when its planner is empty.
+  dispatch::ReplanPolicy replan;
   // Before serving: how long to listen for a live daemon of the same name (then refuse).
   std::chrono::milliseconds name_check{1500};
 };
@@ -62,7 +66,8 @@ CheckedRequest check_request(const bus::PlanRequest& request, std::size_t max_te
 
 // What the daemon reports when a run ends.
 struct RunReport {
-  std::string run_id;
+  std::string run_id;             // the first run of the request
+  std::vector<std::string> replans;  // the runs that continued it after a failure, in order
   std::string request_id;
   bus::PlanState state = bus::PlanState::failed;
   std::string message;

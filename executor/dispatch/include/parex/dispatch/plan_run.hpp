@@ -41,6 +41,9 @@ struct PlanRunSettings {
   // A replan: the run this one continues (its plan status says so while it runs).
   std::string replans;
   std::string replan_reason;
+  // A failed run's final status is not published but left in PlanRunOutcome::status for the
+  // caller, who may plan again first (a client waiting must not take the failure as the end).
+  bool defer_failed_status = false;
 };
 
 struct PlanRunOutcome {

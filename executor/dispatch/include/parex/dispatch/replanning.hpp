@@ -1,0 +1,44 @@
+// Replanning around a failed step, for parex-executor and its daemon alike: a run whose step
+// failed ends (what runs on other robots finishes first), the state it left is planned again
+// to the original goal without the step that failed, and the new plan runs under a new run id
+// that names the old one — in the trace, on parex/plan — at most max_replans times.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "parex/dispatch/plan_run.hpp"
+
+namespace parex::dispatch {
+
+struct ReplanPolicy {
+  std::string planner;  // builtin, popf, optic, tfd, lpg, fd or cmd:TEMPLATE; empty: a failure ends the run
+  std::string planner_path;
+  int max_replans = 3;
+  std::chrono::milliseconds timeout{std::chrono::seconds(60)};
+  bool enabled() const { return !planner.empty(); }
+};
+
+struct ReplanHooks {
+  std::function<void(const PlanRunOutcome&)> on_run_end;  // after each run, before deciding on a replan
+  std::function<void(const std::string&)> on_note;        // "replanning from ...", "replanned: ...", why not
+  // Before the new run starts: its id, the one it continues, and its plan.
+  std::function<void(const std::string& next, const std::string& previous, const pddl::LoadedPlan&)> on_new_run;
+};
+
+struct ReplannedRun {
+  PlanRunOutcome outcome;         // the last run's
+  std::vector<std::string> runs;  // every run id, the first one first
+};
+
+// Runs the plan; with the policy enabled, a failed step leads to replanning as above. `options`
+// are the dispatcher's for each new run (its run_id is replaced). A run cancelled through
+// settings.cancel_requested is not replanned.
+ReplannedRun run_with_replanning(DdsDispatcher& dispatcher, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,
+                                 PlanRunSettings settings, const DispatchOptions& options, const std::string& domain_path,
+                                 const std::string& domain_text, const ReplanPolicy& policy, const ReplanHooks& hooks = {});
+
+}  // namespace parex::dispatch

@@ -1,0 +1,141 @@
+// Replanning around a failed step. See replanning.hpp.
+#include "parex/dispatch/replanning.hpp"
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "parex/bt/runtime.hpp"
+#include "parex/planner/replan.hpp"
+
+namespace parex::dispatch {
+
+namespace {
+
+// A JSON Lines record of a replan in the trace: the run that failed, the run that continues it.
+std::string replan_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
+  nlohmann::ordered_json j;
+  j["event"] = "replan";
+  j["run"] = run;
+  j["next"] = next;
+  j["step"] = step;
+  j["t"] = t;
+  j["message"] = message;
+  return j.dump();
+}
+
+}  // namespace
+
+ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,
+                                 PlanRunSettings rs, const DispatchOptions& options, const std::string& domain_path,
+                                 const std::string& domain_text, const ReplanPolicy& policy, const ReplanHooks& hooks) {
+  auto note = [&](const std::string& line) {
+    if (hooks.on_note) hooks.on_note(line);
+  };
+  // Replanning starts from what the robots did: steps under way on other robots finish.
+  rs.run.finish_running = rs.run.finish_running || policy.enabled();
+  ReplannedRun out;
+  const pddl::LoadedPlan* current = &loaded;
+  const graph::PlanGraph* current_graph = &graph;
+  std::optional<pddl::LoadedPlan> replanned;
+  std::optional<graph::PlanGraph> replanned_graph;
+  std::vector<std::string> avoid;
+  rs.defer_failed_status = policy.enabled();
+  // The failed run's final status, published once replanning has decided (with what it decided).
+  auto publish_failed = [&](const std::string& why_not) {
+    if (!rs.defer_failed_status || out.outcome.status.state != bus::PlanState::failed) return;
+    bus::PlanStatus s = out.outcome.status;
+    if (!why_not.empty()) s.message += "; " + why_not;
+    out.outcome.status = s;
+    rs.plans->write(s);
+  };
+  for (int attempt = 0;; ++attempt) {
+    out.runs.push_back(rs.run_id);
+    out.outcome = run_plan(d, *current, *current_graph, rs);
+    if (hooks.on_run_end) hooks.on_run_end(out.outcome);
+    const bt::RunResult& r = out.outcome.result;
+    if (r.success || !policy.enabled()) return out;
+    if (r.failed_step < 0 || (rs.cancel_requested && *rs.cancel_requested)) {
+      publish_failed("");
+      return out;
+    }
+    if (attempt >= policy.max_replans) {
+      const std::string why = fmt::format("not replanning again: --max-replans {} reached", policy.max_replans);
+      note(why);
+      publish_failed(why);
+      return out;
+    }
+    {
+      bus::PlanStatus s = out.outcome.status;  // meanwhile: the request is not over
+      s.state = bus::PlanState::running;
+      s.message = "step " + std::to_string(r.failed_step) + " failed: replanning";
+      rs.plans->write(s);
+    }
+    // Plan from here: any step still interrupted undone, what failed avoided.
+    const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
+    avoid.push_back(failed.text);
+    planner::ReplanRequest q;
+    q.domain_path = domain_path;
+    q.domain_text = domain_text;
+    q.task = &current->task;
+    q.plan = &current->ground;
+    q.state = out.outcome.knowledge;
+    for (std::size_t s = 0; s < r.steps.size(); ++s) {
+      if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
+    }
+    q.avoid = avoid;
+    q.now = out.outcome.plan_time;
+    q.name = fmt::format("replan-{}", attempt + 1);
+    q.planner = policy.planner;
+    q.planner_path = policy.planner_path;
+    q.timeout = policy.timeout;
+    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed.text, policy.planner));
+    planner::ReplanResult p;
+    try {
+      p = planner::replan(q);
+    } catch (const std::exception& e) {
+      p.message = e.what();
+    }
+    if (!p.ok) {
+      note("FAILED to replan: " + p.message);
+      publish_failed("replanning failed: " + p.message);
+      return out;
+    }
+    if (rs.cancel_requested && *rs.cancel_requested) {  // cancelled while planning
+      publish_failed("cancelled while replanning");
+      return out;
+    }
+    try {
+      replanned_graph.reset();  // it refers to the plan replaced next
+      replanned.emplace(pddl::load_plan_texts(domain_path, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
+      replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
+    } catch (const std::exception& e) {
+      note(std::string("FAILED to replan: the new plan does not load: ") + e.what());
+      publish_failed(std::string("replanning failed: ") + e.what());
+      return out;
+    }
+    current = &*replanned;
+    current_graph = &*replanned_graph;
+
+    DispatchOptions next = options;
+    next.run_id = bt::new_run_id();
+    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed.text + " failed";
+    if (rs.trace) *rs.trace << replan_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message) << std::endl;
+    // The failed run's last status names its successor.
+    bus::PlanStatus ended = out.outcome.status;
+    ended.message += bus::kReplannedAs + next.run_id;
+    out.outcome.status = ended;
+    rs.plans->write(ended);
+    note(fmt::format("replanned: {} as run {}", p.message, next.run_id));
+    if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current);
+    d.reset(next);
+    rs.replans = rs.run_id;
+    rs.run_id = next.run_id;
+    rs.replan_reason = reason;
+    rs.announce_steps = true;
+    rs.run.resume_succeeded.clear();
+    rs.run.resume_running.clear();
+  }
+}
+
+}  // namespace parex::dispatch

@@ -1,0 +1,6 @@
+(define (problem pair-1) (:domain pair)
+  (:objects r s - bot home depot yard - place)
+  (:init (at r home) (at s home)
+         (road home depot) (road home yard) (road yard depot)
+         (= (length home depot) 1) (= (length home yard) 4) (= (length yard depot) 1))
+  (:goal (and (at r depot) (at s yard))))
