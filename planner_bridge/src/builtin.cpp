@@ -1079,11 +1079,18 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     out.message = std::string("grounding stopped at ") + e.what();
     return out;
   }
-  if (!options.avoid.empty()) {
+  if (!options.avoid.empty() || options.can_run) {
     std::vector<GroundAction> kept;
-    for (auto& g : grounder.out)
-      if (std::find(options.avoid.begin(), options.avoid.end(), task.describe_action(*g.schema, g.args)) == options.avoid.end())
-        kept.push_back(std::move(g));
+    std::vector<std::string> names;
+    for (auto& g : grounder.out) {
+      if (std::find(options.avoid.begin(), options.avoid.end(), task.describe_action(*g.schema, g.args)) != options.avoid.end()) continue;
+      if (options.can_run) {
+        names.clear();
+        for (auto o : g.args) names.push_back(task.object_name(o));
+        if (!options.can_run(g.schema->name, names)) continue;
+      }
+      kept.push_back(std::move(g));
+    }
     grounder.out = std::move(kept);
   }
   Search search(task, reachable_actions(task, std::move(grounder.out)), options);

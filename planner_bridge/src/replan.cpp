@@ -48,6 +48,7 @@ ReplanResult replan(const ReplanRequest& r) {
     BuiltinOptions o;
     o.timeout = r.timeout;
     o.avoid = r.avoid;
+    o.can_run = r.can_run;
     const BuiltinOutcome b = solve_builtin(task, o);
     if (b.kind != BuiltinOutcome::Kind::plan) {
       out.message = "the embedded planner found no plan from the current state: " + b.message;
@@ -77,6 +78,16 @@ ReplanResult replan(const ReplanRequest& r) {
   }
   // Checked against the new problem before anything runs.
   pddl::LoadedPlan loaded = pddl::load_plan_texts(r.domain_path, r.domain_text, r.name + ".pddl", out.problem_text, r.name + ".plan", plan);
+  if (r.can_run) {
+    for (const auto& s : loaded.ground.steps) {
+      std::vector<std::string> args;
+      for (auto o : s.action.args) args.push_back(loaded.task.object_name(o));
+      if (!r.can_run(s.action.schema->name, args)) {
+        out.message = r.planner + "'s new plan uses " + s.text + ", which no live agent can do";
+        return out;
+      }
+    }
+  }
   const pddl::CheckResult c = pddl::check_plan(loaded.task, loaded.ground, {});
   if (!c.valid) {
     out.message = "the new plan is INVALID: " + pddl::describe(*c.violation);

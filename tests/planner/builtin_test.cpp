@@ -125,6 +125,24 @@ TEST(BuiltinPlanner, PlansWithDerivedPredicatesRecursiveAndNegated) {
   EXPECT_NE(o.plan.find("(inspect r1 vault)"), std::string::npos) << o.plan;
 }
 
+TEST(BuiltinPlanner, PlansOnlyWhatSomeAgentCanRun) {
+  // A replan keeps to what live agents can do: without the road home -> depot, r goes through
+  // the yard; with no agent for r at all, there is no plan.
+  const fs::path d = fs::path(PAREX_SOURCE_DIR) / "tests/data/replan";
+  pddl::Task task = load(d / "pair-domain.pddl", d / "pair-problem.pddl");
+  planner::BuiltinOptions o;
+  o.can_run = [](const std::string& action, const std::vector<std::string>& args) {
+    return !(action == "move" && args == std::vector<std::string>{"r", "home", "depot"});
+  };
+  const auto around = planner::solve_builtin(task, o);
+  ASSERT_EQ(around.kind, planner::BuiltinOutcome::Kind::plan) << around.message;
+  EXPECT_EQ(around.plan.find("(move r home depot)"), std::string::npos) << around.plan;
+  EXPECT_NE(around.plan.find("(move r yard depot)"), std::string::npos) << around.plan;
+  pddl::Task again = load(d / "pair-domain.pddl", d / "pair-problem.pddl");
+  o.can_run = [](const std::string&, const std::vector<std::string>& args) { return args.at(0) != "r"; };
+  EXPECT_EQ(planner::solve_builtin(again, o).kind, planner::BuiltinOutcome::Kind::unsolvable);
+}
+
 TEST(BuiltinPlanner, StopsAtItsTimeLimit) {
   // Four robots with a limit far below what the search needs.
   pddl::Task task = load(kSciroc / "domain.pddl", kSciroc / "problem-4.pddl");

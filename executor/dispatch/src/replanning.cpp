@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "parex/bt/runtime.hpp"
@@ -84,6 +86,15 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
       if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
     }
     q.avoid = avoid;
+    // Only what a live agent can do: a robot that was lost takes no step of the new plan.
+    std::vector<bus::Capability> caps;
+    for (const auto& a : d.agents())
+      if (a.alive) caps.insert(caps.end(), a.capabilities.begin(), a.capabilities.end());
+    if (!caps.empty()) {
+      q.can_run = [caps](const std::string& action, const std::vector<std::string>& args) {
+        return std::any_of(caps.begin(), caps.end(), [&](const bus::Capability& c) { return bus::matches(c, action, args); });
+      };
+    }
     q.now = out.outcome.plan_time;
     q.name = fmt::format("replan-{}", attempt + 1);
     q.planner = policy.planner;

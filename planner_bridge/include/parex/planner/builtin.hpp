@@ -45,6 +45,8 @@ struct BuiltinOptions {
   Heuristic heuristic = Heuristic::temporal;
   std::function<void(const SearchProgress&)> progress;  // about once a second
   std::vector<std::string> avoid;  // ground actions left out, "(move r depot home)": what failed when a run replans
+  // When set, ground actions it refuses are left out too: what no live agent can do.
+  std::function<bool(const std::string& action, const std::vector<std::string>& args)> can_run;
 };
 
 struct BuiltinOutcome {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct ReplanRequest {
   // the world is taken to be as before they started, so their at-start effects are undone.
   std::vector<int> interrupted;
   std::vector<std::string> avoid;  // ground actions not to plan again: "(move r depot home)"
+  // When set: what some live agent can do. Other ground actions are not planned (builtin) or
+  // make the new plan refused (external planners).
+  std::function<bool(const std::string& action, const std::vector<std::string>& args)> can_run;
   double now = 0.0;                // plan time of the state (timed literals move by it)
   std::string name = "replan";     // the new problem's name
   std::string planner = "builtin";
