@@ -84,6 +84,13 @@ else()
 endif()
 
 # core/graph and core/bt
+# core/report: a trace as an HTML page (and, with chromium, loaded in a browser).
+add_executable(report_tests core/report/report_test.cpp)
+target_link_libraries(report_tests PRIVATE parex_report parex_sim parex_pddl parex_graph GTest::gtest_main parex_warnings)
+target_compile_definitions(report_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BINARY_DIR="${CMAKE_BINARY_DIR}")
+set_target_properties(report_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+gtest_discover_tests(report_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS unit)
+
 add_executable(graph_bt_tests core/graph/graph_test.cpp core/bt/builders_test.cpp core/bt/runtime_test.cpp core/bt/metrics_test.cpp)
 target_link_libraries(graph_bt_tests PRIVATE parex_sim parex_bt tinyxml2::tinyxml2 GTest::gtest_main parex_warnings)
 target_compile_definitions(graph_bt_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

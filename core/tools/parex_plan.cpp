@@ -22,6 +22,7 @@
 #include "parex/pddl/validator.hpp"
 #include "parex/planner/builtin.hpp"
 #include "parex/planner/external.hpp"
+#include "parex/report/report.hpp"
 
 namespace {
 
@@ -90,6 +91,21 @@ int run_tree(const std::string& domain, const std::string& problem, const std::s
   }
   fmt::print(stderr, "{} tree: {} nodes, depth {}, built in {:.3f} ms ({} steps)\n", builder, tree.size(), tree.depth(), ms,
              g.step_count());
+  return 0;
+}
+
+// A run's trace as one HTML page: Gantt chart, concurrency, causal graph, summary.
+int run_report(const std::string& domain, const std::string& problem, const std::string& trace_path, const std::string& run,
+               const std::string& out_path) {
+  using namespace parex;
+  const auto d = pddl::load_source(domain);
+  const auto p = pddl::load_source(problem);
+  const auto view = report::view_of(domain, d->text, problem, p->text, bt::read_trace(trace_path), run);
+  const std::string page = report::html(view, "parex run " + view.run);
+  std::ofstream out(out_path);
+  if (!out || !(out << page)) throw std::invalid_argument("cannot write " + out_path);
+  fmt::print("{}: {} steps, {} agents{}\n", out_path, view.steps.size(), view.agents.size(),
+             view.graph_note.empty() ? "" : " (" + view.graph_note + ")");
   return 0;
 }
 
@@ -261,6 +277,14 @@ int main(int argc, char** argv) {
   trace_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
   trace_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);
 
+  std::string report_out = "run.html", report_run;
+  auto* report_cmd = app.add_subcommand("report", "a run's trace as one self-contained HTML page: Gantt chart, concurrency, causal graph, summary");
+  report_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
+  report_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
+  report_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);
+  report_cmd->add_option("-o,--out", report_out, "the HTML file")->capture_default_str();
+  report_cmd->add_option("--run", report_run, "which run of the trace (default: the last one)");
+
   std::string planner_spec = "builtin", planner_path, out_path;
   double timeout_s = 60.0;
   std::size_t improve_states = parex::planner::BuiltinOptions{}.improve_states;
@@ -288,6 +312,7 @@ int main(int argc, char** argv) {
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
+    if (*report_cmd) return run_report(domain, problem, trace_file, report_run, report_out);
     if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());

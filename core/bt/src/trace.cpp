@@ -64,6 +64,8 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       r.t = j.at("t").get<double>();
       r.message = j.value("message", "");
       r.work = j.value("work", -1.0);
+      r.plan_start = j.value("plan_start", -1.0);
+      r.plan_duration = j.value("plan_duration", -1.0);
       r.line = line;
       out.push_back(std::move(r));
     } catch (const std::exception& e) {

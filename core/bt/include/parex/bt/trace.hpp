@@ -34,6 +34,7 @@ struct TraceRecord {
   double t = 0.0;
   std::string message;
   double work = -1;  // done: the agent's own working time, plan seconds
+  double plan_start = -1, plan_duration = -1;  // the step as planned
   int line = 0;
 };
 

@@ -1,0 +1,132 @@
+// parex-plan report: a SciRoc run's trace (in virtual time) as one HTML page; every step in
+// it, the summary the executor prints, nothing fetched from elsewhere; and, where Debian's
+// chromium is installed, the page loaded headless: its script runs without an error, and a
+// screenshot is kept in the build folder.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/loader.hpp"
+#include "parex/report/report.hpp"
+#include "parex/sim/simulation.hpp"
+
+using namespace parex;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSciroc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+
+struct ReportRun {
+  report::RunView view;
+  std::string page;
+  sim::SimRun sim;
+};
+
+ReportRun sciroc_run(int robots, const fs::path& trace_path, std::map<int, std::string> fail = {}) {
+  const auto domain = (kSciroc / "domain.pddl").string();
+  const auto problem = (kSciroc / ("problem-" + std::to_string(robots) + ".pddl")).string();
+  const auto loaded = pddl::load_plan_files(domain, problem, (kSciroc / ("plan-" + std::to_string(robots) + ".plan")).string());
+  const auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
+  sim::SimRunOptions o;
+  for (const auto& s : loaded.ground.steps) o.durations.push_back(s.duration);  // as planned
+  o.fail_steps = std::move(fail);
+  std::ofstream trace(trace_path);
+  o.trace = &trace;
+  ReportRun r;
+  r.sim = sim::simulate(loaded.task, loaded.ground, g, o);
+  trace.close();
+  r.view = report::view_of(domain, pddl::load_source(domain)->text, problem, pddl::load_source(problem)->text, bt::read_trace(trace_path.string()));
+  r.page = report::html(r.view, "SciRoc");
+  return r;
+}
+
+fs::path temp(const std::string& name) { return fs::temp_directory_path() / ("parex-report-" + std::to_string(::getpid()) + "-" + name); }
+
+std::string chromium() {
+  for (const char* c : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
+    if (fs::exists(c)) return c;
+  return "";
+}
+
+std::string run_command(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  ::pclose(p);
+  return out;
+}
+
+}  // namespace
+
+TEST(Report, EveryStepTheSummaryAndNothingFromElsewhere) {
+  const auto trace = temp("sciroc3.jsonl");
+  const ReportRun r = sciroc_run(3, trace);
+  ASSERT_TRUE(r.sim.result.success);
+  const auto& v = r.view;
+  EXPECT_EQ(v.steps.size(), r.sim.result.steps.size());
+  EXPECT_TRUE(v.has_metrics) << v.graph_note;
+  EXPECT_NEAR(v.metrics.makespan, r.sim.metrics.makespan, 1e-6);
+  EXPECT_NEAR(v.metrics.bound, r.sim.metrics.bound, 1e-6);
+  EXPECT_FALSE(v.predecessors.empty());
+  EXPECT_TRUE(std::any_of(v.steps.begin(), v.steps.end(), [](const auto& s) { return s.critical; }));
+  EXPECT_FALSE(std::all_of(v.steps.begin(), v.steps.end(), [](const auto& s) { return s.critical; }));
+  for (const auto& s : v.steps) {
+    // In the Gantt chart and in the graph.
+    const std::string attr = "data-step=\"" + std::to_string(s.step) + "\"";
+    const auto first = r.page.find(attr);
+    ASSERT_NE(first, std::string::npos) << attr;
+    EXPECT_NE(r.page.find(attr, first + 1), std::string::npos) << attr;
+  }
+  char ratio[32];
+  std::snprintf(ratio, sizeof ratio, "%.4f", v.metrics.ratio);
+  EXPECT_NE(r.page.find(ratio), std::string::npos) << ratio;
+  // Self-contained: no link, no script or style fetched.
+  EXPECT_EQ(r.page.find(" src="), std::string::npos);
+  EXPECT_EQ(r.page.find(" href="), std::string::npos);
+  EXPECT_EQ(std::regex_search(r.page, std::regex("https?://(?!www\\.w3\\.org/2000/svg)")), false);
+  fs::remove(trace);
+}
+
+TEST(Report, AFailedRunShowsTheFailureAndNoBound) {
+  const auto trace = temp("failed.jsonl");
+  const ReportRun r = sciroc_run(2, trace, {{3, "gripper jammed"}});
+  ASSERT_FALSE(r.sim.result.success);
+  EXPECT_FALSE(r.view.has_metrics);
+  EXPECT_NE(r.page.find("class=\"failed\""), std::string::npos);
+  EXPECT_NE(r.page.find("gripper jammed"), std::string::npos);
+  EXPECT_NE(r.page.find("no bound"), std::string::npos);
+  fs::remove(trace);
+}
+
+TEST(ReportInChromium, LoadsWithoutAScriptErrorAndIsKeptAsAScreenshot) {
+  const std::string browser = chromium();
+  if (browser.empty()) GTEST_SKIP() << "no chromium here (scripts/setup installs Debian's chromium): the page is not loaded in a browser";
+  const auto trace = temp("browser.jsonl");
+  const ReportRun r = sciroc_run(3, trace);
+  const fs::path page = temp("report.html");
+  std::ofstream(page) << r.page;
+  const fs::path shots = fs::path(PAREX_BINARY_DIR) / "screenshots";
+  fs::create_directories(shots);
+  const std::string flags = " --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=" + temp("profile").string() +
+                            " --enable-logging=stderr --v=0 --window-size=1280,1000 ";
+  const std::string dom = run_command("timeout 60 " + browser + flags + "--dump-dom file://" + page.string() + " 2>" + temp("console").string());
+  std::stringstream console;
+  console << std::ifstream(temp("console")).rdbuf();
+  // The script's last line ran: it counted every step of the chart.
+  EXPECT_NE(dom.find("data-steps=\"" + std::to_string(r.view.steps.size()) + "\""), std::string::npos) << dom.substr(0, 400);
+  EXPECT_EQ(console.str().find("Uncaught"), std::string::npos) << console.str();
+  run_command("timeout 60 " + browser + flags + "--screenshot=" + (shots / "report.png").string() + " file://" + page.string() + " 2>/dev/null");
+  EXPECT_TRUE(fs::exists(shots / "report.png"));
+  fs::remove_all(temp("profile"));
+  fs::remove(temp("console"));
+  fs::remove(page);
+  fs::remove(trace);
+}
