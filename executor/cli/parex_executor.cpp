@@ -6,10 +6,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 
+#include "parex/bt/groot.hpp"
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
 #include "parex/cli/signals.hpp"
@@ -17,6 +20,7 @@
 #include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/dispatch/plan_run.hpp"
 #include "parex/dispatch/replanning.hpp"
+#include "parex/groot/groot_server.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
 #include "parex/sim/simulation.hpp"
@@ -39,8 +43,51 @@ struct Flags {
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
   std::string replan, planner_path;  // --replan [PLANNER]: empty = a failure ends the run
+  int groot_port = 0;                // --groot PORT: Groot2 live monitoring
+  double groot_linger = 3.0;
+  std::string groot_bind = "127.0.0.1", btlog;
   int max_replans = 3;
   double replan_timeout = 60.0;
+};
+
+// What Groot2 sees of the run: live (--groot PORT) and as a .btlog file (--btlog). The tree is
+// the one --format groot writes for this plan; with --replan, only the first run is shown.
+class Monitor {
+ public:
+  Monitor(const Flags& f, const graph::PlanGraph& g, double time_scale) : scale_(time_scale) {
+    if (f.groot_port == 0 && f.btlog.empty()) return;
+    tree_.emplace(bt::groot_tree(bt::build_tree(f.builder, g), g));
+    book_.emplace(*tree_);
+    if (!f.btlog.empty()) log_ = std::make_unique<bt::BtLogWriter>(f.btlog, tree_->xml);
+    if (f.groot_port) {
+      server_ = std::make_unique<groot::GrootServer>(f.groot_bind, f.groot_port, tree_->xml);
+      server_->set_status(book_->status_buffer());
+      fmt::print(stderr, "Groot2: connect to {}:{} (ports {} and {})\n", f.groot_bind, f.groot_port, f.groot_port, f.groot_port + 1);
+    }
+  }
+  bool active() const { return book_.has_value() && !frozen_; }
+  void update(const std::vector<bt::StepRecord>& steps, double now) {
+    if (!active()) return;
+    const auto changes = book_->update(steps, true);
+    if (changes.empty()) return;
+    if (log_) log_->write(changes, now * scale_);
+    if (server_) server_->set_status(book_->status_buffer());
+  }
+  void freeze() { frozen_ = true; }  // a new run (a replan): its steps are not this tree's
+  // Groot2 keeps asking after the run: it is answered for `seconds` more (until a signal).
+  void linger(double seconds, const std::atomic<bool>& signalled) const {
+    if (!server_) return;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+    while (!signalled && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+
+ private:
+  double scale_;
+  bool frozen_ = false;
+  std::optional<bt::GrootTree> tree_;
+  std::optional<bt::GrootStatusBook> book_;
+  std::unique_ptr<bt::BtLogWriter> log_;
+  std::unique_ptr<groot::GrootServer> server_;
 };
 
 dispatch::ReplanPolicy replan_policy(const Flags& f) {
@@ -67,6 +114,7 @@ void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
 }
 
 int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
+  Monitor monitor(f, g, 1.0);
   sim::DurationModel model;
   model.kind = sim::DurationModel::parse(f.durations);
   for (const auto& o : f.overrides) {
@@ -90,6 +138,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   o.durations = model.draw(loaded.ground, f.seed);
   o.trace = trace;
   o.run_id = bt::new_run_id();
+  if (monitor.active()) o.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
   fmt::print(stderr, "run {}\n", o.run_id);
   std::fflush(stderr);
   const sim::SimRun run = sim::simulate(loaded.task, loaded.ground, g, o);
@@ -129,10 +178,13 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   std::fflush(stderr);
 
   cli::SignalTarget<dispatch::DdsDispatcher> active;
+  std::atomic<bool> signalled{false};
   cli::SignalWaiter signals([&](int count) {
     if (count > 1) _exit(1);  // a second signal exits at once
+    signalled = true;
     active.with([](dispatch::DdsDispatcher& d) { d.interrupt("interrupted by a signal: running steps cancelled"); });
   });
+  Monitor monitor(f, g, f.time_scale);  // after the signal waiter: its threads block the signals too
 
   auto b = make_bus(f);
   dispatch::DdsDispatcher d(*b, dopt);
@@ -223,12 +275,15 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     fmt::print("{}\n", line);
     std::fflush(stdout);
   };
+  if (monitor.active()) rs.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
   hooks.on_new_run = [&](const std::string& next, const std::string& previous, const pddl::LoadedPlan& plan) {
+    monitor.freeze();
     total = static_cast<int>(plan.ground.steps.size());
     fmt::print(stderr, "run {} (replans {})\n", next, previous);
   };
   const std::string domain_text = policy.enabled() ? pddl::load_source(f.domain)->text : "";
   const auto r = dispatch::run_with_replanning(d, loaded, g, rs, dispatch_options(f), f.domain, domain_text, policy, hooks);
+  monitor.linger(f.groot_linger, signalled);
   return r.outcome.result.success ? 0 : 1;
 }
 
@@ -306,6 +361,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--builder", f.builder, "tree builder for bt mode: compact or paper")->check(CLI::IsMember({"compact", "paper"}))->capture_default_str();
   app.add_option("--trace", f.trace_path, "write the run's events as JSON Lines to this file");
+  auto* groot_group = app.add_option_group("Groot2", "watch the run's behaviour tree in Groot2 (BehaviorTree.CPP 4's protocol and log format)");
+  groot_group->add_option("--groot", f.groot_port, "serve Groot2 live monitoring on PORT (ZeroMQ REP) and PORT+1 (PUB)")->check(CLI::Range(1, 65534));
+  groot_group->add_option("--groot-bind", f.groot_bind, "address to listen on for Groot2")->capture_default_str();
+  groot_group->add_option("--groot-linger", f.groot_linger, "seconds Groot2 is still answered after the run ends (it shows the end)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  groot_group->add_option("--btlog", f.btlog, "write the run as a Groot2 log file (FILE.btlog, FileLogger2's layout)");
   app.add_flag("-q,--quiet", f.quiet, "print only the summary (the run id still goes to stderr)");
   auto* dds = app.add_option_group("DDS", "execution with agent processes (the default)");
   dds->add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();

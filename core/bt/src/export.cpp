@@ -58,7 +58,8 @@ std::string to_dot(const Tree& t, const graph::PlanGraph& g) {
   return o.str();
 }
 
-std::string to_groot(const Tree& t, const graph::PlanGraph& g) {
+GrootTree groot_tree(const Tree& t, const graph::PlanGraph& g) {
+  GrootTree out;
   // Each action adds two levels (Singleton, unit Sequence) and its Parallel one more.
   const int depth = t.depth() + 3;
   if (depth > kGrootMaxDepth) {
@@ -72,63 +73,96 @@ std::string to_groot(const Tree& t, const graph::PlanGraph& g) {
   doc.InsertFirstChild(root);
   auto* bt = doc.NewElement("BehaviorTree");
   bt->SetAttribute("ID", "plan");
+  bt->SetAttribute("_fullpath", "");
   root->InsertEndChild(bt);
-
-  auto leaf = [&](const char* type, int step) {
+  // Every node gets a `_uid`, depth-first pre-order from 1, as BehaviorTree.CPP numbers them:
+  // the nodes are created in that order below. `parent` is the GrootNode index, -1 for the root.
+  using GK = GrootNode::Kind;
+  auto make = [&](const char* type, GK kind, int step, int parent) {
     auto* e = doc.NewElement(type);
-    e->SetAttribute("step", step);
-    return e;
+    if (out.nodes.size() >= kGrootMaxNodes) {
+      throw std::runtime_error("the tree has more than " + std::to_string(kGrootMaxNodes) + " nodes: Groot2 numbers nodes with 16 bits");
+    }
+    GrootNode n;
+    n.kind = kind;
+    n.step = step;
+    out.nodes.push_back(n);
+    const int index = static_cast<int>(out.nodes.size()) - 1;
+    if (parent >= 0) out.nodes[static_cast<std::size_t>(parent)].children.push_back(index);
+    if (step >= 0 && kind != GK::unit && kind != GK::unit_parallel) e->SetAttribute("step", step);
+    return std::pair<tinyxml2::XMLElement*, int>{e, index};
   };
-  auto unit = [&](int step) {
+  auto uid = [](tinyxml2::XMLElement* e, int index) { e->SetAttribute("_uid", index + 1); };
+
+  auto unit = [&](int step, int parent) {
     const auto& info = g.steps()[static_cast<std::size_t>(step)];
-    auto* single = doc.NewElement("Singleton");
-    single->SetAttribute("step", step);
-    auto* seq = doc.NewElement("Sequence");
+    auto [single, si] = make("Singleton", GK::singleton, step, parent);
+    uid(single, si);
+    auto [seq, qi] = make("Sequence", GK::unit, step, si);
     seq->SetAttribute("name", (std::to_string(step) + " " + plain(info.text)).c_str());
+    uid(seq, qi);
     single->InsertEndChild(seq);
-    seq->InsertEndChild(leaf("CheckAtStart", step));
-    seq->InsertEndChild(leaf("ApplyAtStart", step));
-    auto* par = doc.NewElement("Parallel");
+    auto leaf = [&](tinyxml2::XMLElement* into, const char* type, GK kind, int under) {
+      auto [e, i] = make(type, kind, step, under);
+      uid(e, i);
+      into->InsertEndChild(e);
+      return e;
+    };
+    leaf(seq, "CheckAtStart", GK::check_start, qi);
+    leaf(seq, "ApplyAtStart", GK::apply_start, qi);
+    auto [par, pi] = make("Parallel", GK::unit_parallel, step, qi);
     par->SetAttribute("success_count", 1);
     par->SetAttribute("failure_count", 1);
-    auto* exec = leaf("ExecuteAction", step);
-    exec->SetAttribute("action", plain(info.text).c_str());
-    par->InsertEndChild(exec);
-    par->InsertEndChild(leaf("WatchOverAll", step));
+    uid(par, pi);
     seq->InsertEndChild(par);
-    seq->InsertEndChild(leaf("HoldEnd", step));
-    seq->InsertEndChild(leaf("CheckAtEnd", step));
-    seq->InsertEndChild(leaf("ApplyAtEnd", step));
-    return single;
+    leaf(par, "ExecuteAction", GK::execute, pi)->SetAttribute("action", plain(info.text).c_str());
+    leaf(par, "WatchOverAll", GK::watch, pi);
+    leaf(seq, "HoldEnd", GK::hold, qi);
+    leaf(seq, "CheckAtEnd", GK::check_end, qi);
+    leaf(seq, "ApplyAtEnd", GK::apply_end, qi);
+    return std::pair<tinyxml2::XMLElement*, int>{single, si};
   };
   // Iterative, so deep trees cannot exhaust the stack. Children are pushed in reverse, so each
   // parent receives them in order.
-  std::vector<std::pair<int, tinyxml2::XMLElement*>> stack;
+  struct Pending {
+    int node;
+    tinyxml2::XMLElement* parent;
+    int parent_index;
+  };
+  std::vector<Pending> stack;
   if (t.root >= 0) {
-    stack.push_back({t.root, bt});
+    stack.push_back({t.root, bt, -1});
   } else {
-    bt->InsertEndChild(doc.NewElement("AlwaysSuccess"));
+    auto [e, i] = make("AlwaysSuccess", GK::always_success, -1, -1);
+    uid(e, i);
+    bt->InsertEndChild(e);
   }
   while (!stack.empty()) {
-    auto [i, parent] = stack.back();
+    const Pending p = stack.back();
     stack.pop_back();
-    const Node& n = t.node(i);
-    tinyxml2::XMLElement* e = nullptr;
+    const Node& n = t.node(p.node);
+    std::pair<tinyxml2::XMLElement*, int> made{nullptr, -1};
     switch (n.kind) {
-      case NodeKind::action: e = unit(n.step); break;
+      case NodeKind::action: made = unit(n.step, p.parent_index); break;
       case NodeKind::wait:
-        e = leaf("WaitStep", n.step);
-        e->SetAttribute("until", to_string(n.wait_for));
+        made = make("WaitStep", GK::wait, n.step, p.parent_index);
+        made.first->SetAttribute("until", to_string(n.wait_for));
+        out.nodes[static_cast<std::size_t>(made.second)].wait_for = n.wait_for;
+        uid(made.first, made.second);
         break;
-      case NodeKind::sequence: e = doc.NewElement("Sequence"); break;
+      case NodeKind::sequence:
+        made = make("Sequence", GK::sequence, -1, p.parent_index);
+        uid(made.first, made.second);
+        break;
       case NodeKind::parallel:
-        e = doc.NewElement("Parallel");
-        e->SetAttribute("success_count", -1);
-        e->SetAttribute("failure_count", 1);
+        made = make("Parallel", GK::parallel, -1, p.parent_index);
+        made.first->SetAttribute("success_count", -1);
+        made.first->SetAttribute("failure_count", 1);
+        uid(made.first, made.second);
         break;
     }
-    parent->InsertEndChild(e);
-    for (auto it = n.children.rbegin(); it != n.children.rend(); ++it) stack.push_back({*it, e});
+    p.parent->InsertEndChild(made.first);
+    for (auto it = n.children.rbegin(); it != n.children.rend(); ++it) stack.push_back({*it, made.first, made.second});
   }
   auto* model = doc.NewElement("TreeNodesModel");
   root->InsertEndChild(model);
@@ -154,7 +188,10 @@ std::string to_groot(const Tree& t, const graph::PlanGraph& g) {
 
   tinyxml2::XMLPrinter printer;
   doc.Print(&printer);
-  return std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n") + printer.CStr();
+  out.xml = std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n") + printer.CStr();
+  return out;
 }
+
+std::string to_groot(const Tree& t, const graph::PlanGraph& g) { return groot_tree(t, g).xml; }
 
 }  // namespace parex::bt

@@ -97,6 +97,9 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   ro.paper_budget = options.paper_budget;
   ro.overrun = options.overrun;
   ro.finish_running = options.finish_running;
+  if (options.on_steps) {
+    ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts&, double now) { options.on_steps(steps, now); };
+  }
   if (options.trace) {
     ro.on_trace = [&](const bt::TraceEvent& e) {
       const auto& step = plan.steps[static_cast<std::size_t>(e.step)];

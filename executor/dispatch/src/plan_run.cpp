@@ -74,7 +74,8 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
     }
   };
   int last_done = -1;
-  ro.on_progress = [&](const std::vector<bt::StepRecord>&, const bt::StepCounts& counts, double now) {
+  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts& counts, double now) {
+    if (settings.on_steps) settings.on_steps(steps, now);
     if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
       settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
       facts_sent = std::chrono::steady_clock::now();

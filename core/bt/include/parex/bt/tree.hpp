@@ -69,5 +69,25 @@ std::string to_dot(const Tree& tree, const graph::PlanGraph& g);
 std::string to_groot(const Tree& tree, const graph::PlanGraph& g);
 
 inline constexpr int kGrootMaxDepth = 256;
+inline constexpr std::size_t kGrootMaxNodes = 65535;  // Groot2's uids are 16 bits
+
+// The tree as Groot2 sees it: the XML of to_groot, where every node carries a `_uid`
+// (depth-first pre-order from 1, as BehaviorTree.CPP numbers its nodes), and what each uid is:
+// nodes[uid - 1]. An action expands to its unit (Singleton, Sequence, CheckAtStart, ApplyAtStart,
+// Parallel of ExecuteAction and WatchOverAll, HoldEnd, CheckAtEnd, ApplyAtEnd).
+struct GrootNode {
+  enum class Kind { sequence, parallel, always_success, singleton, unit, check_start, apply_start, unit_parallel, execute, watch, hold,
+                    check_end, apply_end, wait };
+  Kind kind = Kind::sequence;
+  int step = -1;
+  WaitFor wait_for = WaitFor::succeeded;
+  std::vector<int> children;  // indices into GrootTree::nodes
+};
+struct GrootTree {
+  std::string xml;
+  std::vector<GrootNode> nodes;
+};
+// Throws std::runtime_error when the tree nests too deep or has more nodes than 16-bit uids.
+GrootTree groot_tree(const Tree& tree, const graph::PlanGraph& g);
 
 }  // namespace parex::bt

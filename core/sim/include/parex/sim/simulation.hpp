@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <queue>
@@ -80,6 +81,8 @@ struct SimRunOptions {
   std::map<int, std::string> fail_steps;
   double overrun = 0.0;
   bool finish_running = false;  // after a failure, let the running steps finish (bt::RunOptions)
+  // After each event, with every step's record (monitors: a .btlog), in virtual time.
+  std::function<void(const std::vector<bt::StepRecord>&, double now)> on_steps;
 };
 
 struct SimRun {

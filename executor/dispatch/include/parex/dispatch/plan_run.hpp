@@ -36,6 +36,8 @@ struct PlanRunSettings {
   const std::atomic<bool>* cancel_requested = nullptr;
   // Called on the run's thread after each event, with the run's counts and the plan time.
   std::function<void(const bus::PlanStatus&, double)> on_progress;
+  // Called on the run's thread after each event with every step's record (monitors: Groot2).
+  std::function<void(const std::vector<bt::StepRecord>&, double now)> on_steps;
   // Called once, when the first step is handed to the dispatcher (for latency figures).
   std::function<void()> on_first_dispatch;
   // A replan: the run this one continues (its plan status says so while it runs).
