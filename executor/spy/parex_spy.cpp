@@ -1,18 +1,27 @@
 // parex-spy: the live fleet on a DDS domain — agents with their capabilities and state, serving
 // executors, plan runs, every step's state, the latest calls and bids. Refreshes in place on a terminal;
-// --once prints one snapshot after a discovery wait; --json for scripts. Works on either vendor.
+// --once prints one snapshot after a discovery wait; --json for scripts; --web [ADDR:]PORT serves
+// it as a live page (server-sent events; read-only; loopback unless an address is given).
+// Works on either vendor.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <httplib.h>
+
 #include <deque>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
+#include "parex/bt/groot.hpp"
 #include "parex/bus/bus.hpp"
 #include "parex/cli/signals.hpp"
+#include "parex/graph/plan_graph.hpp"
+#include "parex/pddl/loader.hpp"
+#include "web_assets.hpp"
 
 namespace {
 
@@ -25,7 +34,11 @@ struct Snapshot {
   std::map<std::pair<std::string, int>, bus::ActionStatus> steps;
   std::deque<bus::Call> calls;
   std::deque<bus::Bid> bids;
+  std::map<std::pair<std::string, int>, std::string> texts;  // (run, step) -> "(move r1 a b)", from the calls
+  std::map<std::pair<std::string, int>, double> started;     // (run, step) -> its first RUNNING sample's time
 };
+
+constexpr std::size_t kMaxTexts = 200000;
 
 class Spy {
  public:
@@ -53,6 +66,9 @@ class Spy {
                                         {}});
     steps_ = b.reader<bus::ActionStatus>({[this](const bus::ActionStatus& st) {
                                             std::lock_guard l(m_);
+                                            if (st.state == bus::ActionState::running && s_.started.size() < kMaxTexts) {
+                                              s_.started.try_emplace({st.run_id, st.step_id}, st.start_time);
+                                            }
                                             auto [it, inserted] = s_.steps.try_emplace({st.run_id, st.step_id}, st);
                                             // states only move forward, whoever wrote them
                                             if (!inserted && bus::is_forward(it->second.state, st.state)) it->second = st;
@@ -62,6 +78,11 @@ class Spy {
                                     std::lock_guard l(m_);
                                     s_.calls.push_back(c);
                                     if (s_.calls.size() > 10) s_.calls.pop_front();
+                                    if (s_.texts.size() < kMaxTexts || s_.texts.count({c.run_id, c.step_id})) {
+                                      std::string text = "(" + c.action;
+                                      for (const auto& a : c.args) text += " " + a;
+                                      s_.texts[{c.run_id, c.step_id}] = text + ")";
+                                    }
                                   },
                                   {}});
     bids_ = b.reader<bus::Bid>({[this](const bus::Bid& c) {
@@ -101,7 +122,71 @@ std::string caps_text(const bus::AgentInfo& a) {
   return s;
 }
 
-std::string to_json(const Snapshot& s) {
+// The tree of a plan given with --plan, with each node's state in the latest run of that many steps.
+struct PlanView {
+  pddl::LoadedPlan loaded;
+  graph::PlanGraph graph;
+  bt::GrootTree tree;
+};
+
+std::string node_label(const bt::GrootNode& n, const PlanView& p) {
+  using K = bt::GrootNode::Kind;
+  switch (n.kind) {
+    case K::sequence: return "Sequence";
+    case K::parallel: return "Parallel";
+    case K::always_success: return "AlwaysSuccess";
+    case K::wait: return "Wait for step " + std::to_string(n.step) + " " + bt::to_string(n.wait_for);
+    case K::singleton: return "Action " + std::to_string(n.step) + " " + p.graph.steps()[static_cast<std::size_t>(n.step)].text;
+    default: return "";
+  }
+}
+
+nlohmann::ordered_json tree_json(const Snapshot& s, const PlanView& p) {
+  // The latest run with as many steps as the plan: its steps' states as records.
+  const bus::PlanStatus* run = nullptr;
+  for (const auto& [id, ps] : s.plans) {
+    if (static_cast<std::size_t>(ps.steps_total) == p.loaded.ground.steps.size() && (!run || ps.start_time > run->start_time)) run = &ps;
+  }
+  std::vector<bt::StepRecord> records(p.loaded.ground.steps.size());
+  if (run) {
+    for (auto it = s.steps.lower_bound({run->run_id, 0}); it != s.steps.end() && it->first.first == run->run_id; ++it) {
+      if (it->first.second < 0 || static_cast<std::size_t>(it->first.second) >= records.size()) continue;
+      auto& r = records[static_cast<std::size_t>(it->first.second)];
+      switch (it->second.state) {
+        case bus::ActionState::running: r.state = bt::StepState::running, r.start = 0; break;
+        case bus::ActionState::succeeded: r.state = bt::StepState::succeeded, r.start = r.done = r.end = 0; break;
+        case bus::ActionState::failed: r.state = bt::StepState::failed, r.start = 0; break;
+        case bus::ActionState::cancelled: r.state = bt::StepState::cancelled, r.start = 0; break;
+        default: break;
+      }
+    }
+  }
+  const auto statuses = bt::groot_statuses(p.tree, records, run != nullptr);
+  // The action units shown as one node each: their insides are the runtime's business.
+  nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
+  std::map<int, int> shown;  // tree index -> shown index
+  std::vector<int> todo{0};
+  std::vector<int> order;
+  while (!todo.empty()) {
+    const int i = todo.back();
+    todo.pop_back();
+    shown[i] = static_cast<int>(order.size());
+    order.push_back(i);
+    const auto& n = p.tree.nodes[static_cast<std::size_t>(i)];
+    if (n.kind == bt::GrootNode::Kind::singleton) continue;
+    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) todo.push_back(*c);
+  }
+  for (int i : order) {
+    const auto& n = p.tree.nodes[static_cast<std::size_t>(i)];
+    nlohmann::ordered_json children = nlohmann::ordered_json::array();
+    if (n.kind != bt::GrootNode::Kind::singleton)
+      for (int c : n.children) children.push_back(shown.at(c));
+    nodes.push_back({{"label", node_label(n, p)}, {"status", static_cast<int>(statuses[static_cast<std::size_t>(i)])}, {"children", children}});
+  }
+  return {{"run", run ? run->run_id : ""}, {"nodes", nodes}};
+}
+
+nlohmann::ordered_json snapshot_json(const Snapshot& s, const PlanView* plan) {
   nlohmann::ordered_json j;
   j["agents"] = nlohmann::ordered_json::array();
   for (const auto& [id, a] : s.agents) {
@@ -118,12 +203,17 @@ std::string to_json(const Snapshot& s) {
   j["runs"] = nlohmann::ordered_json::array();
   for (const auto& [id, p] : s.plans) {
     j["runs"].push_back({{"run", id}, {"state", bus::to_string(p.state)}, {"total", p.steps_total}, {"succeeded", p.steps_succeeded},
-                         {"running", p.steps_running}, {"failed", p.steps_failed}, {"message", p.message}});
+                         {"running", p.steps_running}, {"failed", p.steps_failed}, {"message", p.message}, {"start", p.start_time},
+                         {"end", p.end_time}});
   }
   j["steps"] = nlohmann::ordered_json::array();
   for (const auto& [key, st] : s.steps) {
+    auto text = s.texts.find(key);
+    auto started = s.started.find(key);
     j["steps"].push_back({{"run", key.first}, {"step", key.second}, {"state", bus::to_string(st.state)}, {"agent", st.agent_id},
-                          {"call", st.call_id}, {"progress", st.progress}});
+                          {"call", st.call_id}, {"progress", st.progress}, {"start", started == s.started.end() ? 0.0 : started->second},
+                          {"end", st.end_time},
+                          {"work", st.work_time}, {"text", text == s.texts.end() ? "" : text->second}});
   }
   j["calls"] = nlohmann::ordered_json::array();
   for (const auto& c : s.calls) {
@@ -132,7 +222,66 @@ std::string to_json(const Snapshot& s) {
   }
   j["bids"] = nlohmann::ordered_json::array();
   for (const auto& b : s.bids) j["bids"].push_back({{"run", b.run_id}, {"step", b.step_id}, {"call", b.call_id}, {"agent", b.agent_id}, {"cost", b.cost}});
-  return j.dump(2);
+  j["now"] = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  if (plan) j["tree"] = tree_json(s, *plan);
+  return j;
+}
+
+std::string to_json(const Snapshot& s) { return snapshot_json(s, nullptr).dump(2); }
+
+// --web [ADDR:]PORT -> (address, port); throws std::invalid_argument.
+std::pair<std::string, int> parse_listen(const std::string& spec) {
+  std::string address = "127.0.0.1", port = spec;
+  if (const auto colon = spec.rfind(':'); colon != std::string::npos) {
+    address = spec.substr(0, colon);
+    port = spec.substr(colon + 1);
+  }
+  int p = 0;
+  try {
+    std::size_t used = 0;
+    p = std::stoi(port, &used);
+    if (used != port.size()) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--web: '" + spec + "' is not [ADDRESS:]PORT");
+  }
+  if (p < 1 || p > 65535 || address.empty()) throw std::invalid_argument("--web: '" + spec + "' is not [ADDRESS:]PORT");
+  return {address, p};
+}
+
+// The live page: GET / and /app.js (shipped in the binary), /api/snapshot (JSON), /events (a
+// snapshot every period, as server-sent events). Anything else is 404; nothing is written.
+int serve_web(Spy& spy, const std::string& spec, double period, const PlanView* plan, const std::atomic<bool>& stop) {
+  const auto [address, port] = parse_listen(spec);
+  httplib::Server web;
+  web.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(spy::kIndexHtml, "text/html; charset=utf-8"); });
+  web.Get("/app.js", [](const httplib::Request&, httplib::Response& res) { res.set_content(spy::kAppJs, "text/javascript; charset=utf-8"); });
+  web.Get("/api/snapshot", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_content(snapshot_json(spy.snapshot(), plan).dump(), "application/json");
+  });
+  web.Get("/events", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Cache-Control", "no-cache");
+    res.set_chunked_content_provider("text/event-stream", [&](std::size_t, httplib::DataSink& sink) {
+      const std::string event = "data: " + snapshot_json(spy.snapshot(), plan).dump() + "\n\n";
+      if (!sink.write(event.data(), event.size())) return false;
+      const auto next = std::chrono::steady_clock::now() + std::chrono::duration<double>(period);
+      while (!stop && std::chrono::steady_clock::now() < next) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      return !stop.load();
+    });
+  });
+  web.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    res.set_content(fmt::format("{} {}: HTTP {} (parex-spy serves /, /app.js, /api/snapshot and /events, read-only)\n", req.method, req.path, res.status), "text/plain");
+  });
+  if (!web.bind_to_port(address.c_str(), port)) {
+    fmt::print(stderr, "parex-spy: error: cannot listen on {}:{}\n", address, port);
+    return 2;
+  }
+  fmt::print("parex-spy: the live view is at http://{}:{}/\n", address, port);
+  std::fflush(stdout);
+  std::thread server([&] { web.listen_after_bind(); });
+  while (!stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  web.stop();
+  server.join();
+  return 0;
 }
 
 std::string to_text(const Snapshot& s) {
@@ -177,6 +326,8 @@ int main(int argc, char** argv) {
   int domain = 0;
   bool once = false, json = false;
   double wait = 2.0, period = 0.5;
+  std::string web;
+  std::vector<std::string> plan_files;
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
@@ -184,6 +335,10 @@ int main(int argc, char** argv) {
   app.add_flag("--json", json, "print JSON instead of text");
   app.add_option("--wait", wait, "seconds of discovery before the (first) snapshot")->check(CLI::Range(0.0, 600.0))->capture_default_str();
   app.add_option("--period", period, "seconds between refreshes")->check(CLI::Range(0.05, 600.0))->capture_default_str();
+  app.add_option("--web", web, "serve the live view as a web page on [ADDRESS:]PORT (default address 127.0.0.1)");
+  app.add_option("--plan", plan_files, "DOMAIN PROBLEM PLAN: the web view also shows this plan's behaviour tree, node by node")
+      ->expected(3)
+      ->check(CLI::ExistingFile);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -195,8 +350,17 @@ int main(int argc, char** argv) {
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
+    std::optional<PlanView> plan;
+    if (!plan_files.empty()) {
+      auto loaded = pddl::load_plan_files(plan_files[0], plan_files[1], plan_files[2]);
+      auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
+      auto tree = bt::groot_tree(bt::build_tree("compact", g), g);
+      plan.emplace(PlanView{std::move(loaded), std::move(g), std::move(tree)});
+    }
+    if (!web.empty()) parse_listen(web);  // a bad address fails before DDS starts
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     Spy spy(*b);
+    if (!web.empty()) return serve_web(spy, web, period, plan ? &*plan : nullptr, stop);
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
     while (!stop && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const bool tty = isatty(STDOUT_FILENO);
@@ -211,6 +375,9 @@ int main(int argc, char** argv) {
       while (!stop && std::chrono::steady_clock::now() < next) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     } while (!stop);
     return 0;
+  } catch (const pddl::ParseError& e) {
+    fmt::print(stderr, "{}\n", e.formatted());
+    return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "parex-spy: error: {}\n", e.what());
     return 2;

@@ -14,6 +14,7 @@
 #include "parex/pddl/loader.hpp"
 #include "parex/report/report.hpp"
 #include "parex/sim/simulation.hpp"
+#include "browser.hpp"
 
 using namespace parex;
 namespace fs = std::filesystem;
@@ -47,22 +48,6 @@ ReportRun sciroc_run(int robots, const fs::path& trace_path, std::map<int, std::
 }
 
 fs::path temp(const std::string& name) { return fs::temp_directory_path() / ("parex-report-" + std::to_string(::getpid()) + "-" + name); }
-
-std::string chromium() {
-  for (const char* c : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
-    if (fs::exists(c)) return c;
-  return "";
-}
-
-std::string run_command(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-  ::pclose(p);
-  return out;
-}
 
 }  // namespace
 
@@ -107,26 +92,18 @@ TEST(Report, AFailedRunShowsTheFailureAndNoBound) {
 }
 
 TEST(ReportInChromium, LoadsWithoutAScriptErrorAndIsKeptAsAScreenshot) {
-  const std::string browser = chromium();
-  if (browser.empty()) GTEST_SKIP() << "no chromium here (scripts/setup installs Debian's chromium): the page is not loaded in a browser";
+  if (test::chromium().empty()) GTEST_SKIP() << "no chromium here (scripts/setup installs Debian's chromium): the page is not loaded in a browser";
   const auto trace = temp("browser.jsonl");
   const ReportRun r = sciroc_run(3, trace);
   const fs::path page = temp("report.html");
   std::ofstream(page) << r.page;
   const fs::path shots = fs::path(PAREX_BINARY_DIR) / "screenshots";
   fs::create_directories(shots);
-  const std::string flags = " --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=" + temp("profile").string() +
-                            " --enable-logging=stderr --v=0 --window-size=1280,1000 ";
-  const std::string dom = run_command("timeout 60 " + browser + flags + "--dump-dom file://" + page.string() + " 2>" + temp("console").string());
-  std::stringstream console;
-  console << std::ifstream(temp("console")).rdbuf();
+  const auto b = test::browse("file://" + page.string(), shots / "report.png");
   // The script's last line ran: it counted every step of the chart.
-  EXPECT_NE(dom.find("data-steps=\"" + std::to_string(r.view.steps.size()) + "\""), std::string::npos) << dom.substr(0, 400);
-  EXPECT_EQ(console.str().find("Uncaught"), std::string::npos) << console.str();
-  run_command("timeout 60 " + browser + flags + "--screenshot=" + (shots / "report.png").string() + " file://" + page.string() + " 2>/dev/null");
+  EXPECT_NE(b.dom.find("data-steps=\"" + std::to_string(r.view.steps.size()) + "\""), std::string::npos) << b.dom.substr(0, 400);
+  EXPECT_EQ(b.console.find("Uncaught"), std::string::npos) << b.console;
   EXPECT_TRUE(fs::exists(shots / "report.png"));
-  fs::remove_all(temp("profile"));
-  fs::remove(temp("console"));
   fs::remove(page);
   fs::remove(trace);
 }
