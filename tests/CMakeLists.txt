@@ -103,7 +103,7 @@ set_tests_properties(bench.core_benchmarks_run PROPERTIES TIMEOUT 120 PASS_REGUL
 
 # The paper's experiment, small: two runs per configuration, and the CSV has the right shape.
 add_test(NAME bench.sciroc_two_runs_csv_shape
-         COMMAND sh -c "$<TARGET_FILE:parex-bench> sciroc --runs 2 --out ${CMAKE_BINARY_DIR}/sciroc-test && head -1 ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv | grep -qx 'robots,mode,run,makespan,bound,idle,one,two,three_plus' && test $(wc -l < ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv) -eq 25 && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-time.svg && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-share.svg")
+         COMMAND sh -c "$<TARGET_FILE:parex-bench> sciroc --runs 2 --out ${CMAKE_BINARY_DIR}/sciroc-test && head -1 ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv | grep -qx 'robots,mode,run,makespan,bound,idle,one,two,three_plus' && test $(wc -l < ${CMAKE_BINARY_DIR}/sciroc-test/sciroc.csv) -eq 25 && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-time.svg && test -s ${CMAKE_BINARY_DIR}/sciroc-test/sciroc-share.svg && test $(ls ${CMAKE_BINARY_DIR}/sciroc-test/report-*.html | wc -l) -eq 12 && grep -q 'report-3-robots-bt.html' ${CMAKE_BINARY_DIR}/sciroc-test/reports.html && grep -q 'data-step=\"25\"' ${CMAKE_BINARY_DIR}/sciroc-test/report-3-robots-bt.html")
 set_tests_properties(bench.sciroc_two_runs_csv_shape PROPERTIES TIMEOUT 120)
 
 # The DOT of the graph and of both trees renders with Graphviz.

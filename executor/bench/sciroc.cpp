@@ -14,6 +14,7 @@
 
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
+#include "parex/report/report.hpp"
 #include "parex/sim/simulation.hpp"
 
 namespace parex::bench {
@@ -103,6 +104,7 @@ int run_sciroc(const SciRocOptions& opt) {
   namespace fs = std::filesystem;
   fs::create_directories(opt.out_dir);
   std::vector<Row> rows;
+  std::vector<std::string> reports;
   int failures = 0;
   const int total = 4 * opt.runs * 3;
   int done = 0;
@@ -120,7 +122,24 @@ int run_sciroc(const SciRocOptions& opt) {
         so.mode = bt::parse_mode(mode);
         so.builder = opt.builder;
         so.durations = durations;
+        // The first run of each configuration is kept as a trace and a page (parex-plan report's).
+        const std::string name = fmt::format("{}-robots-{}", robots, mode);
+        std::ofstream trace;
+        if (run == 0) {
+          trace.open(fs::path(opt.out_dir) / ("trace-" + name + ".jsonl"));
+          so.trace = &trace;
+        }
         const auto r = sim::simulate(l.task, l.ground, g, so);
+        if (run == 0) {
+          trace.close();
+          const auto view = report::view_of((dir / "domain.pddl").string(), pddl::load_source((dir / "domain.pddl").string())->text,
+                                            (dir / ("problem-" + n + ".pddl")).string(),
+                                            pddl::load_source((dir / ("problem-" + n + ".pddl")).string())->text,
+                                            bt::read_trace((fs::path(opt.out_dir) / ("trace-" + name + ".jsonl")).string()));
+          std::ofstream(fs::path(opt.out_dir) / ("report-" + name + ".html"))
+              << report::html(view, fmt::format("SciRoc, {} robot(s), {} mode, run 0", robots, mode));
+          reports.push_back(name);
+        }
         if (!r.result.success) {
           ++failures;
           fmt::print(stderr, "\nrun failed ({} robots, {}, run {}): {}\n", robots, mode, run, r.result.failure);
@@ -164,6 +183,13 @@ int run_sciroc(const SciRocOptions& opt) {
       summary[{robots, mode}] = s;
     }
   }
+  {
+    std::ofstream index(fs::path(opt.out_dir) / "reports.html");
+    index << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>SciRoc runs</title></head><body>\n"
+          << "<h1>SciRoc restaurant: the first run of each configuration</h1>\n<ul>\n";
+    for (const auto& r : reports) index << "<li><a href=\"report-" << r << ".html\">" << r << "</a></li>\n";
+    index << "</ul>\n<p><img src=\"sciroc-time.svg\" alt=\"makespan by mode\"> <img src=\"sciroc-share.svg\" alt=\"concurrency\"></p>\n</body></html>\n";
+  }
   write_time_svg((fs::path(opt.out_dir) / "sciroc-time.svg").string(), summary);
   write_share_svg((fs::path(opt.out_dir) / "sciroc-share.svg").string(), summary);
 
@@ -176,7 +202,7 @@ int run_sciroc(const SciRocOptions& opt) {
                  100 * s.share[0], 100 * s.share[1], 100 * s.share[2], 100 * s.share[3]);
     }
   }
-  fmt::print("wrote {}/sciroc.csv, sciroc-time.svg, sciroc-share.svg\n", opt.out_dir);
+  fmt::print("wrote {}/sciroc.csv, sciroc-time.svg, sciroc-share.svg, and reports.html linking a page per configuration\n", opt.out_dir);
   return failures ? 1 : 0;
 }
 
