@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <thread>
 #include <filesystem>
 #include <fstream>
@@ -51,29 +52,47 @@ struct Flags {
 };
 
 // What Groot2 sees of the run: live (--groot PORT) and as a .btlog file (--btlog). The tree is
-// the one --format groot writes for this plan; with --replan, only the first run is shown.
+// the one --format groot writes for the plan. A replan's plan (and, in the daemon, each new
+// run) becomes Groot2's tree; the .btlog holds one tree, the first run's. Thread-safe: the
+// daemon's runs report from their own threads, and Groot2 follows the latest started.
 class Monitor {
  public:
-  Monitor(const Flags& f, const graph::PlanGraph& g, double time_scale) : scale_(time_scale) {
-    if (f.groot_port == 0 && f.btlog.empty()) return;
-    tree_.emplace(bt::groot_tree(bt::build_tree(f.builder, g), g));
-    book_.emplace(*tree_);
-    if (!f.btlog.empty()) log_ = std::make_unique<bt::BtLogWriter>(f.btlog, tree_->xml);
+  explicit Monitor(const Flags& f) : builder_(f.builder) {
+    if (!f.btlog.empty()) btlog_path_ = f.btlog;
     if (f.groot_port) {
-      server_ = std::make_unique<groot::GrootServer>(f.groot_bind, f.groot_port, tree_->xml);
-      server_->set_status(book_->status_buffer());
+      server_ = std::make_unique<groot::GrootServer>(f.groot_bind, f.groot_port, "");
       fmt::print(stderr, "Groot2: connect to {}:{} (ports {} and {})\n", f.groot_bind, f.groot_port, f.groot_port, f.groot_port + 1);
     }
   }
-  bool active() const { return book_.has_value() && !frozen_; }
-  void update(const std::vector<bt::StepRecord>& steps, double now) {
-    if (!active()) return;
+  bool wanted() const { return server_ || !btlog_path_.empty(); }
+  // A run of this plan starts; `owner` tells whose updates count from now on.
+  void follow(const graph::PlanGraph& g, double time_scale, int owner = 0) {
+    if (!wanted()) return;
+    std::lock_guard lock(mutex_);
+    book_.reset();
+    tree_.emplace(bt::groot_tree(bt::build_tree(builder_, g), g));
+    book_.emplace(*tree_);
+    scale_ = time_scale;
+    owner_ = owner;
+    if (!btlog_path_.empty() && !log_ && !logged_) {
+      log_ = std::make_unique<bt::BtLogWriter>(btlog_path_, tree_->xml);
+      logged_ = true;
+    } else {
+      log_.reset();  // one tree per file: the first run's
+    }
+    if (server_) {
+      server_->set_tree(tree_->xml);
+      server_->set_status(book_->status_buffer());
+    }
+  }
+  void update(const std::vector<bt::StepRecord>& steps, double now, int owner = 0) {
+    std::lock_guard lock(mutex_);
+    if (!book_ || owner != owner_) return;
     const auto changes = book_->update(steps, true);
     if (changes.empty()) return;
     if (log_) log_->write(changes, now * scale_);
     if (server_) server_->set_status(book_->status_buffer());
   }
-  void freeze() { frozen_ = true; }  // a new run (a replan): its steps are not this tree's
   // Groot2 keeps asking after the run: it is answered for `seconds` more (until a signal).
   void linger(double seconds, const std::atomic<bool>& signalled) const {
     if (!server_) return;
@@ -82,8 +101,11 @@ class Monitor {
   }
 
  private:
-  double scale_;
-  bool frozen_ = false;
+  std::string builder_, btlog_path_;
+  std::mutex mutex_;
+  double scale_ = 1.0;
+  int owner_ = 0;
+  bool logged_ = false;
   std::optional<bt::GrootTree> tree_;
   std::optional<bt::GrootStatusBook> book_;
   std::unique_ptr<bt::BtLogWriter> log_;
@@ -114,7 +136,8 @@ void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
 }
 
 int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
-  Monitor monitor(f, g, 1.0);
+  Monitor monitor(f);
+  monitor.follow(g, 1.0);
   sim::DurationModel model;
   model.kind = sim::DurationModel::parse(f.durations);
   for (const auto& o : f.overrides) {
@@ -138,7 +161,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   o.durations = model.draw(loaded.ground, f.seed);
   o.trace = trace;
   o.run_id = bt::new_run_id();
-  if (monitor.active()) o.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
+  if (monitor.wanted()) o.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
   fmt::print(stderr, "run {}\n", o.run_id);
   std::fflush(stderr);
   const sim::SimRun run = sim::simulate(loaded.task, loaded.ground, g, o);
@@ -184,7 +207,8 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     signalled = true;
     active.with([](dispatch::DdsDispatcher& d) { d.interrupt("interrupted by a signal: running steps cancelled"); });
   });
-  Monitor monitor(f, g, f.time_scale);  // after the signal waiter: its threads block the signals too
+  Monitor monitor(f);  // after the signal waiter: its threads block the signals too
+  monitor.follow(g, f.time_scale);
 
   auto b = make_bus(f);
   dispatch::DdsDispatcher d(*b, dopt);
@@ -275,9 +299,9 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     fmt::print("{}\n", line);
     std::fflush(stdout);
   };
-  if (monitor.active()) rs.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
-  hooks.on_new_run = [&](const std::string& next, const std::string& previous, const pddl::LoadedPlan& plan) {
-    monitor.freeze();
+  if (monitor.wanted()) rs.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
+  hooks.on_new_run = [&](const std::string& next, const std::string& previous, const pddl::LoadedPlan& plan, const graph::PlanGraph& next_graph) {
+    monitor.follow(next_graph, f.time_scale);
     total = static_cast<int>(plan.ground.steps.size());
     fmt::print(stderr, "run {} (replans {})\n", next, previous);
   };
@@ -313,6 +337,11 @@ int serve(const Flags& f) {
   o.dispatch = dispatch_options(f);
   o.overrun = f.overrun;
   o.replan = replan_policy(f);
+  Monitor monitor(f);  // Groot2 follows the run started last
+  if (monitor.wanted()) {
+    o.on_run_start = [&monitor](int slot, const graph::PlanGraph& g, double scale) { monitor.follow(g, scale, slot); };
+    o.on_steps = [&monitor](int slot, const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now, slot); };
+  }
   if (!o.trace_dir.empty()) std::filesystem::create_directories(o.trace_dir);
   auto b = make_bus(f);
   daemon::Daemon d(*b, o);

@@ -18,6 +18,7 @@
 #include <zmq_addon.hpp>
 
 #include "domains.hpp"
+#include "parex/pddl/loader.hpp"
 #include "e2e_support.hpp"
 
 using namespace parex;
@@ -226,3 +227,39 @@ TEST(Groot2, TheBtlogOfARunHoldsItsTreeAndTheTracesTransitions) {
   fs::remove(btlog);
   fs::remove(trace);
 }
+
+TEST(Groot2, TheDaemonShowsTheRunItStartedLast) {
+  const int d = test::domain::kGroot2Daemon;
+  const int port = free_port_pair();
+  ASSERT_GT(port, 0);
+  auto agents = test::sciroc_agents("cyclonedds", d, 0.05, {"--durations", "fixed"});
+  test::ChildProcess daemon(kBin + "/parex-executor", {"--serve", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05",
+                                                        "--wait-agents", "4", "--groot", std::to_string(port)});
+  for (auto line = daemon.read_line(30s); line && line->rfind("serving as ", 0) != 0; line = daemon.read_line(30s)) {
+  }
+  Groot2Client client(port);
+  std::string last_id;
+  for (int robots : {3, 1}) {
+    const std::string n = std::to_string(robots);
+    test::ChildProcess ctl(kBin + "/parex-ctl", {"--dds", "cyclonedds", "--domain-id", std::to_string(d), "--timeout", "60", "submit",
+                                                 (kSciRoc / "domain.pddl").string(), (kSciRoc / ("problem-" + n + ".pddl")).string(),
+                                                 (kSciRoc / ("plan-" + n + ".plan")).string(), "--wait"});
+    const std::string out = ctl.read_all(120s);
+    ASSERT_EQ(ctl.wait_exit(10s).value_or(-1), 0) << out;
+    const auto tree = client.request('T');
+    ASSERT_EQ(tree.size(), 2u);
+    const TreeFacts facts = read_tree(tree[1]);
+    pddl::LoadedPlan plan = pddl::load_plan_files((kSciRoc / "domain.pddl").string(), (kSciRoc / ("problem-" + n + ".pddl")).string(),
+                                                  (kSciRoc / ("plan-" + n + ".plan")).string());
+    EXPECT_EQ(facts.singletons, static_cast<int>(plan.ground.steps.size())) << robots << " robots";
+    EXPECT_NE(tree[0].substr(6), last_id) << "a new plan keeps the tree id";
+    last_id = tree[0].substr(6);
+    const auto st = client.request('S');
+    ASSERT_EQ(st.size(), 2u);
+    ASSERT_EQ(st[1].size(), 3u * static_cast<std::size_t>(facts.nodes));
+    EXPECT_EQ(static_cast<int>(st[1][2]), 2) << "the root (uid 1) after the run: SUCCESS";
+  }
+  ::kill(daemon.pid(), SIGTERM);
+  EXPECT_EQ(daemon.wait_exit(30s).value_or(-1), 0);
+}
+

@@ -55,6 +55,7 @@ inline constexpr int kDaemonReplans = 110;
 inline constexpr int kReplanFinishes = 111;
 inline constexpr int kGroot2 = 112;
 inline constexpr int kWebView = 113;
+inline constexpr int kGroot2Daemon = 114;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -453,9 +453,17 @@ class Daemon::Impl {
     };
     dispatch::ReplanHooks hooks;
     hooks.on_note = [this, &job](const std::string& line) { log(fmt::format("request {}: {}", job.request.request_id, line)); };
-    hooks.on_new_run = [this, index](const std::string& next, const std::string&, const pddl::LoadedPlan&) { enqueue(Continued{index, next}); };
     dispatch::DispatchOptions o = options_.dispatch;
     o.time_scale = job.request.time_scale > 0 ? job.request.time_scale : options_.time_scale;
+    const int slot = static_cast<int>(index);
+    hooks.on_new_run = [this, index, slot, &o](const std::string& next, const std::string&, const pddl::LoadedPlan&, const graph::PlanGraph& g) {
+      enqueue(Continued{index, next});
+      if (options_.on_run_start) options_.on_run_start(slot, g, o.time_scale);
+    };
+    if (options_.on_run_start) options_.on_run_start(slot, *job.checked.graph, o.time_scale);
+    if (options_.on_steps) {
+      rs.on_steps = [this, slot](const std::vector<bt::StepRecord>& steps, double now) { options_.on_steps(slot, steps, now); };
+    }
     s.outcome = dispatch::run_with_replanning(*s.dispatcher, loaded, *job.checked.graph, rs, o, job.request.domain_name.empty() ? "domain.pddl" : job.request.domain_name,
                                               job.request.domain, options_.replan, hooks)
                     .outcome;

@@ -138,7 +138,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     out.outcome.status = ended;
     rs.plans->write(ended);
     note(fmt::format("replanned: {} as run {}", p.message, next.run_id));
-    if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current);
+    if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current, *current_graph);
     d.reset(next);
     rs.replans = rs.run_id;
     rs.run_id = next.run_id;

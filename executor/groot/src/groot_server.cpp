@@ -72,9 +72,16 @@ struct GrootServer::Impl {
     header[0] = static_cast<char>(kProtocol);
     const char type = header[1];
     zmq::multipart_t reply;
-    reply.addstr(header + id);
+    {
+      std::lock_guard lock(mutex);
+      reply.addstr(header + id);
+    }
     switch (type) {
-      case 'T': reply.addstr(xml); break;
+      case 'T': {
+        std::lock_guard lock(mutex);
+        reply.addstr(xml);
+        break;
+      }
       case 'S': {
         std::lock_guard lock(mutex);
         reply.addstr(status);
@@ -128,6 +135,13 @@ GrootServer::~GrootServer() {
 void GrootServer::set_status(std::string buffer) {
   std::lock_guard lock(impl_->mutex);
   impl_->status = std::move(buffer);
+}
+
+void GrootServer::set_tree(std::string tree_xml) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->xml = std::move(tree_xml);
+  impl_->id = tree_id();
+  impl_->status.clear();
 }
 
 int GrootServer::port() const { return impl_->port; }

@@ -40,6 +40,10 @@ struct DaemonOptions {
   // A run whose step fails is planned again from the state it left (each replan a new run id,
   // named on parex/plan by the run it continues); disabled when its planner is empty.
   dispatch::ReplanPolicy replan;
+  // Monitors (Groot2): a run (or a replan's run) starts in slot `slot` with this plan's graph,
+  // and its steps' records after each event. Called on the run's thread.
+  std::function<void(int slot, const graph::PlanGraph&, double time_scale)> on_run_start;
+  std::function<void(int slot, const std::vector<bt::StepRecord>&, double now)> on_steps;
   // Before serving: how long to listen for a live daemon of the same name (then refuse).
   std::chrono::milliseconds name_check{1500};
 };

@@ -25,8 +25,8 @@ struct ReplanPolicy {
 struct ReplanHooks {
   std::function<void(const PlanRunOutcome&)> on_run_end;  // after each run, before deciding on a replan
   std::function<void(const std::string&)> on_note;        // "replanning from ...", "replanned: ...", why not
-  // Before the new run starts: its id, the one it continues, and its plan.
-  std::function<void(const std::string& next, const std::string& previous, const pddl::LoadedPlan&)> on_new_run;
+  // Before the new run starts: its id, the one it continues, its plan and the plan's graph.
+  std::function<void(const std::string& next, const std::string& previous, const pddl::LoadedPlan&, const graph::PlanGraph&)> on_new_run;
 };
 
 struct ReplannedRun {

@@ -26,6 +26,7 @@ class GrootServer {
   GrootServer& operator=(const GrootServer&) = delete;
 
   void set_status(std::string buffer);  // thread-safe: what the next STATUS request gets
+  void set_tree(std::string tree_xml);  // thread-safe: another plan (the tree's id changes too)
   int port() const;
 
  private:
