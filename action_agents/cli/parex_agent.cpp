@@ -18,7 +18,7 @@
 int main(int argc, char** argv) {
   using namespace parex;
   CLI::App app{"parex-agent: a simulated robot agent that bids for, runs and reports plan steps over DDS"};
-  std::string fleet_path, vendor = "fastdds", partition, durations = "paper";
+  std::string fleet_path, vendor = "fastdds", partition, durations = "paper", security;
   std::vector<std::string> ids, can, fail_on;
   int domain = 0, concurrency = 1, crash_after = 0, lease_ms = 1000;
   double time_scale = 1.0, fail_prob = 0.0;
@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
+  app.add_option("--security", security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   app.add_option("--time-scale", time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--durations", durations, "paper: N(3/4 t, 1/8 t); fixed: as expected")->check(CLI::IsMember({"paper", "fixed"}))->capture_default_str();
   app.add_option("--seed", seed, "seed of the duration draws")->capture_default_str();
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
+    bo.security = security;
     bo.lease = std::chrono::milliseconds(lease_ms);
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     Crew crew;

@@ -33,7 +33,7 @@ double percentile(std::vector<double> v, double p) {
 
 DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendor, int domain, int samples, const std::string& plan_dir,
                              int robots, int behind_steps) {
-  auto daemon_bus = bus::make_bus(daemon_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
+  auto daemon_bus = bus::make_bus(daemon_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000), {}});
   daemon::DaemonOptions o;
   o.name = "bench";
   o.name_check = std::chrono::milliseconds(0);  // a partition of its own
@@ -65,7 +65,7 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
   co.partition = "parex-bench-daemon";
   co.timeout = std::chrono::milliseconds(20000);
   client::Client c(co);
-  auto watch_bus = bus::make_bus(client_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000)});
+  auto watch_bus = bus::make_bus(client_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000), {}});
   std::map<std::string, Clock::time_point> first_call;
   auto calls = watch_bus->reader<bus::Call>({[&](const bus::Call& call) {
                                                if (call.step_id < 0 || call.kind != bus::CallKind::call_for_bids) return;

@@ -89,7 +89,7 @@ struct EchoChild {
 }  // namespace
 
 int run_echo(bus::Vendor vendor, int domain_id) {
-  auto b = bus::make_bus(vendor, {domain_id, "parex-bench-rtt", 1000ms});
+  auto b = bus::make_bus(vendor, {domain_id, "parex-bench-rtt", 1000ms, {}});
   Mailbox pings;
   auto writer = b->writer<bus::ActionStatus>();
   auto reader = b->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
@@ -111,7 +111,7 @@ int run_echo(bus::Vendor vendor, int domain_id) {
 }
 
 RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options) {
-  auto b = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms});
+  auto b = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms, {}});
   Mailbox pongs;
   auto writer = b->writer<bus::ActionStatus>();
   auto reader = b->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {

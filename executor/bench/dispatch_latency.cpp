@@ -33,7 +33,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
       waitpid(pid, &status, 0);
     }
   } reap{pid};
-  auto b = bus::make_bus(executor, {domain, "", std::chrono::milliseconds(1000)});
+  auto b = bus::make_bus(executor, {domain, "", std::chrono::milliseconds(1000), {}});
   dispatch::DispatchOptions o;
   o.run_id = "7d4e0b9a-5c3f-4e21-9a8b-0c1d2e3f4a5b";
   dispatch::DdsDispatcher d(*b, o);

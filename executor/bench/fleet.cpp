@@ -123,7 +123,7 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   const auto g = graph::PlanGraph::build(loaded.task, loaded.ground);
   row.critical_path = graph::critical_path(g, graph::planned_durations(g)).bound;
 
-  auto b = bus::make_bus(bus::parse_vendor(vendor), {domain, "", std::chrono::milliseconds(o.lease_ms)});
+  auto b = bus::make_bus(bus::parse_vendor(vendor), {domain, "", std::chrono::milliseconds(o.lease_ms), {}});
   dispatch::DispatchOptions dopt;
   dopt.run_id = bt::new_run_id();
   dopt.time_scale = scale;

@@ -44,6 +44,7 @@ struct Flags {
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
   double time_scale = 1.0, agent_timeout = 10.0, bid_timeout = 2.0;
   std::string replan, planner_path;  // --replan [PLANNER]: empty = a failure ends the run
+  std::string security;              // --security DIR/NAME
   int groot_port = 0;                // --groot PORT: Groot2 live monitoring
   double groot_linger = 3.0;
   std::string groot_bind = "127.0.0.1", btlog;
@@ -178,6 +179,7 @@ std::unique_ptr<bus::Bus> make_bus(const Flags& f) {
   bus::BusOptions bo;
   bo.domain_id = f.domain_id;
   bo.partition = f.partition;
+  bo.security = f.security;
   bo.lease = std::chrono::milliseconds(f.lease_ms);
   return bus::make_bus(bus::parse_vendor(f.vendor), bo);
 }
@@ -402,6 +404,7 @@ int main(int argc, char** argv) {
   dds->add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   dds->add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   dds->add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
+  dds->add_option("--security", f.security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   dds->add_option("--time-scale", f.time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
   dds->add_option("--wait-agents", f.wait_agents, "before starting, wait until this many agents answer")->check(CLI::Range(0, 1000));
   dds->add_option("--agent-timeout", f.agent_timeout, "seconds to wait for --wait-agents")->check(CLI::PositiveNumber)->capture_default_str();

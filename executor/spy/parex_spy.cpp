@@ -326,11 +326,12 @@ int main(int argc, char** argv) {
   int domain = 0;
   bool once = false, json = false;
   double wait = 2.0, period = 0.5;
-  std::string web;
+  std::string web, security;
   std::vector<std::string> plan_files;
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
+  app.add_option("--security", security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   app.add_flag("--once", once, "print one snapshot and exit");
   app.add_flag("--json", json, "print JSON instead of text");
   app.add_option("--wait", wait, "seconds of discovery before the (first) snapshot")->check(CLI::Range(0.0, 600.0))->capture_default_str();
@@ -350,6 +351,7 @@ int main(int argc, char** argv) {
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
+    bo.security = security;
     std::optional<PlanView> plan;
     if (!plan_files.empty()) {
       auto loaded = pddl::load_plan_files(plan_files[0], plan_files[1], plan_files[2]);

@@ -56,6 +56,11 @@ inline constexpr int kReplanFinishes = 111;
 inline constexpr int kGroot2 = 112;
 inline constexpr int kWebView = 113;
 inline constexpr int kGroot2Daemon = 114;
+inline constexpr int kSecureFast = 115;
+inline constexpr int kSecureCyclone = 116;
+inline constexpr int kSecureDaemon = 117;
+inline constexpr int kPlainWire = 118;
+inline constexpr int kSecureWire = 119;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.daemon 86.
 
 }  // namespace parex::test::domain

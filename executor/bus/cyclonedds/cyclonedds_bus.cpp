@@ -1,4 +1,5 @@
 // The Cyclone DDS 0.10 backend of the bus (C API). The only file that includes Cyclone headers.
+#include <filesystem>
 #include <dds/dds.h>
 
 #include <cstring>
@@ -431,24 +432,50 @@ class CycloneReader final : public Reader<T> {
 class CycloneBus final : public Bus {
  public:
   explicit CycloneBus(const BusOptions& options) : options_(options) {
-    participant_ = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id), nullptr, nullptr);
-    check(participant_, "cannot create a participant on domain " + std::to_string(options.domain_id));
-    Qos qos;
-    if (!options.partition.empty()) dds_qset_partition1(qos.q, options.partition.c_str());
-    publisher_ = dds_create_publisher(participant_, qos.q, nullptr);
-    check(publisher_, "cannot create a publisher");
-    subscriber_ = dds_create_subscriber(participant_, qos.q, nullptr);
-    check(subscriber_, "cannot create a subscriber");
-    topics_[0] = make_topic(Wire<Call>::desc(), Topic<Call>::spec.name);
-    topics_[1] = make_topic(Wire<Bid>::desc(), Topic<Bid>::spec.name);
-    topics_[2] = make_topic(Wire<ActionStatus>::desc(), Topic<ActionStatus>::spec.name);
-    topics_[3] = make_topic(Wire<AgentInfo>::desc(), Topic<AgentInfo>::spec.name);
-    topics_[4] = make_topic(Wire<PlanStatus>::desc(), Topic<PlanStatus>::spec.name);
-    topics_[5] = make_topic(Wire<PlanRequest>::desc(), Topic<PlanRequest>::spec.name);
-    topics_[6] = make_topic(Wire<RequestReply>::desc(), Topic<RequestReply>::spec.name);
-    topics_[7] = make_topic(Wire<RunControl>::desc(), Topic<RunControl>::spec.name);
-    topics_[8] = make_topic(Wire<DaemonInfo>::desc(), Topic<DaemonInfo>::spec.name);
-    topics_[9] = make_topic(Wire<KnowledgeState>::desc(), Topic<KnowledgeState>::spec.name);
+    Qos pq;
+    if (!options.security.empty()) {
+      // DDS Security: authentication, access control and cryptography, from Debian's plugins.
+      const SecurityFiles sf = security_files(options.security);
+      auto lib = [](const char* name) {
+        for (const char* dir : {"/usr/lib/x86_64-linux-gnu/libddsc0debian/", "/usr/lib/aarch64-linux-gnu/libddsc0debian/", "/usr/lib/x86_64-linux-gnu/",
+                                "/usr/local/lib/"}) {
+          const std::string p = std::string(dir) + "lib" + name + ".so";
+          if (std::filesystem::exists(p)) return p;
+        }
+        return std::string(name);  // let the loader search
+      };
+      dds_qset_prop(pq.q, "dds.sec.auth.library.path", lib("dds_security_auth").c_str());
+      dds_qset_prop(pq.q, "dds.sec.auth.library.init", "init_authentication");
+      dds_qset_prop(pq.q, "dds.sec.auth.library.finalize", "finalize_authentication");
+      dds_qset_prop(pq.q, "dds.sec.crypto.library.path", lib("dds_security_crypto").c_str());
+      dds_qset_prop(pq.q, "dds.sec.crypto.library.init", "init_crypto");
+      dds_qset_prop(pq.q, "dds.sec.crypto.library.finalize", "finalize_crypto");
+      dds_qset_prop(pq.q, "dds.sec.access.library.path", lib("dds_security_ac").c_str());
+      dds_qset_prop(pq.q, "dds.sec.access.library.init", "init_access_control");
+      dds_qset_prop(pq.q, "dds.sec.access.library.finalize", "finalize_access_control");
+      dds_qset_prop(pq.q, "dds.sec.auth.identity_ca", sf.identity_ca.c_str());
+      dds_qset_prop(pq.q, "dds.sec.auth.identity_certificate", sf.certificate.c_str());
+      dds_qset_prop(pq.q, "dds.sec.auth.private_key", sf.private_key.c_str());
+      dds_qset_prop(pq.q, "dds.sec.access.permissions_ca", sf.permissions_ca.c_str());
+      dds_qset_prop(pq.q, "dds.sec.access.governance", sf.governance.c_str());
+      dds_qset_prop(pq.q, "dds.sec.access.permissions", sf.permissions.c_str());
+    }
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id), pq.q, nullptr);
+    check(participant_, "cannot create a participant on domain " + std::to_string(options.domain_id) +
+                            (options.security.empty() ? "" : " with the credentials of " + options.security + " (Cyclone DDS logs why above)"));
+    try {
+      Qos qos;
+      if (!options.partition.empty()) dds_qset_partition1(qos.q, options.partition.c_str());
+      publisher_ = dds_create_publisher(participant_, qos.q, nullptr);
+      check(publisher_, "cannot create a publisher");
+      subscriber_ = dds_create_subscriber(participant_, qos.q, nullptr);
+      check(subscriber_, "cannot create a subscriber");
+    } catch (...) {
+      dds_delete(participant_);
+      throw;
+    }
+    // Topics are made when first used: under DDS Security, Cyclone DDS refuses to create a
+    // topic the participant's permissions neither publish nor subscribe to.
   }
   ~CycloneBus() override { dds_delete(participant_); }
 
@@ -484,18 +511,25 @@ class CycloneBus final : public Bus {
     return t;
   }
   template <class T>
-  std::unique_ptr<Writer<T>> writer(int topic) {
-    return std::make_unique<CycloneWriter<T>>(publisher_, topics_[topic], options_.lease);
+  dds_entity_t topic(int index) {
+    std::lock_guard lock(topics_mutex_);
+    if (!topics_[index]) topics_[index] = make_topic(Wire<T>::desc(), Topic<T>::spec.name);
+    return topics_[index];
   }
   template <class T>
-  std::unique_ptr<Reader<T>> reader(int topic, ReaderHandlers<T> handlers) {
-    return std::make_unique<CycloneReader<T>>(subscriber_, topics_[topic], std::move(handlers), options_.lease);
+  std::unique_ptr<Writer<T>> writer(int index) {
+    return std::make_unique<CycloneWriter<T>>(publisher_, topic<T>(index), options_.lease);
+  }
+  template <class T>
+  std::unique_ptr<Reader<T>> reader(int index, ReaderHandlers<T> handlers) {
+    return std::make_unique<CycloneReader<T>>(subscriber_, topic<T>(index), std::move(handlers), options_.lease);
   }
 
   BusOptions options_;
   dds_entity_t participant_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t subscriber_ = 0;
+  std::mutex topics_mutex_;
   dds_entity_t topics_[10] = {};
 };
 

@@ -402,6 +402,20 @@ class FastBus final : public Bus {
     const auto participant_lease = std::max<std::chrono::milliseconds>(options.lease * 4, std::chrono::milliseconds(2000));
     pq.wire_protocol().builtin.discovery_config.leaseDuration = to_duration(participant_lease);
     pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = to_duration(participant_lease / 4);
+    if (!options.security.empty()) {
+      // DDS Security: authentication (PKI-DH), access control (signed permissions), encryption.
+      const SecurityFiles sf = security_files(options.security);
+      auto& props = pq.properties().properties();
+      props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", sf.identity_ca);
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", sf.certificate);
+      props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", sf.private_key);
+      props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", sf.permissions_ca);
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", sf.governance);
+      props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", sf.permissions);
+      props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    }
     participant_ = factory->create_participant(options.domain_id, pq);
     if (!participant_) throw BusError("Fast DDS: cannot create a participant on domain " + std::to_string(options.domain_id));
 

@@ -1,6 +1,7 @@
 // Vendor selection and the bounds every writer checks before publishing.
 #include "parex/bus/bus.hpp"
 
+#include <filesystem>
 #include <string>
 
 #include "backends.hpp"
@@ -26,6 +27,26 @@ std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options) {
   }
   if (options.lease.count() <= 0) throw BusError("liveliness lease must be positive");
   return vendor == Vendor::fastdds ? make_fastdds_bus(options) : make_cyclonedds_bus(options);
+}
+
+SecurityFiles security_files(const std::string& dir_name) {
+  namespace fs = std::filesystem;
+  const fs::path self = fs::absolute(dir_name);
+  const fs::path fleet = self.parent_path();
+  SecurityFiles f;
+  auto need = [](const fs::path& p) {
+    if (!fs::exists(p)) {
+      throw BusError("DDS Security: " + p.string() + " is missing (parex-keys init DIR, then parex-keys add DIR NAME --role ..., make it)");
+    }
+    return "file://" + p.string();  // file:///abs/path: Fast DDS wants file://, Cyclone DDS takes it too
+  };
+  f.identity_ca = need(fleet / "identity_ca.pem");
+  f.permissions_ca = need(fleet / "permissions_ca.pem");
+  f.governance = need(fleet / "governance.p7s");
+  f.certificate = need(self / "cert.pem");
+  f.private_key = need(self / "key.pem");
+  f.permissions = need(self / "permissions.p7s");
+  return f;
 }
 
 namespace {

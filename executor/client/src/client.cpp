@@ -74,6 +74,7 @@ class Client::Impl {
     bus::BusOptions bo;
     bo.domain_id = options_.domain_id;
     bo.partition = options_.partition;
+    bo.security = options_.security;
     bo.lease = options_.lease;
     bus_ = bus::make_bus(options_.vendor, bo);
     requests_ = bus_->writer<bus::PlanRequest>();

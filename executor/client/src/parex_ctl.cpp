@@ -21,7 +21,7 @@ namespace {
 using namespace parex;
 
 struct Flags {
-  std::string vendor = "fastdds", partition, daemon;
+  std::string vendor = "fastdds", partition, daemon, security;
   int domain_id = 0, lease_ms = 1000;
   double timeout = 10.0;
   // submit
@@ -38,6 +38,7 @@ client::ClientOptions options(const Flags& f) {
   o.vendor = bus::parse_vendor(f.vendor);
   o.domain_id = f.domain_id;
   o.partition = f.partition;
+  o.security = f.security;
   o.daemon = f.daemon;
   o.lease = std::chrono::milliseconds(f.lease_ms);
   o.timeout = std::chrono::milliseconds(static_cast<long>(f.timeout * 1000));
@@ -253,6 +254,7 @@ int main(int argc, char** argv) {
   app.add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
+  app.add_option("--security", f.security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   app.add_option("--daemon", f.daemon, "the daemon to address (its --name); default: the only one serving");
   app.add_option("--lease", f.lease_ms, "the daemon's --lease, ms (Fast DDS matches only writers whose lease is not longer)")
       ->check(CLI::Range(50, 600000))

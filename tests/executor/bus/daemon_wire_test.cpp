@@ -104,8 +104,8 @@ void round_trip_topic(bus::Bus& writer_bus, bus::Bus& reader_bus, const std::vec
 }
 
 void round_trip(bus::Vendor writer_vendor, bus::Vendor reader_vendor, int domain) {
-  auto reader_bus = bus::make_bus(reader_vendor, {domain, "", 1000ms});
-  auto writer_bus = bus::make_bus(writer_vendor, {domain, "", 1000ms});
+  auto reader_bus = bus::make_bus(reader_vendor, {domain, "", 1000ms, {}});
+  auto writer_bus = bus::make_bus(writer_vendor, {domain, "", 1000ms, {}});
   round_trip_topic(*writer_bus, *reader_bus, requests());
   round_trip_topic(*writer_bus, *reader_bus, replies());
   round_trip_topic(*writer_bus, *reader_bus, controls());

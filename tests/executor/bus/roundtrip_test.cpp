@@ -19,8 +19,8 @@ void write_all(bus::Writer<T>& w, const std::vector<T>& samples) {
 }
 
 void round_trip(bus::Vendor writer_vendor, bus::Vendor reader_vendor, int domain) {
-  auto reader_bus = bus::make_bus(reader_vendor, {domain, "", 1000ms});
-  auto writer_bus = bus::make_bus(writer_vendor, {domain, "", 1000ms});
+  auto reader_bus = bus::make_bus(reader_vendor, {domain, "", 1000ms, {}});
+  auto writer_bus = bus::make_bus(writer_vendor, {domain, "", 1000ms, {}});
   AllTopicsCollector c(*reader_bus);
   auto calls = writer_bus->writer<bus::Call>();
   auto bids = writer_bus->writer<bus::Bid>();

@@ -28,10 +28,24 @@ class BusError : public std::runtime_error {
 };
 
 struct BusOptions {
+  BusOptions(int domain = 0, std::string partition_name = {}, std::chrono::milliseconds liveliness_lease = std::chrono::milliseconds(1000),
+             std::string security_dir = {})
+      : domain_id(domain), partition(std::move(partition_name)), lease(liveliness_lease), security(std::move(security_dir)) {}
   int domain_id = 0;                          // 0..232 on both vendors
   std::string partition;                      // the fleet's namespace; empty = default partition
   std::chrono::milliseconds lease{1000};      // liveliness lease of agent-info writers
+  // DDS Security: DIR/NAME as `parex-keys add DIR NAME` made it (empty: a plain participant).
+  std::string security;
 };
+
+// The files of a participant's credentials, as file: URIs the vendors' plugins take: the
+// fleet's identity CA, permissions CA and signed governance (in DIR), the participant's
+// certificate, key and signed permissions (in DIR/NAME).
+struct SecurityFiles {
+  std::string identity_ca, certificate, private_key, permissions_ca, governance, permissions;
+};
+// Throws BusError naming the first file missing (and `parex-keys`, which makes them).
+SecurityFiles security_files(const std::string& dir_name);
 
 template <class T>
 class Writer {

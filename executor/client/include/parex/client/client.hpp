@@ -58,6 +58,7 @@ struct ClientOptions {
   std::string daemon;                       // the daemon addressed; empty: the only one serving
   std::chrono::milliseconds timeout{10000}; // finding the daemon, and each reply
   std::string name;                         // how the daemon's log names us; empty: program@host:pid
+  std::string security;                     // DDS Security credentials DIR/NAME (parex-keys); empty: none
 };
 
 // What wait() reports while a run goes on: the run's progress, or one step's new state.

@@ -1,0 +1,177 @@
+// DDS Security on processes: parex-keys makes a fleet's credentials; a secure SciRoc run
+// completes on each vendor; a participant without credentials, or with a certificate of
+// another CA, never takes a step; an agent's credential cannot submit to the daemon while a
+// client's can (refused by access control); on the wire of a secure domain no plan text is
+// in clear, on a plain one it is.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <fstream>
+
+#include "domains.hpp"
+#include "e2e_support.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+using test::kBin;
+using test::kSciRoc;
+
+fs::path temp(const std::string& name) { return fs::temp_directory_path() / ("parex-sec-" + std::to_string(::getpid()) + "-" + name); }
+
+int run(const std::string& program, const std::vector<std::string>& args, std::string* out = nullptr) {
+  test::ChildProcess p(kBin + "/" + program, args);
+  const std::string text = p.read_all(60s);
+  if (out) *out = text;
+  return p.wait_exit(10s).value_or(-1);
+}
+
+// The fleet's credentials, made once for every test of this file.
+const fs::path& keys() {
+  static const fs::path dir = [] {
+    const fs::path d = temp("keys");
+    fs::remove_all(d);
+    EXPECT_EQ(run("parex-keys", {"init", d.string(), "--domains", "100-130"}), 0);
+    for (const char* n : {"exec", "robot1", "robot2", "robot3", "diners", "ctl"}) {
+      const std::string role = std::string(n) == "exec" ? "executor" : std::string(n) == "ctl" ? "client" : "agent";
+      EXPECT_EQ(run("parex-keys", {"add", d.string(), n, "--role", role}), 0) << n;
+    }
+    return d;
+  }();
+  return dir;
+}
+
+std::vector<std::unique_ptr<test::ChildProcess>> secure_agents(const std::string& vendor, int domain) {
+  std::vector<std::unique_ptr<test::ChildProcess>> out;
+  for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
+    out.push_back(test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--dds", vendor, "--domain-id", std::to_string(domain),
+                               "--time-scale", "0.05", "--durations", "fixed", "--security", (keys() / id).string()}));
+  }
+  return out;
+}
+
+std::vector<std::string> executor_args(const std::string& vendor, int domain, const std::string& extra_key = "exec") {
+  return {(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(), "--dds", vendor,
+          "--domain-id", std::to_string(domain), "--time-scale", "0.05", "--wait-agents", "4", "--agent-timeout", "40", "--security",
+          (keys() / extra_key).string(), "-q"};
+}
+
+}  // namespace
+
+TEST(Keys, KeysArePrivateAndNothingIsOverwrittenWithoutForce) {
+  const fs::path& d = keys();
+  for (const auto& f : {d / "identity_ca.key", d / "permissions_ca.key", d / "robot1" / "key.pem"}) {
+    struct stat st {};
+    ASSERT_EQ(::stat(f.c_str(), &st), 0) << f;
+    EXPECT_EQ(st.st_mode & 0777, 0600u) << f;
+  }
+  EXPECT_TRUE(fs::exists(d / "governance.p7s"));
+  EXPECT_TRUE(fs::exists(d / "robot1" / "permissions.p7s"));
+  const auto before = fs::last_write_time(d / "robot1" / "key.pem");
+  EXPECT_EQ(run("parex-keys", {"add", d.string(), "robot1", "--role", "agent"}), 1);  // exists: --force needed
+  EXPECT_EQ(fs::last_write_time(d / "robot1" / "key.pem"), before);
+  EXPECT_EQ(run("parex-keys", {"init", d.string()}), 1);
+  EXPECT_EQ(run("parex-keys", {"add", d.string(), "x", "--role", "admiral"}), 2);
+  EXPECT_EQ(run("parex-keys", {"init", (d / "too-high").string(), "--domains", "0-232"}), 1);  // Cyclone DDS stops at 230
+  // The permissions say what the role may do: an agent publishes bids, never calls.
+  std::ifstream in(d / "robot1" / "permissions.xml");
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(xml.find("<subject_name>CN=robot1,O=parex</subject_name>"), std::string::npos);
+  EXPECT_NE(xml.find("<publish><topics><topic>parex/bid</topic>"), std::string::npos) << xml;
+  EXPECT_EQ(xml.find("<publish><topics><topic>parex/call"), std::string::npos) << xml;
+}
+
+class SecureRun : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
+  const std::string vendor = GetParam();
+  const int d = vendor == "fastdds" ? test::domain::kSecureFast : test::domain::kSecureCyclone;
+  // An intruder of another CA, and one with no credentials: both offer to do every step.
+  const fs::path other = temp("other-ca-" + vendor);
+  fs::remove_all(other);
+  ASSERT_EQ(run("parex-keys", {"init", other.string()}), 0);
+  ASSERT_EQ(run("parex-keys", {"add", other.string(), "robot1x", "--role", "agent"}), 0);
+  std::vector<std::string> all{"--can", "move * * *", "--can", "ask_order * *", "--can", "prepare_order * * *", "--can", "serve * *", "--can",
+                               "collect_payment * *", "--can", "wait_table *", "--dds", vendor, "--domain-id", std::to_string(d), "--time-scale", "0.05"};
+  auto forged = all;
+  forged.insert(forged.begin(), {"--id", "robot1x", "--security", (other / "robot1x").string()});
+  auto plain = all;
+  plain.insert(plain.begin(), {"--id", "plain"});
+  test::ChildProcess intruder_ca(kBin + "/parex-agent", forged);
+  test::ChildProcess intruder_plain(kBin + "/parex-agent", plain);
+  auto agents = secure_agents(vendor, d);
+  std::string out;
+  ASSERT_EQ(run("parex-executor", executor_args(vendor, d), &out), 0) << out;
+  EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  for (auto* p : {&intruder_ca, &intruder_plain}) {
+    ::kill(p->pid(), SIGTERM);
+    const std::string tally = p->read_all(20s);
+    EXPECT_NE(tally.find("stopped after 0 step(s)"), std::string::npos) << tally;
+  }
+  fs::remove_all(other);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, SecureRun, ::testing::Values("fastdds", "cyclonedds"));
+
+TEST(SecureDaemon, AClientMaySubmitAnAgentMayNot) {
+  const int d = test::domain::kSecureDaemon;
+  auto agents = secure_agents("cyclonedds", d);
+  test::ChildProcess daemon(kBin + "/parex-executor", {"--serve", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05",
+                                                        "--wait-agents", "4", "--security", (keys() / "exec").string()});
+  for (auto line = daemon.read_line(30s); line && line->rfind("serving as ", 0) != 0; line = daemon.read_line(30s)) {
+  }
+  const std::vector<std::string> submit{"submit", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(),
+                                        (kSciRoc / "plan-3.plan").string()};
+  auto ctl = [&](const std::string& who, std::string* out) {
+    std::vector<std::string> a{"--dds", "cyclonedds", "--domain-id", std::to_string(d), "--timeout", "8", "--security", (keys() / who).string()};
+    a.insert(a.end(), submit.begin(), submit.end());
+    return run("parex-ctl", a, out);
+  };
+  std::string as_agent, as_client;
+  EXPECT_NE(ctl("robot2", &as_agent), 0) << as_agent;  // an agent's permissions do not publish parex/request
+  EXPECT_EQ(ctl("ctl", &as_client), 0) << as_client;
+  ::kill(daemon.pid(), SIGTERM);
+  const std::string log = daemon.read_all(30s);
+  EXPECT_EQ(daemon.wait_exit(20s).value_or(-1), 0);
+  int accepted = 0;
+  for (auto at = log.find("accepted request"); at != std::string::npos; at = log.find("accepted request", at + 1)) ++accepted;
+  EXPECT_EQ(accepted, 1) << log;
+}
+
+TEST(SecureWire, NoPlanTextInClearOnASecureDomainAndSomeOnAPlainOne) {
+  if (::geteuid() != 0 || !fs::exists("/usr/bin/tcpdump")) GTEST_SKIP() << "capturing loopback needs tcpdump (scripts/setup installs it) and root";
+  auto capture = [&](int d, bool secure) {
+    const fs::path pcap = temp("wire-" + std::to_string(d) + ".pcap");
+    test::ChildProcess dump("/usr/bin/tcpdump", {"-i", "lo", "-U", "-w", pcap.string(), "udp"});
+    std::this_thread::sleep_for(1s);
+    {
+      std::vector<std::unique_ptr<test::ChildProcess>> agents;
+      for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
+        std::vector<std::string> a{"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--dds", "cyclonedds", "--domain-id", std::to_string(d),
+                                   "--time-scale", "0.05", "--durations", "fixed"};
+        if (secure) a.insert(a.end(), {"--security", (keys() / id).string()});
+        agents.push_back(test::agent(a));
+      }
+      auto args = executor_args("cyclonedds", d);
+      if (!secure) args.erase(args.end() - 3, args.end() - 1);  // no --security
+      std::string out;
+      EXPECT_EQ(run("parex-executor", args, &out), 0) << out;
+    }
+    std::this_thread::sleep_for(500ms);
+    ::kill(dump.pid(), SIGINT);
+    dump.wait_exit(10s);
+    std::ifstream in(pcap, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    fs::remove(pcap);
+    return bytes;
+  };
+  const std::string plain = capture(test::domain::kPlainWire, false);
+  const std::string secure = capture(test::domain::kSecureWire, true);
+  EXPECT_GT(secure.size(), 10000u);  // the run was captured
+  EXPECT_NE(plain.find("prepare_order"), std::string::npos);
+  EXPECT_EQ(secure.find("prepare_order"), std::string::npos);
+  EXPECT_EQ(secure.find("table_a"), std::string::npos);
+}
