@@ -60,15 +60,19 @@ bus::ActionStatus sample(int step, double seq) {
 struct EchoChild {
   pid_t pid = -1;
   int lifeline = -1;
-  EchoChild(const std::string& exe, bus::Vendor vendor, int domain) {
+  EchoChild(const std::string& exe, bus::Vendor vendor, int domain, const std::string& security) {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
     pid = fork();
     if (pid == 0) {
       dup2(fds[0], STDIN_FILENO);
       const std::string d = std::to_string(domain);
-      execl(exe.c_str(), exe.c_str(), "dds-echo", "--dds", bus::to_string(vendor), "--domain-id", d.c_str(),
-            static_cast<char*>(nullptr));
+      if (security.empty()) {
+        execl(exe.c_str(), exe.c_str(), "dds-echo", "--dds", bus::to_string(vendor), "--domain-id", d.c_str(), static_cast<char*>(nullptr));
+      } else {
+        execl(exe.c_str(), exe.c_str(), "dds-echo", "--dds", bus::to_string(vendor), "--domain-id", d.c_str(), "--security", security.c_str(),
+              static_cast<char*>(nullptr));
+      }
       _exit(127);
     }
     close(fds[0]);
@@ -88,8 +92,8 @@ struct EchoChild {
 
 }  // namespace
 
-int run_echo(bus::Vendor vendor, int domain_id) {
-  auto b = bus::make_bus(vendor, {domain_id, "parex-bench-rtt", 1000ms, {}});
+int run_echo(bus::Vendor vendor, int domain_id, const std::string& security) {
+  auto b = bus::make_bus(vendor, {domain_id, "parex-bench-rtt", 1000ms, security});
   Mailbox pings;
   auto writer = b->writer<bus::ActionStatus>();
   auto reader = b->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
@@ -111,14 +115,14 @@ int run_echo(bus::Vendor vendor, int domain_id) {
 }
 
 RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options) {
-  auto b = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms, {}});
+  auto b = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms, options.security});
   Mailbox pongs;
   auto writer = b->writer<bus::ActionStatus>();
   auto reader = b->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
                                                  if (s.run_id == kRun && s.step_id == 1) pongs.put(s.progress);
                                                },
                                                {}});
-  EchoChild child(options.self_exe, echo, options.domain_id);
+  EchoChild child(options.self_exe, echo, options.domain_id, options.security);
 
   // Discovery and synchronisation: ping until the first answer (bounded).
   double seq = -1;

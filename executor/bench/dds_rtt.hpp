@@ -12,6 +12,7 @@ struct RttOptions {
   int round_trips = 1000;
   int warmup = 100;
   std::string self_exe;  // this program, started again as the echo process
+  std::string security;  // DDS Security credentials DIR/NAME for both sides (parex-keys; role executor); empty: plain
 };
 
 struct RttResult {
@@ -26,6 +27,6 @@ struct RttResult {
 RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options);
 
 // The child's side: echoes every ping until stdin closes. Returns an exit code.
-int run_echo(bus::Vendor vendor, int domain_id);
+int run_echo(bus::Vendor vendor, int domain_id, const std::string& security = "");
 
 }  // namespace parex::bench

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   rtt_cmd->add_option("--domain-id", rtt.domain_id, "DDS domain id")->check(CLI::Range(0, 232));
   rtt_cmd->add_option("--round-trips", rtt.round_trips, "timed round trips per pair")->check(CLI::Range(1, 1000000));
   rtt_cmd->add_option("--warmup", rtt.warmup, "untimed round trips first")->check(CLI::Range(0, 1000000));
+  rtt_cmd->add_option("--security", rtt.security, "DDS Security on both sides: credentials DIR/NAME of role executor (parex-keys)");
 
   std::string echo_vendor = "fastdds";
   int echo_domain = 77;
@@ -48,6 +49,8 @@ int main(int argc, char** argv) {
   echo_cmd->group("");
   echo_cmd->add_option("--dds", echo_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   echo_cmd->add_option("--domain-id", echo_domain)->check(CLI::Range(0, 232));
+  std::string echo_security;
+  echo_cmd->add_option("--security", echo_security);
 
   bench::SciRocOptions sciroc;
   sciroc.scenario_dir = PAREX_SOURCE_DIR "/configs/sciroc";
@@ -119,7 +122,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain);
+    if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain, echo_security);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*solve_cmd) return bench::run_solve(solve);
     if (*fleet_cmd) {
@@ -177,14 +180,19 @@ int main(int argc, char** argv) {
     }
     if (*rtt_cmd) {
       rtt.self_exe = self_exe();
-      fmt::print("dds-rtt: status sample ping-pong, {} round trips after {} warm-up, domain {}\n", rtt.round_trips,
-                 rtt.warmup, rtt.domain_id);
+      fmt::print("dds-rtt: status sample ping-pong, {} round trips after {} warm-up, domain {}{}\n", rtt.round_trips,
+                 rtt.warmup, rtt.domain_id, rtt.security.empty() ? "" : ", DDS Security (" + rtt.security + ")");
       fmt::print("{:<26} {:>12} {:>12}\n", "pinger -> echo", "median us", "p99 us");
       for (auto [ping, echo] : kVendorPairs) {
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ping), bus::to_string(echo));
-        const auto r = bench::measure_rtt(ping, echo, rtt);
-        fmt::print("{:<26} {:>12.1f} {:>12.1f}\n",
-                   fmt::format("{} -> {}", bus::to_string(ping), bus::to_string(echo)), r.median_us, r.p99_us);
+        const std::string pair = fmt::format("{} -> {}", bus::to_string(ping), bus::to_string(echo));
+        try {
+          const auto r = bench::measure_rtt(ping, echo, rtt);
+          fmt::print("{:<26} {:>12.1f} {:>12.1f}\n", pair, r.median_us, r.p99_us);
+        } catch (const std::exception& e) {
+          // A pair that cannot talk (secure Fast DDS 2.9 <-> Cyclone DDS 0.10, see the README) is reported, the rest measured.
+          fmt::print("{:<26} {}\n", pair, e.what());
+        }
         std::fflush(stdout);
       }
     }
