@@ -1,12 +1,18 @@
 // Across machines: a Fast DDS discovery server, with the client profile of configs/dds/ as it
 // is (a server on 127.0.0.1:11811). Without the server nobody meets; with it a SciRoc run
 // completes; killing it mid-run does not stop the run already matched; restarted, it lets a
-// new agent join. And docker/compose.yaml is valid (docker-compose config, no engine needed).
+// new agent join. The LAN profiles of configs/dds/, with only their addresses edited, on three
+// network namespaces with no multicast route (the executor's host and two robot hosts), on both
+// vendors and across them. And docker/compose.yaml is valid (docker-compose config, no engine).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "domains.hpp"
+#include "netns.hpp"
 #include "e2e_support.hpp"
 
 using namespace parex;
@@ -90,3 +96,89 @@ TEST(Compose, TheComposeFileIsValid) {
     EXPECT_EQ(::pclose(p), 0) << cmd << "\n" << out;
   }
 }
+
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::stringstream s;
+  s << std::ifstream(p).rdbuf();
+  return s.str();
+}
+
+// configs/dds/*-lan.xml with the example addresses replaced: `self` for this machine (one or
+// more), `peers` for the others (the template's two peer entries; a single peer fills both).
+fs::path lan_profile(const std::string& vendor, const std::vector<std::string>& self, const std::vector<std::string>& peers, const std::string& tag) {
+  std::string text = read_text(std::string(PAREX_SOURCE_DIR) + "/configs/dds/" + vendor + "-lan.xml");
+  const std::string p1 = peers.at(0), p2 = peers.size() > 1 ? peers[1] : peers[0];
+  text = std::regex_replace(text, std::regex("192\\.168\\.1\\.20"), p1);
+  text = std::regex_replace(text, std::regex("192\\.168\\.1\\.21"), p2);
+  if (vendor == "fastdds") {
+    std::string whitelist, locators;
+    for (const auto& a : self) {
+      whitelist += "<address>" + a + "</address>";
+      locators += "<locator><udpv4><address>" + a + "</address></udpv4></locator>";
+    }
+    text = std::regex_replace(text, std::regex("<address>192\\.168\\.1\\.10</address>\\s*</interfaceWhiteList>"), whitelist + "</interfaceWhiteList>");
+    text = std::regex_replace(text, std::regex("<locator><udpv4><address>192\\.168\\.1\\.10</address></udpv4></locator>"), locators);
+  } else {
+    std::string interfaces;
+    for (const auto& a : self) interfaces += "<NetworkInterface address=\"" + a + "\"/>";
+    text = std::regex_replace(text, std::regex("<NetworkInterface address=\"192\\.168\\.1\\.10\"/>"), interfaces);
+  }
+  const fs::path out = fs::temp_directory_path() / ("parex-lan-" + std::to_string(::getpid()) + "-" + tag + "-" + vendor + ".xml");
+  std::ofstream(out) << text;
+  return out;
+}
+
+}  // namespace
+
+class Lan : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
+
+TEST_P(Lan, ASciRocRunAcrossThreeHostsWithTheLanProfilesAndNoMulticast) {
+  const auto [exec_vendor, agent_vendor] = GetParam();
+  const int subnet = 210 + (exec_vendor == "fastdds" ? 0 : 1) + (agent_vendor == "fastdds" ? 0 : 2);
+  std::string why;
+  auto rig = test::NetnsRig::create(3, subnet, why);
+  if (!rig) GTEST_SKIP() << why;
+  const std::string net = "10." + std::to_string(subnet) + ".";
+  for (int h = 0; h < 3; ++h) std::system(("ip -n " + rig->ns(h) + " route flush 224.0.0.0/4 2>/dev/null").c_str());  // no multicast anywhere
+  // A routed LAN: the executor's host is 10.S.1.1 to everyone (host 2 reaches it through its link).
+  std::system(("ip -n " + rig->ns(2) + " route add " + net + "1.0/24 via " + net + "2.1").c_str());
+  // Host h's profile for a vendor: its address and its peers, as a user would edit them.
+  auto profile = [&](int h, const std::string& vendor) {
+    if (h == 0) return lan_profile(vendor, {net + "1.1"}, {net + "1.2", net + "2.2"}, "h0");
+    return lan_profile(vendor, {net + std::to_string(h) + ".2"}, {net + "1.1"}, "h" + std::to_string(h));
+  };
+  auto in_host = [&](int h, const std::string& vendor, std::vector<std::string> argv) {
+    const fs::path p = profile(h, vendor);
+    std::vector<std::string> args{"netns", "exec", rig->ns(h), "/usr/bin/env", "FASTRTPS_DEFAULT_PROFILES_FILE=" + p.string(),
+                                  "CYCLONEDDS_URI=file://" + p.string()};
+    args.insert(args.end(), argv.begin(), argv.end());
+    return std::make_unique<test::ChildProcess>("/usr/sbin/ip", args);
+  };
+  std::vector<std::unique_ptr<test::ChildProcess>> agents;
+  const std::vector<std::pair<int, const char*>> placement{{1, "robot1"}, {1, "robot2"}, {2, "robot3"}, {2, "diners"}};
+  for (const auto& [h, id] : placement) {
+    agents.push_back(in_host(h, agent_vendor, {kBin + "/parex-agent", "--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--dds", agent_vendor,
+                                               "--domain-id", "10", "--time-scale", "0.1", "--durations", "fixed"}));
+  }
+  const fs::path trace = fs::temp_directory_path() / ("parex-lan-" + std::to_string(::getpid()) + ".jsonl");
+  auto exec = in_host(0, exec_vendor, {kBin + "/parex-executor", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(),
+                                       (kSciRoc / "plan-3.plan").string(), "--dds", exec_vendor, "--domain-id", "10", "--time-scale", "0.1",
+                                       "--wait-agents", "4", "--agent-timeout", "40", "--trace", trace.string(), "-q"});
+  const std::string out = exec->read_all(90s);
+  EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  // The trace re-validates against the plan's conditions at its actual times.
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()});
+  const std::string checked = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << checked;
+  fs::remove(trace);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, Lan,
+                         ::testing::Values(std::make_pair(std::string("fastdds"), std::string("fastdds")),
+                                           std::make_pair(std::string("cyclonedds"), std::string("cyclonedds")),
+                                           std::make_pair(std::string("fastdds"), std::string("cyclonedds"))),
+                         [](const auto& info) { return info.param.first + "_to_" + info.param.second; });
+
