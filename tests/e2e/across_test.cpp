@@ -182,3 +182,37 @@ INSTANTIATE_TEST_SUITE_P(Vendors, Lan,
                                            std::make_pair(std::string("fastdds"), std::string("cyclonedds"))),
                          [](const auto& info) { return info.param.first + "_to_" + info.param.second; });
 
+TEST(DiscoveryServer, OnThreeHostsWithNoMulticastTheFleetMeetsThroughTheServer) {
+  if (!fs::exists("/usr/bin/fast-discovery-server")) GTEST_SKIP() << "no fast-discovery-server (Debian: fastdds-tools, which scripts/setup installs)";
+  std::string why;
+  auto rig = test::NetnsRig::create(3, 214, why);
+  if (!rig) GTEST_SKIP() << why;
+  const std::string net = "10.214.";
+  for (int h = 0; h < 3; ++h) std::system(("ip -n " + rig->ns(h) + " route flush 224.0.0.0/4 2>/dev/null").c_str());
+  std::system(("ip -n " + rig->ns(2) + " route add " + net + "1.0/24 via " + net + "2.1").c_str());
+  // The client profile with the server's address edited, as a user would.
+  std::string text = read_text(kClientProfile);
+  text = std::regex_replace(text, std::regex("<address>127\\.0\\.0\\.1</address>"), "<address>" + net + "1.1</address>");
+  const fs::path profile = fs::temp_directory_path() / ("parex-ds-ns-" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(profile) << text;
+  auto in_host = [&](int h, std::vector<std::string> argv) {
+    std::vector<std::string> args{"netns", "exec", rig->ns(h), "/usr/bin/env", "-u", "CYCLONEDDS_URI", "FASTRTPS_DEFAULT_PROFILES_FILE=" + profile.string()};
+    args.insert(args.end(), argv.begin(), argv.end());
+    return std::make_unique<test::ChildProcess>("/usr/sbin/ip", args);
+  };
+  auto ds = in_host(0, {"/usr/bin/fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811"});
+  ASSERT_TRUE(ds->wait_for_line("### Server is running ###", 20s));
+  std::vector<std::unique_ptr<test::ChildProcess>> agents;
+  for (const auto& [h, id] : std::vector<std::pair<int, const char*>>{{1, "robot1"}, {1, "robot2"}, {2, "robot3"}, {2, "diners"}}) {
+    agents.push_back(in_host(h, {kBin + "/parex-agent", "--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id", "11",
+                                 "--time-scale", "0.1", "--durations", "fixed"}));
+  }
+  auto exec = in_host(0, {kBin + "/parex-executor", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(),
+                          (kSciRoc / "plan-3.plan").string(), "--domain-id", "11", "--time-scale", "0.1", "--wait-agents", "4", "--agent-timeout", "40",
+                          "-q"});
+  const std::string out = exec->read_all(90s);
+  EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  fs::remove(profile);
+}
+
