@@ -2,6 +2,10 @@
 // fleet as agent processes, and a bounded wait for an event in a run's trace.
 #pragma once
 
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -46,6 +50,28 @@ inline bool wait_for_trace_event(const std::filesystem::path& trace, const std::
     }
   }
   return false;
+}
+
+// A free TCP port on 127.0.0.1 (bound and released here); with `and_next`, port + 1 is free too
+// (Groot2 takes two). 0 when none was found.
+inline int free_tcp_port(bool and_next = false) {
+  auto bind_port = [](int port) {  // the port bound (0: any), or -1
+    const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    socklen_t len = sizeof a;
+    const bool ok = ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0;
+    ::close(s);
+    return ok ? ntohs(a.sin_port) : -1;
+  };
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const int port = bind_port(0);
+    if (port <= 0 || port >= 65535) continue;
+    if (!and_next || bind_port(port + 1) > 0) return port;
+  }
+  return 0;
 }
 
 }  // namespace parex::test

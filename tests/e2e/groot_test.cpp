@@ -5,8 +5,6 @@
 // BehaviorTree.CPP's error replies, and the run goes on. And the .btlog of a run, read back by
 // a reader written from FileLogger2: its transitions are the trace's.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <tinyxml2.h>
 #include <unistd.h>
 
@@ -29,29 +27,6 @@ namespace {
 
 using test::kBin;
 using test::kSciRoc;
-
-// A TCP port whose next one is free too (both bound and released here).
-int free_port_pair() {
-  for (int attempt = 0; attempt < 50; ++attempt) {
-    int s = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-    const int port = ntohs(a.sin_port);
-    ::close(s);
-    if (port >= 65534) continue;
-    int t = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in b = a;
-    b.sin_port = htons(static_cast<std::uint16_t>(port + 1));
-    const bool ok = ::bind(t, reinterpret_cast<sockaddr*>(&b), sizeof b) == 0;
-    ::close(t);
-    if (ok) return port;
-  }
-  return 0;
-}
 
 struct Groot2Client {
   zmq::context_t context{1};
@@ -125,7 +100,7 @@ int rank(int status) { return status == 0 ? 0 : status == 1 ? 1 : status >= 10 ?
 
 TEST(Groot2, AClientSeesTheTreeAndStatusesMovingForwardToSuccess) {
   const int d = test::domain::kGroot2;
-  const int port = free_port_pair();
+  const int port = test::free_tcp_port(true);
   ASSERT_GT(port, 0);
   auto agents = test::sciroc_agents("cyclonedds", d, 0.1, {"--durations", "fixed"});
   test::ChildProcess exec(kBin + "/parex-executor",
@@ -230,7 +205,7 @@ TEST(Groot2, TheBtlogOfARunHoldsItsTreeAndTheTracesTransitions) {
 
 TEST(Groot2, TheDaemonShowsTheRunItStartedLast) {
   const int d = test::domain::kGroot2Daemon;
-  const int port = free_port_pair();
+  const int port = test::free_tcp_port(true);
   ASSERT_GT(port, 0);
   auto agents = test::sciroc_agents("cyclonedds", d, 0.05, {"--durations", "fixed"});
   test::ChildProcess daemon(kBin + "/parex-executor", {"--serve", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05",

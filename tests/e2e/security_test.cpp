@@ -44,11 +44,11 @@ const fs::path& keys() {
   return dir;
 }
 
-std::vector<std::unique_ptr<test::ChildProcess>> secure_agents(const std::string& vendor, int domain) {
+std::vector<std::unique_ptr<test::ChildProcess>> secure_agents(const std::string& vendor, int domain, const std::string& scale = "0.05") {
   std::vector<std::unique_ptr<test::ChildProcess>> out;
   for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {
     out.push_back(test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--dds", vendor, "--domain-id", std::to_string(domain),
-                               "--time-scale", "0.05", "--durations", "fixed", "--security", (keys() / id).string()}));
+                               "--time-scale", scale, "--durations", "fixed", "--security", (keys() / id).string()}));
   }
   return out;
 }
@@ -116,23 +116,26 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
 
 INSTANTIATE_TEST_SUITE_P(Vendors, SecureRun, ::testing::Values("fastdds", "cyclonedds"));
 
-TEST(SecureDaemon, AClientMaySubmitAnAgentMayNot) {
+TEST(SecureDaemon, AClientMaySubmitAndCancelAnAgentMayNot) {
   const int d = test::domain::kSecureDaemon;
-  auto agents = secure_agents("cyclonedds", d);
+  auto agents = secure_agents("cyclonedds", d, "0.5");  // a run of about 14 s: time to cancel it
   test::ChildProcess daemon(kBin + "/parex-executor", {"--serve", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05",
                                                         "--wait-agents", "4", "--security", (keys() / "exec").string()});
   for (auto line = daemon.read_line(30s); line && line->rfind("serving as ", 0) != 0; line = daemon.read_line(30s)) {
   }
   const std::vector<std::string> submit{"submit", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(),
                                         (kSciRoc / "plan-3.plan").string()};
-  auto ctl = [&](const std::string& who, std::string* out) {
+  auto ctl = [&](const std::string& who, const std::vector<std::string>& command, std::string* out) {
     std::vector<std::string> a{"--dds", "cyclonedds", "--domain-id", std::to_string(d), "--timeout", "8", "--security", (keys() / who).string()};
-    a.insert(a.end(), submit.begin(), submit.end());
+    a.insert(a.end(), command.begin(), command.end());
     return run("parex-ctl", a, out);
   };
-  std::string as_agent, as_client;
-  EXPECT_NE(ctl("robot2", &as_agent), 0) << as_agent;  // an agent's permissions do not publish parex/request
-  EXPECT_EQ(ctl("ctl", &as_client), 0) << as_client;
+  std::string as_agent, as_client, cancel_agent, cancel_client;
+  EXPECT_NE(ctl("robot2", submit, &as_agent), 0) << as_agent;  // an agent's permissions do not publish parex/request
+  ASSERT_EQ(ctl("ctl", submit, &as_client), 0) << as_client;
+  const std::string run_id = as_client.substr(0, as_client.find('\n'));
+  EXPECT_NE(ctl("robot2", {"cancel", run_id}, &cancel_agent), 0) << cancel_agent;  // nor parex/control
+  EXPECT_EQ(ctl("ctl", {"cancel", run_id, "--wait"}, &cancel_client), 0) << cancel_client;
   ::kill(daemon.pid(), SIGTERM);
   const std::string log = daemon.read_all(30s);
   EXPECT_EQ(daemon.wait_exit(20s).value_or(-1), 0);

@@ -22,18 +22,6 @@ namespace {
 using test::kBin;
 using test::kSciRoc;
 
-int free_port() {
-  int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
-
 // One plain HTTP/1.1 exchange: what came back within `wait` (or until `enough` is seen).
 std::string http(int port, const std::string& request, std::chrono::milliseconds wait, const std::string& enough = "") {
   int s = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -70,7 +58,7 @@ int count(const std::string& text, const std::string& what) {
 TEST(WebView, ShowsTheFleetAndTheRunAsItGoes) {
   if (test::chromium().empty()) GTEST_SKIP() << "no chromium here (scripts/setup installs Debian's chromium): the page is not loaded in a browser";
   const int d = test::domain::kWebView;
-  const int port = free_port();
+  const int port = test::free_tcp_port();
   const fs::path shots = fs::path(PAREX_BIN_DIR) / ".." / "screenshots";
   fs::create_directories(shots);
   const auto domain = (kSciRoc / "domain.pddl").string(), problem = (kSciRoc / "problem-3.pddl").string(), plan = (kSciRoc / "plan-3.plan").string();
