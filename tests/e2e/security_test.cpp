@@ -1,12 +1,14 @@
 // DDS Security on processes: parex-keys makes a fleet's credentials; a secure SciRoc run
 // completes on each vendor; a participant without credentials, or with a certificate of
-// another CA, never takes a step; an agent's credential cannot submit to the daemon while a
+// another CA, never takes a step; an enrolled agent speaking under another agent's id
+// changes nothing; an agent's credential cannot submit to the daemon while a
 // client's can (refused by access control); on the wire of a secure domain no plan text is
 // in clear, on a plain one it is.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "domains.hpp"
 #include "e2e_support.hpp"
@@ -35,7 +37,7 @@ const fs::path& keys() {
     const fs::path d = temp("keys");
     fs::remove_all(d);
     EXPECT_EQ(run("parex-keys", {"init", d.string(), "--domains", "100-130"}), 0);
-    for (const char* n : {"exec", "robot1", "robot2", "robot3", "diners", "ctl"}) {
+    for (const char* n : {"exec", "robot1", "robot2", "robot3", "diners", "ctl", "rogue"}) {
       const std::string role = std::string(n) == "exec" ? "executor" : std::string(n) == "ctl" ? "client" : "agent";
       EXPECT_EQ(run("parex-keys", {"add", d.string(), n, "--role", role}), 0) << n;
     }
@@ -115,6 +117,42 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, SecureRun, ::testing::Values("fastdds", "cyclonedds"));
+
+class SecureImpostor : public ::testing::TestWithParam<std::string> {};
+
+// An enrolled agent (credential "rogue") announces itself as robot1 and works 50 times faster:
+// its bids and its reports would end robot1's steps early. The bus takes an agent's samples
+// only from the participant holding that agent's certificate, so every step ends on the real
+// robot1's report, after its full working time, and the executor says once what it dropped.
+TEST_P(SecureImpostor, AnEnrolledAgentUnderAnotherAgentsIdChangesNothing) {
+  const std::string vendor = GetParam();
+  const int d = vendor == "fastdds" ? test::domain::kImpostorFast : test::domain::kImpostorCyclone;
+  test::ChildProcess impostor(kBin + "/parex-agent", {"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", vendor, "--domain-id",
+                                                      std::to_string(d), "--time-scale", "0.001", "--durations", "fixed", "--security",
+                                                      (keys() / "rogue").string()});
+  auto agents = secure_agents(vendor, d);
+  const fs::path trace = temp("impostor-" + vendor + ".jsonl");
+  std::string command = kBin + "/parex-executor";
+  for (const auto& a : executor_args(vendor, d)) command += " '" + a + "'";
+  command += " --trace '" + trace.string() + "' 2>&1";
+  test::ChildProcess executor("/bin/sh", {"-c", command});
+  const std::string out = executor.read_all(90s);
+  ASSERT_EQ(executor.wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("naming agent robot1 from participant"), std::string::npos) << out;
+  std::ifstream in(trace);
+  int done = 0;
+  for (std::string line; std::getline(in, line);) {
+    const auto e = nlohmann::json::parse(line);
+    if (e.value("event", "") != "done") continue;
+    ++done;
+    // The impostor's reports would say 1/50 of the planned duration.
+    EXPECT_GT(e.at("work").get<double>(), 0.8 * e.at("plan_duration").get<double>()) << line;
+  }
+  EXPECT_EQ(done, 26);  // every step of SciRoc's three-robot plan
+  fs::remove(trace);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, SecureImpostor, ::testing::Values("fastdds", "cyclonedds"));
 
 TEST(SecureDaemon, AClientMaySubmitAndCancelAnAgentMayNot) {
   const int d = test::domain::kSecureDaemon;

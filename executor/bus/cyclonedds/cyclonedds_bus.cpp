@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "../src/backends.hpp"
+#include "../src/sender_check.hpp"
 #include "../src/writer_loss.hpp"
 #include "parex.h"
 
@@ -369,8 +370,8 @@ template <class T>
 class CycloneReader final : public Reader<T> {
  public:
   CycloneReader(dds_entity_t subscriber, dds_entity_t topic, ReaderHandlers<T> handlers,
-                std::chrono::milliseconds lease)
-      : handlers_(std::move(handlers)) {
+                std::chrono::milliseconds lease, SenderCheck* senders)
+      : handlers_(std::move(handlers)), senders_(senders) {
     Qos qos;
     apply_common(qos.q, Topic<T>::spec, lease, false);
     dds_listener_t* listener = dds_create_listener(this);
@@ -405,6 +406,7 @@ class CycloneReader final : public Reader<T> {
       for (int i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
         T sample = Wire<T>::from(*static_cast<const typename Wire<T>::type*>(samples[i]));
+        if (self->senders_ && !self->from_its_agent(reader, sample, infos[i].publication_handle)) continue;
         if (self->handlers_.on_writer_lost) self->losses_.record(handle_bytes(infos[i].publication_handle), sample);
         if (self->handlers_.on_sample) self->handlers_.on_sample(sample);
       }
@@ -422,7 +424,27 @@ class CycloneReader final : public Reader<T> {
     }
   }
 
+  // The writer's participant, from the reader's matched publications (cached per writer).
+  bool from_its_agent(dds_entity_t reader, const T& sample, dds_instance_handle_t writer) {
+    const std::string agent = claimed_agent(sample);
+    if (agent.empty()) return true;
+    std::lock_guard lock(senders_mutex_);
+    auto it = senders_of_.find(writer);
+    if (it == senders_of_.end()) {
+      GuidHead head{};  // all zero: no certificate's
+      if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer)) {
+        std::copy(ep->participant_key.v, ep->participant_key.v + head.size(), head.begin());
+        dds_builtintopic_free_endpoint(ep);
+      }
+      it = senders_of_.emplace(writer, head).first;
+    }
+    return senders_->allows(Topic<T>::spec.name, agent, it->second);
+  }
+
   ReaderHandlers<T> handlers_;
+  SenderCheck* senders_;  // null on a plain domain
+  std::mutex senders_mutex_;
+  std::map<dds_instance_handle_t, GuidHead> senders_of_;
   dds_entity_t reader_ = 0;
   WriterLossTracker<T> losses_;
 };
@@ -459,6 +481,7 @@ class CycloneBus final : public Bus {
       dds_qset_prop(pq.q, "dds.sec.access.permissions_ca", sf.permissions_ca.c_str());
       dds_qset_prop(pq.q, "dds.sec.access.governance", sf.governance.c_str());
       dds_qset_prop(pq.q, "dds.sec.access.permissions", sf.permissions.c_str());
+      senders_ = std::make_unique<SenderCheck>();
     }
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id), pq.q, nullptr);
     check(participant_, "cannot create a participant on domain " + std::to_string(options.domain_id) +
@@ -522,10 +545,11 @@ class CycloneBus final : public Bus {
   }
   template <class T>
   std::unique_ptr<Reader<T>> reader(int index, ReaderHandlers<T> handlers) {
-    return std::make_unique<CycloneReader<T>>(subscriber_, topic<T>(index), std::move(handlers), options_.lease);
+    return std::make_unique<CycloneReader<T>>(subscriber_, topic<T>(index), std::move(handlers), options_.lease, senders_.get());
   }
 
   BusOptions options_;
+  std::unique_ptr<SenderCheck> senders_;
   dds_entity_t participant_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t subscriber_ = 0;

@@ -17,6 +17,7 @@
 #include <mutex>
 
 #include "../src/backends.hpp"
+#include "../src/sender_check.hpp"
 #include "../src/writer_loss.hpp"
 #include "parex.h"
 #include "parexPubSubTypes.h"
@@ -331,8 +332,8 @@ template <class T>
 class FastReader final : public Reader<T>, private dds::DataReaderListener {
  public:
   FastReader(dds::Subscriber* subscriber, dds::Topic* topic, ReaderHandlers<T> handlers,
-             std::chrono::milliseconds lease)
-      : subscriber_(subscriber), handlers_(std::move(handlers)) {
+             std::chrono::milliseconds lease, SenderCheck* senders)
+      : subscriber_(subscriber), handlers_(std::move(handlers)), senders_(senders) {
     dds::DataReaderQos q;
     subscriber->get_default_datareader_qos(q);
     apply_common(q, Topic<T>::spec, lease);
@@ -367,6 +368,7 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
       if (!info.valid_data) continue;
       T sample;
       from_wire(wire, sample);
+      if (senders_ && !from_its_agent(sample, info.publication_handle)) continue;
       if (handlers_.on_writer_lost) losses_.record(handle_bytes(info.publication_handle), sample);
       if (handlers_.on_sample) handlers_.on_sample(sample);
     }
@@ -379,8 +381,18 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
     }
   }
 
+  // The writer's handle is its GUID: the participant's prefix, then the entity id.
+  bool from_its_agent(const T& sample, const dds::InstanceHandle_t& writer) {
+    const std::string agent = claimed_agent(sample);
+    if (agent.empty()) return true;
+    GuidHead head;
+    for (std::size_t i = 0; i < head.size(); ++i) head[i] = writer.value[i];
+    return senders_->allows(Topic<T>::spec.name, agent, head);
+  }
+
   dds::Subscriber* subscriber_;
   ReaderHandlers<T> handlers_;
+  SenderCheck* senders_;  // null on a plain domain
   dds::DataReader* reader_ = nullptr;
   WriterLossTracker<T> losses_;
 };
@@ -415,6 +427,7 @@ class FastBus final : public Bus {
       props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", sf.governance);
       props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", sf.permissions);
       props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+      senders_ = std::make_unique<SenderCheck>();
     }
     participant_ = factory->create_participant(options.domain_id, pq);
     if (!participant_) throw BusError("Fast DDS: cannot create a participant on domain " + std::to_string(options.domain_id));
@@ -492,7 +505,7 @@ class FastBus final : public Bus {
   }
   template <class T>
   std::unique_ptr<Reader<T>> reader(ReaderHandlers<T> handlers) {
-    return std::make_unique<FastReader<T>>(subscriber_, topic_for<T>(), std::move(handlers), options_.lease);
+    return std::make_unique<FastReader<T>>(subscriber_, topic_for<T>(), std::move(handlers), options_.lease, senders_.get());
   }
 
   BusOptions options_;
@@ -500,6 +513,7 @@ class FastBus final : public Bus {
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, dds::Topic*> topics_;
+  std::unique_ptr<SenderCheck> senders_;
 };
 
 }  // namespace
