@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -196,12 +197,15 @@ int init(const fs::path& dir, const std::string& range, int days, bool force) {
   refuse_existing({dir / "identity_ca.key", dir / "identity_ca.pem", dir / "permissions_ca.key", dir / "permissions_ca.pem", dir / "governance.p7s"}, force);
   fs::create_directories(dir);
   ::chmod(dir.c_str(), S_IRWXU);
-  make_ca(dir, "identity_ca", "parex identity CA", days);
-  make_ca(dir, "permissions_ca", "parex permissions CA", days);
+  // A tag per fleet in the CAs' names: a refused participant's log line can then tell a
+  // certificate of another fleet from one this fleet's CA did not sign (expired, forged).
+  const std::string tag = fmt::format("{:08x}", std::random_device{}());
+  make_ca(dir, "identity_ca", "parex identity CA " + tag, days);
+  make_ca(dir, "permissions_ca", "parex permissions CA " + tag, days);
   write_text(dir / "governance.xml", governance(domains));
   sign(dir, dir / "governance.xml", dir / "governance.p7s");
   write_text(dir / "domains", range + "\n");
-  fmt::print("{}: identity CA, permissions CA and signed governance for domains {}\n", dir.string(), range);
+  fmt::print("{}: identity CA and permissions CA of fleet {}, and signed governance for domains {}\n", dir.string(), tag, range);
   fmt::print("next: parex-keys add {} NAME --role executor|agent|client|spy\n", dir.string());
   return 0;
 }

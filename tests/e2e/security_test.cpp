@@ -31,6 +31,15 @@ int run(const std::string& program, const std::vector<std::string>& args, std::s
   return p.wait_exit(10s).value_or(-1);
 }
 
+// Runs a program with its stderr (where the log lines go) after its stdout, in one text.
+int run_logged(const std::string& program, const std::vector<std::string>& args, std::string* out) {
+  std::string command = kBin + "/" + program;
+  for (const auto& a : args) command += " '" + a + "'";
+  test::ChildProcess p("/bin/sh", {"-c", command + " 2>&1"});
+  *out = p.read_all(90s);
+  return p.wait_exit(10s).value_or(-1);
+}
+
 // The fleet's credentials, made once for every test of this file.
 const fs::path& keys() {
   static const fs::path dir = [] {
@@ -106,8 +115,16 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
   test::ChildProcess intruder_plain(kBin + "/parex-agent", plain);
   auto agents = secure_agents(vendor, d);
   std::string out;
-  ASSERT_EQ(run("parex-executor", executor_args(vendor, d), &out), 0) << out;
+  ASSERT_EQ(run_logged("parex-executor", executor_args(vendor, d), &out), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  if (vendor == "fastdds") {
+    // Each refused handshake is said once, with who the participant claimed to be and why.
+    // (Cyclone DDS 0.10 has no API that tells a refused handshake.)
+    EXPECT_NE(out.find("refused participant"), std::string::npos) << out;
+    EXPECT_NE(out.find("it offered no certificate"), std::string::npos) << out;
+    EXPECT_NE(out.find("CN=robot1x, issued by /O=parex/CN=parex identity CA"), std::string::npos) << out;
+    EXPECT_NE(out.find("another identity CA"), std::string::npos) << out;
+  }
   for (auto* p : {&intruder_ca, &intruder_plain}) {
     ::kill(p->pid(), SIGTERM);
     const std::string tally = p->read_all(20s);
@@ -132,12 +149,10 @@ TEST_P(SecureImpostor, AnEnrolledAgentUnderAnotherAgentsIdChangesNothing) {
                                                       (keys() / "rogue").string()});
   auto agents = secure_agents(vendor, d);
   const fs::path trace = temp("impostor-" + vendor + ".jsonl");
-  std::string command = kBin + "/parex-executor";
-  for (const auto& a : executor_args(vendor, d)) command += " '" + a + "'";
-  command += " --trace '" + trace.string() + "' 2>&1";
-  test::ChildProcess executor("/bin/sh", {"-c", command});
-  const std::string out = executor.read_all(90s);
-  ASSERT_EQ(executor.wait_exit(10s).value_or(-1), 0) << out;
+  auto args = executor_args(vendor, d);
+  args.insert(args.end(), {"--trace", trace.string()});
+  std::string out;
+  ASSERT_EQ(run_logged("parex-executor", args, &out), 0) << out;
   EXPECT_NE(out.find("naming agent robot1 from participant"), std::string::npos) << out;
   std::ifstream in(trace);
   int done = 0;

@@ -1,6 +1,7 @@
 // The Fast DDS 2.9 backend of the bus. The only file that includes Fast DDS headers.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -14,7 +15,12 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <spdlog/spdlog.h>
+
+#include <map>
 #include <mutex>
+#include <set>
+#include <sstream>
 
 #include "../src/backends.hpp"
 #include "../src/sender_check.hpp"
@@ -399,6 +405,52 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
 
 // --- participant ----------------------------------------------------------------------------
 
+// On a secure domain: says once, for each remote participant whose handshake failed, who it
+// claimed to be (its identity token, sent in clear with its announcement) and why it was
+// refused, as far as the claim shows it.
+class RefusalLog final : public dds::DomainParticipantListener {
+ public:
+  explicit RefusalLog(std::string fleet_ca) : fleet_ca_(std::move(fleet_ca)) {}
+
+
+  void on_participant_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using eprosima::fastrtps::rtps::DataHolderHelper;
+    const auto* subject = DataHolderHelper::find_property_value(info.info.identity_token_, "dds.cert.sn");
+    const auto* ca = DataHolderHelper::find_property_value(info.info.identity_token_, "dds.ca.sn");
+    std::lock_guard lock(mutex_);
+    claims_[key(info.info.m_guid)] = {subject ? *subject : "", ca ? *ca : ""};
+  }
+
+  void onParticipantAuthentication(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    const std::string guid = key(info.guid);
+    std::lock_guard lock(mutex_);
+    const auto claim = claims_.find(guid);
+    if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) return;
+    if (!told_.insert(guid).second) return;
+    std::string why = "its handshake failed (its certificate is expired, not signed by the CA it names, or its key does not match)";
+    std::string who;
+    if (claim == claims_.end() || claim->second.first.empty()) {
+      why = "it offered no certificate";
+    } else {
+      who = " (" + claim->second.first + ", issued by " + claim->second.second + ")";
+      if (!fleet_ca_.empty() && claim->second.second != fleet_ca_) why = "its certificate is issued by another identity CA than the fleet's";
+    }
+    spdlog::warn("DDS Security: refused participant {}{}: {}", guid, who, why);
+  }
+
+ private:
+  static std::string key(const eprosima::fastrtps::rtps::GUID_t& guid) {
+    std::ostringstream out;
+    out << guid.guidPrefix;
+    return out.str();
+  }
+
+  const std::string fleet_ca_;  // the subject of this participant's identity CA
+  std::mutex mutex_;
+  std::map<std::string, std::pair<std::string, std::string>> claims_;  // GUID prefix -> (subject, CA)
+  std::set<std::string> told_;
+};
+
 class FastBus final : public Bus {
  public:
   explicit FastBus(const BusOptions& options) : options_(options) {
@@ -428,8 +480,9 @@ class FastBus final : public Bus {
       props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", sf.permissions);
       props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
       senders_ = std::make_unique<SenderCheck>();
+      refusals_ = std::make_unique<RefusalLog>(certificate_subject(sf.identity_ca));
     }
-    participant_ = factory->create_participant(options.domain_id, pq);
+    participant_ = factory->create_participant(options.domain_id, pq, refusals_.get(), dds::StatusMask::none());
     if (!participant_) throw BusError("Fast DDS: cannot create a participant on domain " + std::to_string(options.domain_id));
 
     dds::PublisherQos pubq;
@@ -514,6 +567,7 @@ class FastBus final : public Bus {
   dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, dds::Topic*> topics_;
   std::unique_ptr<SenderCheck> senders_;
+  std::unique_ptr<RefusalLog> refusals_;  // ~FastBus deletes the participant before this
 };
 
 }  // namespace

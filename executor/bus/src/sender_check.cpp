@@ -1,9 +1,11 @@
 #include "sender_check.hpp"
 
 #include <openssl/evp.h>
+#include <openssl/pem.h>
 #include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
+#include <cstdio>
 #include <memory>
 
 namespace parex::bus {
@@ -23,6 +25,20 @@ GuidHead guid_head_of(const std::string& name) {
   head[0] = static_cast<std::uint8_t>(0x80 | (md[0] >> 1));
   for (int i = 1; i < 6; ++i) head[i] = static_cast<std::uint8_t>((md[i - 1] << 7) | (md[i] >> 1));
   return head;
+}
+
+namespace {
+void openssl_free(char* p) { OPENSSL_free(p); }
+}  // namespace
+
+std::string certificate_subject(const std::string& file) {
+  const std::string path = file.rfind("file:", 0) == 0 ? file.substr(5) : file;
+  std::unique_ptr<FILE, decltype(&std::fclose)> in(std::fopen(path.c_str(), "r"), &std::fclose);
+  if (!in) return {};
+  std::unique_ptr<X509, decltype(&X509_free)> cert(PEM_read_X509(in.get(), nullptr, nullptr, nullptr), &X509_free);
+  if (!cert) return {};
+  std::unique_ptr<char, decltype(&openssl_free)> line(X509_NAME_oneline(X509_get_subject_name(cert.get()), nullptr, 0), &openssl_free);
+  return line ? std::string(line.get()) : std::string();
 }
 
 bool SenderCheck::allows(const char* topic, const std::string& agent, const GuidHead& sender) {

@@ -22,6 +22,10 @@ using GuidHead = std::array<std::uint8_t, 6>;
 // parex-keys makes it) has on a secure domain.
 GuidHead guid_head_of(const std::string& name);
 
+// The subject of the certificate in a PEM file (a path or a file: URI), in OpenSSL's one-line
+// form ("/O=parex/CN=..."), as identity tokens carry it; empty when it cannot be read.
+std::string certificate_subject(const std::string& file);
+
 // The agent id a sample speaks for, when only that agent may write it; empty otherwise. The
 // executor writes PENDING, BIDDING, ASSIGNED and "no bids" samples naming no agent or the
 // assignee; an agent's reports (RUNNING and on) must come from the agent.
