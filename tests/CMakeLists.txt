@@ -140,6 +140,12 @@ set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LAB
   PASS_REGULAR_EXPRESSION "cyclonedds +robot-bound +4 +40 +0.02 +10.000"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
+# The secure pairs (same vendor only: across vendors they do not authenticate reliably).
+add_test(NAME bench.dispatch_secure_runs
+         COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 123 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
+set_tests_properties(bench.dispatch_secure_runs PROPERTIES TIMEOUT 180 LABELS dds
+  PASS_REGULAR_EXPRESSION "cyclonedds -> cyclonedds +[0-9.]+ ms.*fastdds -> cyclonedds +secure across vendors"
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 69)
 set_tests_properties(bench.dispatch_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"

@@ -8,21 +8,40 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "parex/dispatch/dds_dispatcher.hpp"
 
 namespace parex::bench {
 
-DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir) {
+void ensure_credentials(const std::string& dir, const std::string& bin_dir) {
+  if (!std::filesystem::exists(std::filesystem::path(dir) / "identity_ca.pem")) {
+    throw std::runtime_error(dir + " is not a fleet's credentials folder: make it with parex-keys init " + dir);
+  }
+  for (const auto& [name, role] : {std::pair<std::string, std::string>{"bench-executor", "executor"}, {"bench-agent", "agent"}}) {
+    if (std::filesystem::exists(std::filesystem::path(dir) / name / "permissions.p7s")) continue;
+    const std::string command = bin_dir + "/parex-keys add '" + dir + "' " + name + " --role " + role + " >/dev/null";
+    if (std::system(command.c_str()) != 0) throw std::runtime_error("cannot make credentials: " + command);
+  }
+}
+
+DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
+                                 const std::string& security) {
+  const std::string agent_keys = security.empty() ? "" : security + "/bench-agent";
   const pid_t pid = fork();
   if (pid == 0) {
     const std::string exe = bin_dir + "/parex-agent";
     const std::string d = std::to_string(domain);
-    execl(exe.c_str(), exe.c_str(), "--id", "bench-agent", "--can", "noop", "--dds", bus::to_string(agent), "--domain-id", d.c_str(),
-          "--durations", "fixed", static_cast<char*>(nullptr));
+    std::vector<const char*> argv{exe.c_str(), "--id", "bench-agent", "--can", "noop", "--dds", bus::to_string(agent), "--domain-id", d.c_str(),
+                                  "--durations", "fixed"};
+    if (!agent_keys.empty()) argv.insert(argv.end(), {"--security", agent_keys.c_str()});
+    argv.push_back(nullptr);
+    execv(exe.c_str(), const_cast<char* const*>(argv.data()));
     _exit(127);
   }
   struct Reap {
@@ -33,7 +52,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
       waitpid(pid, &status, 0);
     }
   } reap{pid};
-  auto b = bus::make_bus(executor, {domain, "", std::chrono::milliseconds(1000), {}});
+  auto b = bus::make_bus(executor, {domain, "", std::chrono::milliseconds(1000), security.empty() ? "" : security + "/bench-executor"});
   dispatch::DispatchOptions o;
   o.run_id = "7d4e0b9a-5c3f-4e21-9a8b-0c1d2e3f4a5b";
   dispatch::DdsDispatcher d(*b, o);

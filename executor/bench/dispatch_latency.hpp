@@ -18,6 +18,13 @@ struct DispatchLatency {
   int samples = 0;
 };
 
-DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir);
+// `security`: a fleet's credentials folder (parex-keys init), empty for a plain domain; the
+// executor side uses DIR/bench-executor and the agent DIR/bench-agent (see ensure_credentials).
+DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
+                                 const std::string& security = {});
+
+// Makes DIR/bench-executor (role executor) and DIR/bench-agent (role agent) with parex-keys
+// when they are missing; throws when DIR is not a fleet's folder.
+void ensure_credentials(const std::string& dir, const std::string& bin_dir);
 
 }  // namespace parex::bench

@@ -67,6 +67,10 @@ int main(int argc, char** argv) {
                                                       "all vendor pairs, beside the raw round trip");
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
   dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  std::string dispatch_security;
+  dispatch_cmd->add_option("--security", dispatch_security,
+                           "DDS Security: a fleet's credentials folder (parex-keys init DIR); DIR/bench-executor and DIR/bench-agent are made if missing")
+      ->check(CLI::ExistingDirectory);
 
   int daemon_samples = 50, daemon_domain = 77, daemon_robots = 4, daemon_behind = 10000;
   auto* daemon_cmd = app.add_subcommand("daemon", "request -> first dispatch through a serving executor (client library -> daemon -> "
@@ -135,13 +139,25 @@ int main(int argc, char** argv) {
       const std::string bin = exe.substr(0, exe.rfind('/'));
       rtt.self_exe = exe;
       rtt.domain_id = dispatch_domain;
-      fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way, beside the status ping-pong:\n"
-                 "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples);
+      if (!dispatch_security.empty()) {
+        bench::ensure_credentials(dispatch_security, bin);
+        rtt.security = dispatch_security + "/bench-executor";
+      }
+      fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way, beside the status ping-pong{}:\n"
+                 "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples,
+                 dispatch_security.empty() ? "" : ", DDS Security (" + dispatch_security + ")");
       fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14} {:>12} {:>12} {:>11}\n", "executor -> agent", "dispatch p50", "dispatch p99", "ahead p50",
                  "ahead p99", "rtt p50", "rtt p99", "ahead/rtt");
       for (auto [ex, ag] : kVendorPairs) {
+        if (!dispatch_security.empty() && ex != ag) {
+          // Fast DDS 2.9.1 and Cyclone DDS 0.10.2 authenticate each other only when Cyclone
+          // begins the handshake (README, "Secure fleet"): not measured.
+          fmt::print("{:<26} secure across vendors does not authenticate reliably: skipped\n",
+                     fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)));
+          continue;
+        }
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
-        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin);
+        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security);
         const auto r = bench::measure_rtt(ex, ag, rtt);
         fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
                    fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms, dl.ahead_p99_ms,
