@@ -95,6 +95,28 @@ TEST(Keys, KeysArePrivateAndNothingIsOverwrittenWithoutForce) {
   EXPECT_EQ(xml.find("<publish><topics><topic>parex/call"), std::string::npos) << xml;
 }
 
+// An expired certificate: both vendors refuse it when the participant is made (Fast DDS
+// without saying why), so parex checks its dates first and says so.
+TEST(Keys, AnExpiredCertificateIsRefusedWithItsDate) {
+  const fs::path d = keys();
+  ASSERT_EQ(run("parex-keys", {"add", d.string(), "stale", "--role", "agent", "--force"}), 0);
+  const fs::path me = d / "stale";
+  const std::string reissue = "openssl req -new -key '" + (me / "key.pem").string() + "' -subj /O=parex/CN=stale -out '" + (me / "cert.csr").string() +
+                              "' && openssl x509 -req -in '" + (me / "cert.csr").string() + "' -CA '" + (d / "identity_ca.pem").string() +
+                              "' -CAkey '" + (d / "identity_ca.key").string() + "' -CAcreateserial -days -1 -sha256 -out '" +
+                              (me / "cert.pem").string() + "' 2>/dev/null";
+  ASSERT_EQ(std::system(reissue.c_str()), 0) << reissue;  // not after = a day before not before
+  for (const char* vendor : {"fastdds", "cyclonedds"}) {
+    std::string out;
+    EXPECT_EQ(run_logged("parex-agent", {"--id", "stale", "--can", "noop", "--dds", vendor, "--domain-id", std::to_string(test::domain::kSecureFast),
+                                         "--security", me.string()},
+                         &out),
+              2)
+        << out;
+    EXPECT_NE(out.find("the certificate " + (me / "cert.pem").string() + " expired on"), std::string::npos) << out;
+  }
+}
+
 class SecureRun : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {

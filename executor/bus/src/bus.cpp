@@ -5,6 +5,7 @@
 #include <string>
 
 #include "backends.hpp"
+#include "sender_check.hpp"
 
 namespace parex::bus {
 
@@ -26,6 +27,12 @@ std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options) {
     throw BusError("partition name is longer than " + std::to_string(kIdMax) + " bytes");
   }
   if (options.lease.count() <= 0) throw BusError("liveliness lease must be positive");
+  if (!options.security.empty()) {
+    // Both vendors refuse such a certificate too, Fast DDS without saying why.
+    const SecurityFiles files = security_files(options.security);
+    const std::string problem = certificate_problem(files.certificate);
+    if (!problem.empty()) throw BusError("DDS Security: the certificate " + files.certificate.substr(7) + " " + problem + " (parex-keys add --force renews it)");
+  }
   return vendor == Vendor::fastdds ? make_fastdds_bus(options) : make_cyclonedds_bus(options);
 }
 

@@ -1,5 +1,6 @@
 #include "sender_check.hpp"
 
+#include <openssl/bio.h>
 #include <openssl/evp.h>
 #include <openssl/pem.h>
 #include <openssl/x509.h>
@@ -29,13 +30,35 @@ GuidHead guid_head_of(const std::string& name) {
 
 namespace {
 void openssl_free(char* p) { OPENSSL_free(p); }
+
+std::unique_ptr<X509, decltype(&X509_free)> read_certificate(const std::string& file) {
+  const std::string path = file.rfind("file://", 0) == 0 ? file.substr(7) : file;
+  std::unique_ptr<X509, decltype(&X509_free)> none(nullptr, &X509_free);
+  std::unique_ptr<FILE, decltype(&std::fclose)> in(std::fopen(path.c_str(), "r"), &std::fclose);
+  if (!in) return none;
+  return {PEM_read_X509(in.get(), nullptr, nullptr, nullptr), &X509_free};
+}
+
+std::string asn1_time(const ASN1_TIME* t) {
+  std::unique_ptr<BIO, decltype(&BIO_free)> out(BIO_new(BIO_s_mem()), &BIO_free);
+  ASN1_TIME_print(out.get(), t);
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(out.get(), &data);
+  return std::string(data, static_cast<std::size_t>(n));
+}
+
 }  // namespace
 
+std::string certificate_problem(const std::string& file) {
+  const auto cert = read_certificate(file);
+  if (!cert) return {};
+  if (X509_cmp_current_time(X509_get0_notAfter(cert.get())) < 0) return "expired on " + asn1_time(X509_get0_notAfter(cert.get()));
+  if (X509_cmp_current_time(X509_get0_notBefore(cert.get())) > 0) return "not valid before " + asn1_time(X509_get0_notBefore(cert.get()));
+  return {};
+}
+
 std::string certificate_subject(const std::string& file) {
-  const std::string path = file.rfind("file:", 0) == 0 ? file.substr(5) : file;
-  std::unique_ptr<FILE, decltype(&std::fclose)> in(std::fopen(path.c_str(), "r"), &std::fclose);
-  if (!in) return {};
-  std::unique_ptr<X509, decltype(&X509_free)> cert(PEM_read_X509(in.get(), nullptr, nullptr, nullptr), &X509_free);
+  const auto cert = read_certificate(file);
   if (!cert) return {};
   std::unique_ptr<char, decltype(&openssl_free)> line(X509_NAME_oneline(X509_get_subject_name(cert.get()), nullptr, 0), &openssl_free);
   return line ? std::string(line.get()) : std::string();

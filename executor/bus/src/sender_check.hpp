@@ -22,9 +22,13 @@ using GuidHead = std::array<std::uint8_t, 6>;
 // parex-keys makes it) has on a secure domain.
 GuidHead guid_head_of(const std::string& name);
 
-// The subject of the certificate in a PEM file (a path or a file: URI), in OpenSSL's one-line
+// The subject of the certificate in a PEM file (a path or a file:// URI), in OpenSSL's one-line
 // form ("/O=parex/CN=..."), as identity tokens carry it; empty when it cannot be read.
 std::string certificate_subject(const std::string& file);
+
+// What makes the certificate in a PEM file unusable now ("expired on ...", "not valid before
+// ..."), or empty when it is within its validity (or cannot be read: the vendor says why).
+std::string certificate_problem(const std::string& file);
 
 // The agent id a sample speaks for, when only that agent may write it; empty otherwise. The
 // executor writes PENDING, BIDDING, ASSIGNED and "no bids" samples naming no agent or the
