@@ -136,9 +136,17 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
   test::ChildProcess intruder_ca(kBin + "/parex-agent", forged);
   test::ChildProcess intruder_plain(kBin + "/parex-agent", plain);
   auto agents = secure_agents(vendor, d);
+  const fs::path trace = temp("run-" + vendor + ".jsonl");
+  auto args = executor_args(vendor, d);
+  args.insert(args.end(), {"--trace", trace.string()});
   std::string out;
-  ASSERT_EQ(run_logged("parex-executor", executor_args(vendor, d), &out), 0) << out;
+  ASSERT_EQ(run_logged("parex-executor", args, &out), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  // The trace re-validates against the plan's conditions at its actual times.
+  std::string checked;
+  EXPECT_EQ(run("parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()}, &checked), 0)
+      << checked;
+  fs::remove(trace);
   if (vendor == "fastdds") {
     // Each refused handshake is said once, with who the participant claimed to be and why.
     // (Cyclone DDS 0.10 has no API that tells a refused handshake.)
