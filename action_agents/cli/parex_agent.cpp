@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
+  std::size_t keep_runs = 100;
+  app.add_option("--keep-runs", keep_runs, "runs remembered on every topic this process writes and in its maps (older runs are forgotten)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--security", security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   app.add_option("--time-scale", time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--durations", durations, "paper: N(3/4 t, 1/8 t); fixed: as expected")->check(CLI::IsMember({"paper", "fixed"}))->capture_default_str();
@@ -114,6 +116,7 @@ int main(int argc, char** argv) {
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
+    bo.keep_runs = keep_runs;
     bo.security = security;
     bo.lease = std::chrono::milliseconds(lease_ms);
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <thread>
 
 namespace parex::agents {
@@ -21,7 +22,10 @@ Agent::Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory)
     : bus_(bus), options_(std::move(options)), factory_(std::move(factory)) {
   info_ = bus_.writer<bus::AgentInfo>();
   bids_ = bus_.writer<bus::Bid>();
-  status_ = bus_.writer<bus::ActionStatus>();
+  // Its reports of the newest keep_runs runs stay on parex/status (a resumed executor reads
+  // them); older runs' leave with the writer generation that held them.
+  status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
+                                                                     [](const bus::ActionStatus& s) { return s.run_id; });
   calls_ = bus_.reader<bus::Call>({[this](const bus::Call& c) {
                                      {
                                        std::lock_guard lock(mutex_);
@@ -127,7 +131,25 @@ void Agent::bid(const bus::Call& c) {
   bids_->write(b);
 }
 
+void Agent::remember_run(const std::string& run_id) {
+  if (std::find(runs_.begin(), runs_.end(), run_id) != runs_.end()) return;
+  runs_.push_back(run_id);
+  if (runs_.size() <= bus_.options().keep_runs) return;
+  // The oldest run is forgotten: what was accepted and how it ended.
+  const std::string old = runs_.front();
+  runs_.pop_front();
+  const auto lo = std::make_pair(old, std::numeric_limits<int>::min());
+  const auto hi = std::make_pair(old, std::numeric_limits<int>::max());
+  accepted_.erase(accepted_.lower_bound(lo), accepted_.upper_bound(hi));
+  finished_.erase(finished_.lower_bound(lo), finished_.upper_bound(hi));
+}
+
+AgentMemory Agent::memory() const {
+  return {runs_.size(), accepted_.size(), finished_.size(), status_->groups()};
+}
+
 void Agent::accept(const bus::Call& c) {
+  remember_run(c.run_id);
   if (!accepted_.insert({c.run_id, c.step_id}).second) {
     // Already ours: a duplicated or replayed assignment, or a new call for a step we took
     // before (the executor lost us for a while and called again). Never run it twice: report

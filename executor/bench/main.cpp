@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dds_rtt.hpp"
+#include "soak.hpp"
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
@@ -104,6 +105,23 @@ int main(int argc, char** argv) {
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
 
+  bench::SoakOptions soak;
+  auto* soak_cmd = app.add_subcommand("soak", "many runs through one daemon: runs per second and the memory of the daemon, the agents and "
+                                              "the client every K runs (CSV and an SVG)");
+  soak_cmd->add_option("--runs", soak.runs, "runs per vendor")->check(CLI::Range(1, 10000000))->capture_default_str();
+  soak_cmd->add_option("--dds", soak.vendors, "vendors (daemon, agents and client on the same one)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}))
+      ->capture_default_str();
+  soak_cmd->add_option("--agents", soak.agents, "agent processes, each able to do every step")->check(CLI::Range(1, 100))->capture_default_str();
+  soak_cmd->add_option("--width", soak.width, "the plan: lattice width")->check(CLI::Range(1, 100))->capture_default_str();
+  soak_cmd->add_option("--depth", soak.depth, "the plan: lattice depth")->check(CLI::Range(1, 1000))->capture_default_str();
+  soak_cmd->add_option("--time-scale", soak.time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
+  soak_cmd->add_option("--every", soak.every, "a row every this many runs")->check(CLI::Range(1, 10000000))->capture_default_str();
+  soak_cmd->add_option("--keep-runs", soak.keep_runs, "the daemon's --keep-runs (0: its default)")->check(CLI::Range(0, 1000000));
+  soak_cmd->add_option("--domain-id", soak.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  soak_cmd->add_option("--out", soak.out_dir, "where soak.csv and soak.svg go")->capture_default_str();
+
   bench::SolveOptions solve;
   auto* solve_cmd = app.add_subcommand("solve", "the embedded planner on every problem of the corpus: solved, states, time, makespan beside POPF's");
   solve_cmd->add_option("--corpus", solve.corpus, "folders of domain.pddl, pNN.pddl and pNN.popf.plan (default: ../shared/corpus)");
@@ -129,6 +147,11 @@ int main(int argc, char** argv) {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain, echo_security);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*solve_cmd) return bench::run_solve(solve);
+    if (*soak_cmd) {
+      const std::string exe = self_exe();
+      soak.bin_dir = exe.substr(0, exe.rfind('/'));
+      return bench::run_soak(soak);
+    }
     if (*fleet_cmd) {
       const std::string exe = self_exe();
       fleet.bin_dir = exe.substr(0, exe.rfind('/'));

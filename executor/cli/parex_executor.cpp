@@ -33,6 +33,7 @@ using namespace parex;
 struct Flags {
   std::string domain, problem, plan, mode = "bt", builder = "compact", durations = "paper", trace_path;
   std::string vendor = "fastdds", partition, on_agent_loss = "rebid", resume;
+  std::size_t keep_runs = 100;
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
@@ -179,6 +180,7 @@ std::unique_ptr<bus::Bus> make_bus(const Flags& f) {
   bus::BusOptions bo;
   bo.domain_id = f.domain_id;
   bo.partition = f.partition;
+  bo.keep_runs = f.keep_runs;
   bo.security = f.security;
   bo.lease = std::chrono::milliseconds(f.lease_ms);
   return bus::make_bus(bus::parse_vendor(f.vendor), bo);
@@ -404,6 +406,7 @@ int main(int argc, char** argv) {
   dds->add_option("--dds", f.vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   dds->add_option("--domain-id", f.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   dds->add_option("--partition", f.partition, "DDS partition (the fleet's namespace)");
+  dds->add_option("--keep-runs", f.keep_runs, "runs remembered on every topic this process writes and in its maps (older runs are forgotten)")->check(CLI::Range(1, 1000000))->capture_default_str();
   dds->add_option("--security", f.security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   dds->add_option("--time-scale", f.time_scale, "wall seconds per plan second")->check(CLI::PositiveNumber)->capture_default_str();
   dds->add_option("--wait-agents", f.wait_agents, "before starting, wait until this many agents answer")->check(CLI::Range(0, 1000));

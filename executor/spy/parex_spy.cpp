@@ -10,7 +10,9 @@
 
 #include <httplib.h>
 
+#include <algorithm>
 #include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -18,6 +20,7 @@
 
 #include "parex/bt/groot.hpp"
 #include "parex/bus/bus.hpp"
+#include "parex/bus/recent.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
@@ -38,11 +41,10 @@ struct Snapshot {
   std::map<std::pair<std::string, int>, double> started;     // (run, step) -> its first RUNNING sample's time
 };
 
-constexpr std::size_t kMaxTexts = 200000;
-
 class Spy {
  public:
-  explicit Spy(bus::Bus& b) {
+  // Shows the newest keep_runs runs (by first sight): older runs' plans, steps and texts go.
+  explicit Spy(bus::Bus& b) : keep_(b.options().keep_runs) {
     agents_ = b.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) {
                                           std::lock_guard l(m_);
                                           s_.agents[a.agent_id] = {a, true};
@@ -61,12 +63,14 @@ class Spy {
                                           }});
     plans_ = b.reader<bus::PlanStatus>({[this](const bus::PlanStatus& p) {
                                           std::lock_guard l(m_);
+                                          if (!seen(p.run_id)) return;
                                           s_.plans[p.run_id] = p;
                                         },
                                         {}});
     steps_ = b.reader<bus::ActionStatus>({[this](const bus::ActionStatus& st) {
                                             std::lock_guard l(m_);
-                                            if (st.state == bus::ActionState::running && s_.started.size() < kMaxTexts) {
+                                            if (!seen(st.run_id)) return;
+                                            if (st.state == bus::ActionState::running) {
                                               s_.started.try_emplace({st.run_id, st.step_id}, st.start_time);
                                             }
                                             auto [it, inserted] = s_.steps.try_emplace({st.run_id, st.step_id}, st);
@@ -78,7 +82,7 @@ class Spy {
                                     std::lock_guard l(m_);
                                     s_.calls.push_back(c);
                                     if (s_.calls.size() > 10) s_.calls.pop_front();
-                                    if (s_.texts.size() < kMaxTexts || s_.texts.count({c.run_id, c.step_id})) {
+                                    if (seen(c.run_id)) {
                                       std::string text = "(" + c.action;
                                       for (const auto& a : c.args) text += " " + a;
                                       s_.texts[{c.run_id, c.step_id}] = text + ")";
@@ -106,8 +110,32 @@ class Spy {
   }
 
  private:
+  // Under m_: notes a run; past keep_ runs the oldest is forgotten. False for a sample of a run
+  // already forgotten (a late one): it is not shown again.
+  bool seen(const std::string& run_id) {
+    if (run_id.empty()) return true;
+    if (std::find(runs_.begin(), runs_.end(), run_id) != runs_.end()) return true;
+    if (forgotten_.count(run_id)) return false;
+    runs_.push_back(run_id);
+    if (runs_.size() > keep_) {
+      const std::string old = runs_.front();
+      runs_.pop_front();
+      forgotten_.try_emplace(old, true);
+      s_.plans.erase(old);
+      const auto lo = std::make_pair(old, std::numeric_limits<int>::min());
+      const auto hi = std::make_pair(old, std::numeric_limits<int>::max());
+      s_.steps.erase(s_.steps.lower_bound(lo), s_.steps.upper_bound(hi));
+      s_.texts.erase(s_.texts.lower_bound(lo), s_.texts.upper_bound(hi));
+      s_.started.erase(s_.started.lower_bound(lo), s_.started.upper_bound(hi));
+    }
+    return true;
+  }
+
   std::mutex m_;
   Snapshot s_;
+  std::size_t keep_;
+  std::deque<std::string> runs_;                     // shown, oldest first
+  bus::RecentMap<std::string, bool> forgotten_{10000};  // run ids no longer shown
   std::unique_ptr<bus::Reader<bus::AgentInfo>> agents_;
   std::unique_ptr<bus::Reader<bus::DaemonInfo>> daemons_;
   std::unique_ptr<bus::Reader<bus::PlanStatus>> plans_;
@@ -331,6 +359,8 @@ int main(int argc, char** argv) {
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--partition", partition, "DDS partition (the fleet's namespace)");
+  std::size_t keep_runs = 100;
+  app.add_option("--keep-runs", keep_runs, "runs shown (the newest; older ones are forgotten)")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--security", security, "DDS Security: the credentials DIR/NAME that parex-keys made (the same files on both vendors)");
   app.add_flag("--once", once, "print one snapshot and exit");
   app.add_flag("--json", json, "print JSON instead of text");
@@ -351,6 +381,7 @@ int main(int argc, char** argv) {
     bus::BusOptions bo;
     bo.domain_id = domain;
     bo.partition = partition;
+    bo.keep_runs = keep_runs;
     bo.security = security;
     std::optional<PlanView> plan;
     if (!plan_files.empty()) {

@@ -64,6 +64,8 @@ inline constexpr int kSecureWire = 119;
 inline constexpr int kDiscoveryServer = 120;
 inline constexpr int kImpostorFast = 121;
 inline constexpr int kImpostorCyclone = 122;
+inline constexpr int kKeepRunsFast = 124;
+inline constexpr int kKeepRunsCyclone = 125;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86.
 
 }  // namespace parex::test::domain

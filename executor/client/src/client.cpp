@@ -1,6 +1,8 @@
 // The client: DDS callbacks fill one state under one mutex; calls wait on it, bounded.
 #include "parex/client/client.hpp"
 
+#include "parex/bus/recent.hpp"
+
 #include <fmt/core.h>
 #include <unistd.h>
 
@@ -74,6 +76,7 @@ class Client::Impl {
     bus::BusOptions bo;
     bo.domain_id = options_.domain_id;
     bo.partition = options_.partition;
+    bo.keep_runs = options_.keep_runs;
     bo.security = options_.security;
     bo.lease = options_.lease;
     bus_ = bus::make_bus(options_.vendor, bo);
@@ -367,9 +370,10 @@ class Client::Impl {
   std::mutex mutex_;  // guards the maps below; DDS callbacks take it only to store a sample
   std::condition_variable cv_;
   std::map<std::string, DaemonSeen> daemons_;
-  std::map<std::string, bus::RequestReply> replies_;
-  std::map<std::string, bus::PlanStatus> plans_;
-  std::map<std::string, bus::KnowledgeState> facts_;
+  // The newest keep_runs of each: a mission controller submits for days.
+  bus::RecentMap<std::string, bus::RequestReply> replies_{options_.keep_runs};
+  bus::RecentMap<std::string, bus::PlanStatus> plans_{options_.keep_runs};
+  bus::RecentMap<std::string, bus::KnowledgeState> facts_{options_.keep_runs};
   std::string watching_;
   std::deque<Feedback> feedback_;
   std::string daemon_;

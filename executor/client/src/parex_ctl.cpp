@@ -154,6 +154,14 @@ int status(const Flags& f) {
   if (!f.run.empty()) {
     const auto p = c.status(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
     if (!p) {
+      if (!c.daemons(std::chrono::milliseconds(0)).empty()) {
+        // Daemons answer, but none has the run: it never was, or it is older than what they keep.
+        fmt::print(stderr,
+                   "parex-ctl: error: run {} is not known on {} domain {}: the daemons here keep only their newest runs "
+                   "(parex-executor --serve --keep-runs, 100 by default), so it is too old to be known, or it never ran\n",
+                   f.run, f.vendor, f.domain_id);
+        return 2;
+      }
       fmt::print(stderr, "parex-ctl: error: no status of run {} on {} domain {} within {:.1f} s\n", f.run, f.vendor, f.domain_id, f.timeout);
       return 2;
     }

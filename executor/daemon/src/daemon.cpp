@@ -20,6 +20,7 @@
 #include <variant>
 
 #include "parex/bt/trace.hpp"
+#include "parex/bus/recent.hpp"
 #include "parex/dispatch/plan_run.hpp"
 
 namespace parex::daemon {
@@ -64,40 +65,18 @@ std::string host_name() {
   return std::string(buf).substr(0, bus::kIdMax);
 }
 
-// The latest entries by key, bounded: the oldest are forgotten first. The daemon keeps the
-// replies it gave (a repeated request gets the same answer and is not run again) and how its
-// recent runs ended.
-template <class V>
-class RecentBook {
- public:
-  const V* find(const std::string& key) const {
-    auto it = entries_.find(key);
-    return it == entries_.end() ? nullptr : &it->second;
-  }
-  void add(const std::string& key, const V& value) {
-    if (!entries_.emplace(key, value).second) return;
-    order_.push_back(key);
-    if (order_.size() > kKeep) {
-      entries_.erase(order_.front());
-      order_.pop_front();
-    }
-  }
-
- private:
-  static constexpr std::size_t kKeep = 10000;
-  std::map<std::string, V> entries_;
-  std::deque<std::string> order_;
-};
-
 }  // namespace
 
 class Daemon::Impl {
  public:
-  Impl(Daemon& owner, bus::Bus& bus, DaemonOptions options) : owner_(owner), bus_(bus), options_(std::move(options)) {
+  Impl(Daemon& owner, bus::Bus& bus, DaemonOptions options)
+      : owner_(owner), bus_(bus), options_(std::move(options)), book_(bus.options().keep_runs), finished_(bus.options().keep_runs) {
     started_ = dispatch::wall_seconds();
-    plans_ = bus_.writer<bus::PlanStatus>();
-    facts_ = bus_.writer<bus::KnowledgeState>();
-    replies_writer_ = bus_.writer<bus::RequestReply>();
+    // The newest keep_runs runs (and replies) stay on the topics for late joiners; older ones go.
+    const std::size_t keep = bus_.options().keep_runs;
+    plans_ = std::make_unique<bus::RotatingWriter<bus::PlanStatus>>(bus_, keep, [](const bus::PlanStatus& p) { return p.run_id; });
+    facts_ = std::make_unique<bus::RotatingWriter<bus::KnowledgeState>>(bus_, keep, [](const bus::KnowledgeState& k) { return k.run_id; });
+    replies_writer_ = std::make_unique<bus::RotatingWriter<bus::RequestReply>>(bus_, keep, [](const bus::RequestReply& r) { return r.request_id; });
     info_ = bus_.writer<bus::DaemonInfo>();
     for (int i = 0; i < std::max(1, options_.max_runs); ++i) {
       auto slot = std::make_unique<Slot>();
@@ -117,6 +96,10 @@ class Daemon::Impl {
     for (auto& s : slots_) {
       if (s->thread.joinable()) s->thread.join();
     }
+  }
+
+  DaemonMemory memory() const {
+    return {book_.size(), finished_.size(), plans_->groups(), facts_->groups(), replies_writer_->groups()};
   }
 
   void stop() {
@@ -232,7 +215,7 @@ class Daemon::Impl {
 
   void reply(const std::string& request_id, bool accepted, const std::string& run_id, const std::string& message) {
     bus::RequestReply r{request_id, options_.name, accepted, run_id, message};
-    book_.add(r.request_id, r);
+    book_.try_emplace(r.request_id, r);
     replies_writer_->write(r);
   }
 
@@ -272,7 +255,7 @@ class Daemon::Impl {
       Slot& s = *slots_[c->slot];
       if (!s.job) return;
       log(fmt::format("run {} failed and was planned again: it goes on as run {}", s.job->current(), c->run_id));
-      finished_.add(s.job->current(), bus::PlanState::failed);
+      finished_.try_emplace(s.job->current(), bus::PlanState::failed);
       s.job->replans.push_back(c->run_id);
       publish_info();
     } else {
@@ -287,7 +270,7 @@ class Daemon::Impl {
 
   void on_request(const bus::PlanRequest& req, Clock::time_point at, bool stopping) {
     if (req.daemon != options_.name) return;  // addressed to another daemon of this partition
-    if (const auto* earlier = book_.find(req.request_id)) {
+    if (const auto* earlier = book_.get(req.request_id)) {
       replies_writer_->write(*earlier);  // a repeat: the same answer, nothing run again
       return;
     }
@@ -321,7 +304,7 @@ class Daemon::Impl {
 
   void on_control(const bus::RunControl& c) {
     if (c.daemon != options_.name) return;
-    if (const auto* earlier = book_.find(c.request_id)) {
+    if (const auto* earlier = book_.get(c.request_id)) {
       replies_writer_->write(*earlier);
       return;
     }
@@ -330,7 +313,7 @@ class Daemon::Impl {
       publish_plan(c.run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
                    "cancelled before it started (request " + c.request_id + ")");
       queue_.erase(it);
-      finished_.add(c.run_id, bus::PlanState::cancelled);
+      finished_.try_emplace(c.run_id, bus::PlanState::cancelled);
       reply(c.request_id, true, c.run_id, "cancelled before it started");
       log(fmt::format("run {} CANCELLED before it started (request {})", c.run_id, c.request_id));
       publish_info();
@@ -343,7 +326,7 @@ class Daemon::Impl {
       log(fmt::format("cancelling run {} (request {})", c.run_id, c.request_id));
       return;
     }
-    const bus::PlanState* done = finished_.find(c.run_id);
+    const bus::PlanState* done = finished_.get(c.run_id);
     reply(c.request_id, false, c.run_id,
           done ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(*done))
                                   : fmt::format("daemon {} has no run {}", options_.name, c.run_id));
@@ -360,7 +343,7 @@ class Daemon::Impl {
       if (it->request.deadline > 0 && it->request.deadline <= now) {
         publish_plan(it->run_id, bus::PlanState::cancelled, static_cast<int>(it->checked.loaded->ground.steps.size()),
                      "the deadline passed before the run could start");
-        finished_.add(it->run_id, bus::PlanState::cancelled);
+        finished_.try_emplace(it->run_id, bus::PlanState::cancelled);
         log(fmt::format("run {} CANCELLED: its deadline passed while queued", it->run_id));
         it = queue_.erase(it);
         publish_info();
@@ -495,7 +478,7 @@ class Daemon::Impl {
                        s.outcome.metrics.ratio, s.first_dispatch_ms};
       owner_.on_run_end(report);
     }
-    finished_.add(run_id, state);
+    finished_.try_emplace(run_id, state);
     ++runs_finished_;
     s.job.reset();
     publish_info();
@@ -543,9 +526,9 @@ class Daemon::Impl {
   std::deque<Item> inbox_;
   bool stop_ = false;
   // Endpoints after the inbox their callbacks fill: destroyed first.
-  std::unique_ptr<bus::Writer<bus::PlanStatus>> plans_;
-  std::unique_ptr<bus::Writer<bus::KnowledgeState>> facts_;
-  std::unique_ptr<bus::Writer<bus::RequestReply>> replies_writer_;
+  std::unique_ptr<bus::RotatingWriter<bus::PlanStatus>> plans_;
+  std::unique_ptr<bus::RotatingWriter<bus::KnowledgeState>> facts_;
+  std::unique_ptr<bus::RotatingWriter<bus::RequestReply>> replies_writer_;
   std::unique_ptr<bus::Writer<bus::DaemonInfo>> info_;
   std::unique_ptr<bus::Reader<bus::PlanRequest>> requests_;
   std::unique_ptr<bus::Reader<bus::RunControl>> controls_;
@@ -558,8 +541,10 @@ class Daemon::Impl {
   std::deque<Received> checks_;
   bool checks_stop_ = false;
   std::vector<std::thread> checkers_;
-  RecentBook<bus::RequestReply> book_;
-  RecentBook<bus::PlanState> finished_;
+  // The replies given (a repeated request gets the same answer and is not run again) and how
+  // the recent runs ended: the newest keep_runs of each.
+  bus::RecentMap<std::string, bus::RequestReply> book_;
+  bus::RecentMap<std::string, bus::PlanState> finished_;
   int runs_finished_ = 0;
 };
 
@@ -567,5 +552,6 @@ Daemon::Daemon(bus::Bus& bus, DaemonOptions options) : impl_(std::make_unique<Im
 Daemon::~Daemon() = default;
 void Daemon::serve() { impl_->serve(); }
 void Daemon::stop() { impl_->stop(); }
+DaemonMemory Daemon::memory() const { return impl_->memory(); }
 
 }  // namespace parex::daemon

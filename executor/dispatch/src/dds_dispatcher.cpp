@@ -52,7 +52,8 @@ bool natural_less(const std::string& a, const std::string& b) {
 DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus), options_(std::move(options)) {
   t0_ = Clock::now();
   calls_ = bus_.writer<bus::Call>();
-  status_ = bus_.writer<bus::ActionStatus>();
+  status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
+                                                                     [](const bus::ActionStatus& s) { return s.run_id; });
   bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
   status_reader_ = bus_.reader<bus::ActionStatus>({[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
   agent_reader_ = bus_.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) { enqueue(AgentSeen{a}); },
@@ -190,7 +191,6 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
 
 void DdsDispatcher::begin(int steps, bool announce) {
   t0_ = Clock::now();
-  status_instances_ += static_cast<std::size_t>(steps);
   if (!announce) return;
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
 }
@@ -224,14 +224,6 @@ void DdsDispatcher::reset(DispatchOptions options) {
   ready_.clear();
   reports_.clear();
   call_counter_ = 0;
-  // The status writer keeps the last sample of every step of every run it wrote (transient
-  // local): a fresh writer bounds what a long-lived dispatcher holds. Old runs' steps then
-  // leave the topic (unregistering them would be the DDS way, but it is unreliable across
-  // vendors: DDS-NOTES fix 5); their final plan states stay on parex/plan.
-  if (status_instances_ > options_.max_status_instances) {
-    status_ = bus_.writer<bus::ActionStatus>();
-    status_instances_ = 0;
-  }
   std::lock_guard lock(inbox_mutex_);
   interrupted_.reset();
 }

@@ -167,28 +167,30 @@ TEST(DdsDispatcher, ABidThatComesAfterItsWindowClosedCountsInTheStepsNextWindow)
   EXPECT_EQ(assigned_on, calls[1]) << "assigned under the window open when the late bid came";
 }
 
-// A dispatcher reused for run after run keeps a bounded status history: past the bound, a
-// reset starts a fresh writer, and a late joiner sees only the runs written since.
-TEST(DdsDispatcher, ResetBoundsTheStatusHistoryKeptForLateJoiners) {
+// A dispatcher reused for run after run keeps the newest keep_runs runs' step states on
+// parex/status: a late joiner sees those and nothing older.
+TEST(DdsDispatcher, ALateJoinerSeesOnlyTheNewestRunsSteps) {
   const int d = test::domain::kDispatcherReuse;
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  bus::BusOptions bo(d, "", 1000ms);
+  bo.keep_runs = 2;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, bo);
   dispatch::DispatchOptions o;
   o.run_id = "run-aaaaaaaa-0001";
-  o.max_status_instances = 5;
   dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  dispatcher.begin(4);  // 4 instances: under the bound, kept at the next reset
+  dispatcher.begin(4);
   o.run_id = "run-bbbbbbbb-0002";
   dispatcher.reset(o);
-  dispatcher.begin(4);  // 8: over the bound, so the next reset starts afresh
+  dispatcher.begin(4);
   o.run_id = "run-cccccccc-0003";
   dispatcher.reset(o);
-  dispatcher.begin(3);
+  dispatcher.begin(3);  // the third run: the first one's steps leave the topic
   auto late_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
   test::Collector<bus::ActionStatus> seen;
   auto reader = late_bus->reader<bus::ActionStatus>(seen.handlers());
-  ASSERT_TRUE(seen.wait_for(3, 20s));
+  ASSERT_TRUE(seen.wait_for(7, 20s));
   std::this_thread::sleep_for(500ms);  // anything older would have come with the same burst
   EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id == "run-cccccccc-0003"; }), 3u);
-  EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id != "run-cccccccc-0003"; }), 0u);
+  EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id == "run-bbbbbbbb-0002"; }), 4u);
+  EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id == "run-aaaaaaaa-0001"; }), 0u);
   reader.reset();
 }

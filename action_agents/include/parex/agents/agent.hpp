@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "parex/bus/bus.hpp"
+#include "parex/bus/recent.hpp"
 
 namespace parex::agents {
 
@@ -62,6 +63,14 @@ struct AgentOptions {
   std::chrono::milliseconds hold_timeout{30000};
 };
 
+// What an agent holds for the runs it worked in (tests assert these stay at keep_runs).
+struct AgentMemory {
+  std::size_t runs = 0;        // runs remembered
+  std::size_t accepted = 0;    // steps accepted in them (never run twice)
+  std::size_t finished = 0;    // their outcomes (a repeated assignment gets the same report)
+  std::size_t status_runs = 0; // runs on its parex/status writer
+};
+
 class Agent {
  public:
   Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory);
@@ -71,6 +80,7 @@ class Agent {
   void stop();
   int completed() const { return completed_; }
   const std::string& id() const { return options_.id; }
+  AgentMemory memory() const;  // after run() returned
 
  private:
   struct Work {
@@ -100,7 +110,7 @@ class Agent {
   PerformerFactory factory_;
   std::unique_ptr<bus::Writer<bus::AgentInfo>> info_;
   std::unique_ptr<bus::Writer<bus::Bid>> bids_;
-  std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
+  std::unique_ptr<bus::RotatingWriter<bus::ActionStatus>> status_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<bus::Call> inbox_;
@@ -112,6 +122,8 @@ class Agent {
   std::deque<Work> work_;  // running first, then queued
   std::set<std::pair<std::string, int>> accepted_;  // (run, step): never twice
   std::map<std::pair<std::string, int>, Outcome> finished_;  // what became of them
+  std::deque<std::string> runs_;  // the runs of accepted_ and finished_, oldest first (keep_runs)
+  void remember_run(const std::string& run_id);
   int started_ = 0;
   int completed_ = 0;
 };

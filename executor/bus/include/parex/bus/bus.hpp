@@ -36,6 +36,9 @@ struct BusOptions {
   std::chrono::milliseconds lease{1000};      // liveliness lease of agent-info writers
   // DDS Security: DIR/NAME as `parex-keys add DIR NAME` made it (empty: a plain participant).
   std::string security;
+  // Long-lived processes (daemon, agents, spy, clients) keep the newest this many runs on
+  // every keyed transient-local topic they write and in every per-run map (bus/recent.hpp).
+  std::size_t keep_runs = 100;
 };
 
 // The files of a participant's credentials, as file: URIs the vendors' plugins take: the

@@ -59,6 +59,7 @@ struct ClientOptions {
   std::chrono::milliseconds timeout{10000}; // finding the daemon, and each reply
   std::string name;                         // how the daemon's log names us; empty: program@host:pid
   std::string security;                     // DDS Security credentials DIR/NAME (parex-keys); empty: none
+  std::size_t keep_runs = 100;              // runs, replies and knowledge bases remembered (the newest)
 };
 
 // What wait() reports while a run goes on: the run's progress, or one step's new state.

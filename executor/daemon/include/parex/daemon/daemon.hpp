@@ -80,6 +80,15 @@ struct RunReport {
   double first_dispatch_ms = -1;  // request received -> first step handed to the dispatcher
 };
 
+// What the daemon holds for its ended runs (tests assert these stay at the bus's keep_runs).
+struct DaemonMemory {
+  std::size_t replies = 0;        // remembered replies (repeats get the same answer)
+  std::size_t ended = 0;          // remembered final states (cancel of an ended run)
+  std::size_t plan_runs = 0;      // runs on parex/plan
+  std::size_t fact_runs = 0;      // runs on parex/facts
+  std::size_t reply_requests = 0; // requests on parex/reply
+};
+
 class Daemon {
  public:
   Daemon(bus::Bus& bus, DaemonOptions options);
@@ -92,6 +101,8 @@ class Daemon {
   // daemon of the same name answers within name_check.
   void serve();
   void stop();  // thread-safe
+  // On serve()'s thread (on_run_end, on_log) or after serve() returned.
+  DaemonMemory memory() const;
 
   // One line per event worth a log (accepted, rejected, run ended): called on serve()'s thread.
   std::function<void(const std::string&)> on_log;

@@ -20,6 +20,7 @@
 
 #include "parex/bt/dispatcher.hpp"
 #include "parex/bus/bus.hpp"
+#include "parex/bus/recent.hpp"
 
 namespace parex::dispatch {
 
@@ -43,9 +44,6 @@ struct DispatchOptions {
   // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
   // matched to several writers reported a killed one only at the participant lease (~20 s).
   std::chrono::milliseconds silence{2000};
-  // A dispatcher reused for run after run (the daemon's) makes a fresh status writer at a
-  // reset once the one it has holds more step instances than this: a bounded history.
-  std::size_t max_status_instances = 20000;
 };
 
 struct AgentView {
@@ -199,7 +197,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bus::Bus& bus_;
   DispatchOptions options_;
   std::unique_ptr<bus::Writer<bus::Call>> calls_;
-  std::unique_ptr<bus::Writer<bus::ActionStatus>> status_;
+  // The newest runs' step states (the bus's keep_runs), for late joiners and a resume.
+  std::unique_ptr<bus::RotatingWriter<bus::ActionStatus>> status_;
   std::mutex inbox_mutex_;
   std::condition_variable inbox_cv_;
   std::deque<Item> inbox_;
@@ -222,7 +221,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::uint64_t call_counter_ = 0;
   std::string ping_call_;
   std::map<int, bus::ActionStatus> reports_;  // by step: agents' samples for this run
-  std::size_t status_instances_ = 0;          // steps written since the status writer was made
 };
 
 }  // namespace parex::dispatch

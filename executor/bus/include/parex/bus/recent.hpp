@@ -1,0 +1,127 @@
+// Bounded memory for long-lived processes (a daemon serves run after run for days): a map
+// that forgets its oldest entries past a bound, and a transient-local writer whose history
+// holds the newest runs only.
+#pragma once
+
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "parex/bus/bus.hpp"
+
+namespace parex::bus {
+
+// The newest `keep` entries by first insertion; the oldest are forgotten first. A std::map's
+// interface where it is used: find / end / count / at / try_emplace / operator[] / iteration
+// (in key order).
+template <class K, class V>
+class RecentMap {
+ public:
+  using Map = std::map<K, V>;
+  using iterator = typename Map::iterator;
+  using const_iterator = typename Map::const_iterator;
+
+  explicit RecentMap(std::size_t keep) : keep_(keep < 1 ? 1 : keep) {}
+
+  iterator find(const K& key) { return entries_.find(key); }
+  const_iterator find(const K& key) const { return entries_.find(key); }
+  iterator begin() { return entries_.begin(); }
+  iterator end() { return entries_.end(); }
+  const_iterator begin() const { return entries_.begin(); }
+  const_iterator end() const { return entries_.end(); }
+  std::size_t count(const K& key) const { return entries_.count(key); }
+  const V& at(const K& key) const { return entries_.at(key); }
+  V& at(const K& key) { return entries_.at(key); }
+  // The entry, or null.
+  const V* get(const K& key) const {
+    auto it = entries_.find(key);
+    return it == entries_.end() ? nullptr : &it->second;
+  }
+  // As std::map's; a new entry past the bound forgets the oldest.
+  std::pair<iterator, bool> try_emplace(const K& key, const V& value) {
+    auto r = entries_.try_emplace(key, value);
+    if (r.second) note(key);
+    return r;
+  }
+  V& operator[](const K& key) { return try_emplace(key, V{}).first->second; }
+  std::size_t size() const { return entries_.size(); }
+  std::size_t bound() const { return keep_; }
+
+ private:
+  void note(const K& key) {
+    order_.push_back(key);
+    if (order_.size() > keep_) {  // keep_ >= 1: the oldest is never the one just made
+      entries_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+
+  std::size_t keep_;
+  Map entries_;
+  std::deque<K> order_;
+};
+
+// A writer of a keyed, transient-local topic whose history is bounded by the runs (or
+// requests) it holds, not by the samples of one: every sample belongs to a group (its run
+// id), and the writer holds at most `keep` groups. It writes through one of two generations of
+// vendor writers; when the current one holds keep/2 groups it becomes the previous one, and
+// the previous one is deleted: its instances leave every reader, and late joiners get only
+// the newer runs. Deleting the writer is what both vendors' late joiners handle (DDS-NOTES
+// fact 5: unregister and dispose alone are not).
+template <class T>
+class RotatingWriter final : public Writer<T> {
+ public:
+  RotatingWriter(Bus& bus, std::size_t keep, std::function<std::string(const T&)> group)
+      : bus_(bus), per_generation_(keep < 2 ? 1 : (keep + 1) / 2), group_(std::move(group)), current_(bus.writer<T>()) {}
+
+  void write(const T& sample) override {
+    std::lock_guard lock(mutex_);
+    const std::string g = group_(sample);
+    if (!current_groups_.count(g)) {
+      if (current_groups_.size() >= per_generation_) {
+        previous_ = std::move(current_);  // the old previous generation is deleted here
+        previous_groups_ = std::move(current_groups_);
+        current_groups_.clear();
+        current_ = bus_.writer<T>();
+        ++rotations_;
+      }
+      current_groups_.insert(g);
+    }
+    current_->write(sample);
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    std::lock_guard lock(mutex_);
+    const bool a = current_->wait_for_acks(timeout);
+    return (previous_ ? previous_->wait_for_acks(timeout) : true) && a;
+  }
+  int matched_readers() const override {
+    std::lock_guard lock(mutex_);
+    return current_->matched_readers();
+  }
+  // The groups (runs) whose samples the writers hold now.
+  std::size_t groups() const {
+    std::lock_guard lock(mutex_);
+    std::set<std::string> all(current_groups_);
+    all.insert(previous_groups_.begin(), previous_groups_.end());
+    return all.size();
+  }
+  int rotations() const {
+    std::lock_guard lock(mutex_);
+    return rotations_;
+  }
+
+ private:
+  Bus& bus_;
+  const std::size_t per_generation_;
+  std::function<std::string(const T&)> group_;
+  mutable std::mutex mutex_;
+  std::unique_ptr<Writer<T>> current_, previous_;
+  std::set<std::string> current_groups_, previous_groups_;
+  int rotations_ = 0;
+};
+
+}  // namespace parex::bus

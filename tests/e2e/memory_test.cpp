@@ -1,0 +1,141 @@
+// Days of missions in a few seconds: a daemon, an agent and a client (in this process, so the
+// counts their code keeps can be read) go through three times as many runs as they keep
+// (keep_runs = 4). Every per-run map and the runs held on every keyed topic stay at the bound;
+// a late spy and parex-ctl (processes) see only the newest runs, and an old run is "too old to
+// be known". Both vendors.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "domains.hpp"
+#include "e2e_support.hpp"
+#include "parex/agents/agent.hpp"
+#include "parex/client/client.hpp"
+#include "parex/daemon/daemon.hpp"
+#include "parex/sim/lattice.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr std::size_t kKeep = 4;
+constexpr int kRuns = 3 * static_cast<int>(kKeep);
+
+bus::BusOptions keeping(int domain) {
+  bus::BusOptions o(domain);
+  o.keep_runs = kKeep;
+  return o;
+}
+
+}  // namespace
+
+class KeepRuns : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
+  const std::string vendor_name = GetParam();
+  const bus::Vendor vendor = bus::parse_vendor(vendor_name);
+  const int d = vendor == bus::Vendor::fastdds ? test::domain::kKeepRunsFast : test::domain::kKeepRunsCyclone;
+
+  auto agent_bus = bus::make_bus(vendor, keeping(d));
+  agents::AgentOptions ao;
+  ao.id = "a1";
+  ao.capabilities = {bus::parse_capability("work * * *")};
+  ao.time_scale = 0.001;
+  agents::SimulatedWork work;
+  work.durations = "fixed";
+  work.time_scale = 0.001;
+  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
+  std::thread agent_thread([&] { agent.run(); });
+
+  auto daemon_bus = bus::make_bus(vendor, keeping(d));
+  daemon::DaemonOptions dopt;
+  dopt.name = "keeper";
+  dopt.wait_agents = 1;
+  dopt.time_scale = 0.001;
+  dopt.name_check = 200ms;
+  daemon::Daemon daemon(*daemon_bus, dopt);
+  daemon::DaemonMemory most;  // the largest counts seen as runs ended
+  daemon.on_run_end = [&](const daemon::RunReport&) {
+    const auto m = daemon.memory();
+    most.replies = std::max(most.replies, m.replies);
+    most.ended = std::max(most.ended, m.ended);
+    most.plan_runs = std::max(most.plan_runs, m.plan_runs);
+    most.fact_runs = std::max(most.fact_runs, m.fact_runs);
+    most.reply_requests = std::max(most.reply_requests, m.reply_requests);
+  };
+  std::thread daemon_thread([&] { daemon.serve(); });
+
+  const auto lattice = sim::make_lattice({2, 2, false});
+  const auto plan = client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
+                                                   lattice.plan);
+  std::vector<std::string> runs;
+  {
+    client::ClientOptions co;
+    co.vendor = vendor;
+    co.domain_id = d;
+    co.keep_runs = kKeep;
+    co.timeout = 20s;
+    client::Client c(co);
+    for (int i = 0; i < kRuns; ++i) {
+      runs.push_back(c.submit(plan));
+      const auto end = c.wait(runs.back(), {}, 30s);
+      EXPECT_EQ(end.state, bus::PlanState::succeeded) << end.message;
+    }
+    // The client itself forgot the oldest runs.
+    EXPECT_FALSE(c.status(runs.front(), 0ms).has_value());
+    EXPECT_TRUE(c.status(runs.back(), 0ms).has_value());
+  }
+
+  // A late joiner: a fresh client (keeping many) sees the newest runs only, on parex/plan.
+  {
+    client::ClientOptions co;
+    co.vendor = vendor;
+    co.domain_id = d;
+    co.timeout = 20s;
+    client::Client late(co);
+    const auto seen = late.runs(1500ms);
+    EXPECT_LE(seen.size(), kKeep);
+    EXPECT_GE(seen.size(), kKeep / 2);
+    bool newest = false;
+    for (const auto& p : seen) {
+      newest = newest || p.run_id == runs.back();
+      EXPECT_NE(p.run_id, runs.front());
+    }
+    EXPECT_TRUE(newest);
+  }
+  // The same from processes: parex-spy --once --json, and parex-ctl status of the first run.
+  {
+    test::ChildProcess spy(test::kBin + "/parex-spy", {"--dds", vendor_name, "--domain-id", std::to_string(d), "--once", "--json"});
+    const auto view = nlohmann::json::parse(spy.read_all(30s));
+    EXPECT_LE(view.at("runs").size(), kKeep) << view.dump();
+    EXPECT_GE(view.at("runs").size(), 1u) << view.dump();
+    std::string command = test::kBin + "/parex-ctl --dds " + vendor_name + " --domain-id " + std::to_string(d) + " --timeout 2 status " +
+                          runs.front() + " 2>&1";
+    test::ChildProcess ctl("/bin/sh", {"-c", command});
+    const std::string said = ctl.read_all(30s);
+    EXPECT_EQ(ctl.wait_exit(10s).value_or(-1), 2) << said;
+    EXPECT_NE(said.find("too old to be known"), std::string::npos) << said;
+  }
+
+  daemon.stop();
+  daemon_thread.join();
+  agent.stop();
+  agent_thread.join();
+
+  EXPECT_GE(most.plan_runs, kKeep / 2);  // it does keep runs, up to the bound
+  EXPECT_LE(most.plan_runs, kKeep);
+  EXPECT_LE(most.fact_runs, kKeep);
+  EXPECT_LE(most.reply_requests, kKeep);
+  EXPECT_LE(most.replies, kKeep);
+  EXPECT_LE(most.ended, kKeep);
+  const auto am = agent.memory();
+  EXPECT_LE(am.runs, kKeep);
+  EXPECT_GE(am.runs, 1u);
+  EXPECT_LE(am.status_runs, kKeep);
+  EXPECT_LE(am.accepted, kKeep * 4);  // 4 steps a run
+  EXPECT_LE(am.finished, kKeep * 4);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, KeepRuns, ::testing::Values("fastdds", "cyclonedds"));
