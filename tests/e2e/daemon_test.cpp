@@ -416,6 +416,33 @@ TEST(Daemon, ASecondDaemonOfTheSameNameRefusesToServe) {
   ASSERT_EQ(first.stop(), 0);
 }
 
+// A daemon SIGKILLed in the middle of a run and started again at once, under the same name,
+// serves the next request (its predecessor is gone, not a namesake to refuse). Both vendors.
+class DaemonRestart : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DaemonRestart, ADaemonKilledAndStartedAgainAtOnceServesTheNextRequest) {
+  const std::string vendor = GetParam();
+  const int d = vendor == "fastdds" ? test::domain::kDaemonRestartFast : test::domain::kDaemonRestartCyclone;
+  const std::string id = std::to_string(d);
+  auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", vendor, "--domain-id", id, "--time-scale",
+                             "0.02", "--durations", "fixed"});
+  auto diners = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "diners", "--dds", vendor, "--domain-id", id, "--time-scale",
+                             "0.02", "--durations", "fixed"});
+  auto first = std::make_unique<DaemonProcess>(vendor, d, std::vector<std::string>{"--name", "phoenix", "--time-scale", "0.02", "--wait-agents", "2"});
+  const CtlResult submitted = ctl(concat({"--dds", vendor, "--domain-id", id, "submit"}, sciroc(1)));
+  ASSERT_EQ(submitted.code, 0) << submitted.out;
+  std::this_thread::sleep_for(300ms);  // under way
+  first->process->kill_hard();
+  first.reset();
+  DaemonProcess second(vendor, d, {"--name", "phoenix", "--time-scale", "0.02", "--wait-agents", "2"});
+  const CtlResult again = ctl(concat({"--dds", vendor, "--domain-id", id, "submit"}, concat(sciroc(1), {"--wait"})), 120s);
+  EXPECT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("SUCCEEDED"), std::string::npos) << again.out;
+  EXPECT_EQ(second.stop(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, DaemonRestart, ::testing::Values("fastdds", "cyclonedds"));
+
 // A run that has not ended by its deadline is cancelled: its running step at the agent, the
 // run CANCELLED, the message naming the deadline.
 TEST(Daemon, ARunPastItsDeadlineIsCancelled) {

@@ -2,12 +2,15 @@
 // counts their code keeps can be read) go through three times as many runs as they keep
 // (keep_runs = 4). Every per-run map and the runs held on every keyed topic stay at the bound;
 // a late spy and parex-ctl (processes) see only the newest runs, and an old run is "too old to
-// be known". Both vendors.
+// be known". Both vendors. And a timed literal's knowledge base goes out when it happens.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <algorithm>
+#include <filesystem>
 #include <thread>
 
+#include "collector.hpp"
 #include "domains.hpp"
 #include "e2e_support.hpp"
 #include "parex/agents/agent.hpp"
@@ -139,3 +142,33 @@ TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, KeepRuns, ::testing::Values("fastdds", "cyclonedds"));
+
+// The knowledge base after a timed initial literal goes out when the literal happens: the door
+// opens at plan time 2 while the only step rests from 0 to 6, and parex/facts says so at 2,
+// before the run ends, not at the step's END.
+TEST(Facts, ATimedLiteralIsPublishedWhenItHappens) {
+  const int d = test::domain::kTimedLiteral;
+  const auto data = std::filesystem::path(PAREX_SOURCE_DIR) / "tests" / "data" / "til";
+  auto watch_bus = bus::make_bus(bus::Vendor::cyclonedds, bus::BusOptions(d));
+  test::Collector<bus::KnowledgeState> facts;
+  auto reader = watch_bus->reader<bus::KnowledgeState>(facts.handlers());
+  auto rester = test::agent({"--id", "r1", "--can", "rest *", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.5",
+                             "--durations", "fixed"});
+  test::ChildProcess exec(test::kBin + "/parex-executor", {(data / "domain.pddl").string(), (data / "problem.pddl").string(), (data / "plan.plan").string(),
+                                                           "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.5",
+                                                           "--wait-agents", "1", "--agent-timeout", "30", "-q"});
+  const std::string out = exec.read_all(60s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  std::this_thread::sleep_for(300ms);
+  bool at_two = false;
+  for (const auto& k : facts.samples()) {
+    const bool open = std::find(k.facts.begin(), k.facts.end(), "(open d1)") != k.facts.end();
+    const bool rested = std::find(k.facts.begin(), k.facts.end(), "(rested r1)") != k.facts.end();
+    if (open && !rested) {
+      at_two = true;
+      EXPECT_NEAR(k.plan_time, 2.0, 0.5);
+    }
+  }
+  EXPECT_TRUE(at_two) << "no knowledge base with the door open and the robot still resting was published";
+  reader.reset();
+}

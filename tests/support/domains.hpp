@@ -66,6 +66,9 @@ inline constexpr int kImpostorFast = 121;
 inline constexpr int kImpostorCyclone = 122;
 inline constexpr int kKeepRunsFast = 124;
 inline constexpr int kKeepRunsCyclone = 125;
+inline constexpr int kTimedLiteral = 126;
+inline constexpr int kDaemonRestartFast = 127;
+inline constexpr int kDaemonRestartCyclone = 128;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -4,7 +4,10 @@
 #include "parex/daemon/daemon.hpp"
 
 #include <fmt/core.h>
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <atomic>
@@ -148,27 +151,55 @@ class Daemon::Impl {
   };
 
   // Two daemons of one name in a partition would both accept every request: run it twice.
+  // A predecessor that crashed may still be announced for a moment (until its liveliness
+  // lapses): that one is waited for, not refused.
   void refuse_a_namesake() {
     std::mutex m;
     std::condition_variable cv;
     std::optional<bus::DaemonInfo> other;
+    bool gone = false;
     const std::string host = host_name();
     const auto pid = static_cast<std::int32_t>(getpid());
+    auto mine = [&](const bus::DaemonInfo& d) { return d.name == options_.name && !(d.host == host && d.pid == pid); };
     auto reader = bus_.reader<bus::DaemonInfo>({[&](const bus::DaemonInfo& d) {
-                                                  if (d.name != options_.name || (d.host == host && d.pid == pid)) return;
+                                                  if (!mine(d)) return;
                                                   {
                                                     std::lock_guard lock(m);
                                                     other = d;
+                                                    gone = false;
                                                   }
                                                   cv.notify_all();
                                                 },
-                                                {}});
+                                                [&](const bus::DaemonInfo& d) {
+                                                  if (!mine(d)) return;
+                                                  {
+                                                    std::lock_guard lock(m);
+                                                    gone = true;
+                                                  }
+                                                  cv.notify_all();
+                                                }});
     std::unique_lock lock(m);
     cv.wait_for(lock, options_.name_check, [&] { return other.has_value(); });
-    if (other) {
+    if (!other) return;
+    // On this host, a pid that is no longer there is a daemon that died.
+    const bool here = other->host == host;
+    const bool dead_here = here && ::kill(other->pid, 0) != 0 && errno == ESRCH;
+    if (here && !dead_here && !gone) {
       throw DaemonError(fmt::format("a daemon named '{}' already serves here (pid {} on {}): give this one another --name", options_.name,
                                     other->pid, other->host));
     }
+    if (dead_here || gone) {
+      log(fmt::format("the daemon named '{}' before this one (pid {} on {}) is gone: serving in its place", options_.name, other->pid, other->host));
+      return;
+    }
+    log(fmt::format("a daemon named '{}' is announced (pid {} on {}): waiting up to {:.1f} s for its liveliness to lapse", options_.name,
+                    other->pid, other->host, options_.namesake_wait.count() / 1000.0));
+    if (cv.wait_for(lock, options_.namesake_wait, [&] { return gone; })) {
+      log(fmt::format("the daemon named '{}' (pid {} on {}) is gone: serving in its place", options_.name, other->pid, other->host));
+      return;
+    }
+    throw DaemonError(fmt::format("a daemon named '{}' already serves here (pid {} on {}): give this one another --name", options_.name,
+                                  other->pid, other->host));
   }
 
   // On a checker thread: the slow part of a request (parse, ground, replay) away from serve().

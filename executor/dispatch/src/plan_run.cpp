@@ -73,6 +73,11 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
       if (settings.on_first_dispatch) settings.on_first_dispatch();
     }
   };
+  // A timed literal changes the knowledge base between happenings: published as they are.
+  ro.on_timed_literal = [&](double t) {
+    ++happenings;
+    facts_due = t;
+  };
   int last_done = -1;
   ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts& counts, double now) {
     if (settings.on_steps) settings.on_steps(steps, now);

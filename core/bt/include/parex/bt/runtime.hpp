@@ -84,6 +84,9 @@ struct RunOptions {
   // An interrupt (abort) still cancels them.
   bool finish_running = false;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
+  // A timed initial literal was applied at plan time t (the knowledge base changed without a
+  // step's START or END); on_progress follows before the runtime waits again.
+  std::function<void(double t)> on_timed_literal;
   std::function<void(const std::vector<StepRecord>&, const StepCounts&, double now)> on_progress;
 };
 

@@ -44,8 +44,11 @@ struct DaemonOptions {
   // and its steps' records after each event. Called on the run's thread.
   std::function<void(int slot, const graph::PlanGraph&, double time_scale)> on_run_start;
   std::function<void(int slot, const std::vector<bt::StepRecord>&, double now)> on_steps;
-  // Before serving: how long to listen for a live daemon of the same name (then refuse).
+  // Before serving: how long to listen for a daemon of the same name. One that is still
+  // announced but dead (killed on this host, or its liveliness lost) is waited for, up to
+  // namesake_wait; one still alive after that makes serve() refuse.
   std::chrono::milliseconds name_check{1500};
+  std::chrono::milliseconds namesake_wait{10000};
 };
 
 // The daemon cannot serve (its name is taken in this partition).
@@ -97,8 +100,8 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   // Serves until stop(); then cancels running steps, answers queued requests as cancelled,
-  // and returns once every run has ended. Throws DaemonError, before serving, when a live
-  // daemon of the same name answers within name_check.
+  // and returns once every run has ended. Throws DaemonError, before serving, when a daemon of
+  // the same name answers within name_check and is still alive after namesake_wait.
   void serve();
   void stop();  // thread-safe
   // On serve()'s thread (on_run_end, on_log) or after serve() returned.

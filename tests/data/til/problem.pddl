@@ -1,0 +1,5 @@
+(define (problem til-1)
+  (:domain til)
+  (:objects r1 - robot d1 - door)
+  (:init (at 2 (open d1)))
+  (:goal (and (rested r1) (open d1))))
