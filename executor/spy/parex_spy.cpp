@@ -61,13 +61,19 @@ class Spy {
                                             std::lock_guard l(m_);
                                             s_.daemons[d.name].second = false;
                                           }});
-    plans_ = b.reader<bus::PlanStatus>({[this](const bus::PlanStatus& p) {
+    // Per-run topics: readers made again now and then (bus::RotatingReader), or Fast DDS keeps
+    // every run's instances; repeats only move states forward.
+    plans_ = std::make_unique<bus::RotatingReader<bus::PlanStatus>>(b, keep_, [](const bus::PlanStatus& p) { return p.run_id; },
+                                                                    bus::ReaderHandlers<bus::PlanStatus>{[this](const bus::PlanStatus& p) {
                                           std::lock_guard l(m_);
                                           if (!seen(p.run_id)) return;
-                                          s_.plans[p.run_id] = p;
+                                          auto [it, inserted] = s_.plans.try_emplace(p.run_id, p);
+                                          // an end is final, whatever arrives after it (a repeat, from a reader made again)
+                                          if (!inserted && it->second.state <= bus::PlanState::running) it->second = p;
                                         },
                                         {}});
-    steps_ = b.reader<bus::ActionStatus>({[this](const bus::ActionStatus& st) {
+    steps_ = std::make_unique<bus::RotatingReader<bus::ActionStatus>>(b, keep_, [](const bus::ActionStatus& st) { return st.run_id; },
+                                                                      bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& st) {
                                             std::lock_guard l(m_);
                                             if (!seen(st.run_id)) return;
                                             if (st.state == bus::ActionState::running) {
@@ -138,8 +144,8 @@ class Spy {
   bus::RecentMap<std::string, bool> forgotten_{10000};  // run ids no longer shown
   std::unique_ptr<bus::Reader<bus::AgentInfo>> agents_;
   std::unique_ptr<bus::Reader<bus::DaemonInfo>> daemons_;
-  std::unique_ptr<bus::Reader<bus::PlanStatus>> plans_;
-  std::unique_ptr<bus::Reader<bus::ActionStatus>> steps_;
+  std::unique_ptr<bus::RotatingReader<bus::PlanStatus>> plans_;
+  std::unique_ptr<bus::RotatingReader<bus::ActionStatus>> steps_;
   std::unique_ptr<bus::Reader<bus::Call>> calls_;
   std::unique_ptr<bus::Reader<bus::Bid>> bids_;
 };

@@ -88,36 +88,51 @@ class Client::Impl {
                                                     [this](const bus::DaemonInfo& d) {
                                                       update([&] { daemons_[d.name].alive = false; });
                                                     }});
-    reply_reader_ = bus_->reader<bus::RequestReply>({[this](const bus::RequestReply& r) {
-                                                       update([&] { replies_[r.request_id] = r; });
-                                                     },
-                                                     {}});
-    plan_reader_ = bus_->reader<bus::PlanStatus>({[this](const bus::PlanStatus& p) {
+    // Readers of per-run topics are made again now and then (bus::RotatingReader): Fast DDS
+    // readers otherwise keep every run's instances. Repeats that brings are harmless here.
+    const std::size_t keep = options_.keep_runs;
+    reply_reader_ = std::make_unique<bus::RotatingReader<bus::RequestReply>>(
+        *bus_, keep, [](const bus::RequestReply& r) { return r.request_id; },
+        bus::ReaderHandlers<bus::RequestReply>{[this](const bus::RequestReply& r) { update([&] { replies_[r.request_id] = r; }); }, {}});
+    plan_reader_ = std::make_unique<bus::RotatingReader<bus::PlanStatus>>(*bus_, keep, [](const bus::PlanStatus& p) { return p.run_id; },
+                                                                         bus::ReaderHandlers<bus::PlanStatus>{[this](const bus::PlanStatus& p) {
                                                     update([&] {
                                                       auto [it, inserted] = plans_.try_emplace(p.run_id, p);
+                                                      const auto& was = it->second;
+                                                      const bool news = inserted || was.state != p.state || was.steps_succeeded != p.steps_succeeded ||
+                                                                        was.steps_running != p.steps_running || was.steps_failed != p.steps_failed ||
+                                                                        was.message != p.message;
                                                       // an end is final, whatever arrives after it
                                                       if (!inserted && !terminal(it->second.state)) it->second = p;
-                                                      if (watching_ == p.run_id) feedback_.push_back({Feedback::Kind::plan, p, {}});
+                                                      if (watching_ == p.run_id && news) feedback_.push_back({Feedback::Kind::plan, p, {}});
                                                     });
                                                   },
                                                   {}});
     // Made now, not in wait(): matched with the agents' writers before a run starts, so no
     // step's report is missed. Samples of runs nobody waits for are dropped on arrival.
-    step_reader_ = bus_->reader<bus::ActionStatus>({[this](const bus::ActionStatus& a) {
-                                                      update([&] {
-                                                        if (!watching_.empty() && a.run_id == watching_) {
-                                                          feedback_.push_back({Feedback::Kind::step, {}, a});
-                                                        }
-                                                      });
-                                                    },
-                                                    {}});
-    facts_reader_ = bus_->reader<bus::KnowledgeState>({[this](const bus::KnowledgeState& k) {
-                                                         update([&] {
-                                                           auto [it, inserted] = facts_.try_emplace(k.run_id, k);
-                                                           if (!inserted && k.happenings >= it->second.happenings) it->second = k;
-                                                         });
-                                                       },
-                                                       {}});
+    step_reader_ = std::make_unique<bus::RotatingReader<bus::ActionStatus>>(
+        *bus_, keep, [](const bus::ActionStatus& a) { return a.run_id; },
+        bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& a) {
+                                                 update([&] {
+                                                   if (watching_.empty() || a.run_id != watching_) return;
+                                                   // A repeat (the same state and progress, from a reader made again) is not news.
+                                                   const auto key = std::make_pair(a.run_id, a.step_id);
+                                                   auto [it, fresh] = fed_.try_emplace(key, std::make_pair(a.state, a.progress));
+                                                   if (!fresh && it->second == std::make_pair(a.state, a.progress)) return;
+                                                   it->second = {a.state, a.progress};
+                                                   feedback_.push_back({Feedback::Kind::step, {}, a});
+                                                 });
+                                               },
+                                               {}});
+    facts_reader_ = std::make_unique<bus::RotatingReader<bus::KnowledgeState>>(
+        *bus_, keep, [](const bus::KnowledgeState& k) { return k.run_id; },
+        bus::ReaderHandlers<bus::KnowledgeState>{[this](const bus::KnowledgeState& k) {
+                                                   update([&] {
+                                                     auto [it, inserted] = facts_.try_emplace(k.run_id, k);
+                                                     if (!inserted && k.happenings >= it->second.happenings) it->second = k;
+                                                   });
+                                                 },
+                                                 {}});
   }
 
   ~Impl() {
@@ -375,6 +390,7 @@ class Client::Impl {
   bus::RecentMap<std::string, bus::PlanStatus> plans_{options_.keep_runs};
   bus::RecentMap<std::string, bus::KnowledgeState> facts_{options_.keep_runs};
   std::string watching_;
+  bus::RecentMap<std::pair<std::string, int>, std::pair<bus::ActionState, double>> fed_{20000};  // steps' last feedback
   std::deque<Feedback> feedback_;
   std::string daemon_;
   // The readers after what their callbacks touch (destroyed first, also if the constructor

@@ -55,7 +55,11 @@ DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus)
   status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
                                                                      [](const bus::ActionStatus& s) { return s.run_id; });
   bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
-  status_reader_ = bus_.reader<bus::ActionStatus>({[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
+  // Made again now and then (Fast DDS readers keep every run's instances otherwise); the
+  // repeats that brings are stale or not forward, and on_status drops them.
+  status_reader_ = std::make_unique<bus::RotatingReader<bus::ActionStatus>>(
+      bus_, bus_.options().keep_runs, [](const bus::ActionStatus& s) { return s.run_id; },
+      bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
   agent_reader_ = bus_.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) { enqueue(AgentSeen{a}); },
                                                [this](const bus::AgentInfo& a) { enqueue(AgentLost{a.agent_id}); }});
 }

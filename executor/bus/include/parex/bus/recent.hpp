@@ -3,6 +3,7 @@
 // holds the newest runs only.
 #pragma once
 
+#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <map>
@@ -10,6 +11,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "parex/bus/bus.hpp"
 
@@ -122,6 +124,102 @@ class RotatingWriter final : public Writer<T> {
   std::unique_ptr<Writer<T>> current_, previous_;
   std::set<std::string> current_groups_, previous_groups_;
   int rotations_ = 0;
+};
+
+// A reader of a keyed, transient-local topic that is made again once it has seen 2 x `keep`
+// groups (runs; the history a new reader gets holds up to `keep` of them): Fast DDS 2.9 readers keep every instance they ever saw, also
+// after its writers are gone (measured: about 340 B each); deleting the reader frees them.
+// The new reader is made first and the old one deleted once the new one is matched with as
+// many writers (at most `overlap` later): in between, both deliver, so handlers see repeats
+// (which parex's handlers take as they come: states only move forward), never a gap.
+template <class T>
+class RotatingReader final : public Reader<T> {
+ public:
+  RotatingReader(Bus& bus, std::size_t keep, std::function<std::string(const T&)> group, ReaderHandlers<T> handlers,
+                 std::chrono::milliseconds overlap = std::chrono::milliseconds(3000))
+      : bus_(bus), keep_(keep < 1 ? 1 : keep), group_(std::move(group)), user_(std::move(handlers)), overlap_(overlap) {
+    current_ = make();
+    rotator_ = std::thread([this] { rotate_loop(); });
+  }
+  ~RotatingReader() override {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    rotator_.join();
+    std::unique_ptr<Reader<T>> a, b;
+    {
+      std::lock_guard lock(mutex_);
+      a = std::move(current_);
+      b = std::move(previous_);
+    }
+  }
+  int matched_writers() const override {
+    std::lock_guard lock(mutex_);
+    return current_ ? current_->matched_writers() : 0;
+  }
+  int rotations() const {
+    std::lock_guard lock(mutex_);
+    return rotations_;
+  }
+
+ private:
+  std::unique_ptr<Reader<T>> make() {
+    ReaderHandlers<T> h;
+    h.on_sample = [this](const T& sample) {
+      note(group_(sample));
+      if (user_.on_sample) user_.on_sample(sample);
+    };
+    h.on_writer_lost = user_.on_writer_lost;
+    return bus_.reader<T>(std::move(h));
+  }
+  // On a vendor thread: counts the groups; past the bound, wakes the rotator.
+  void note(const std::string& g) {
+    std::lock_guard lock(mutex_);
+    if (seen_.insert(g).second && seen_.size() > 2 * keep_) {
+      due_ = true;
+      cv_.notify_all();
+    }
+  }
+  void rotate_loop() {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [&] { return stop_ || due_; });
+      if (stop_) return;
+      due_ = false;
+      seen_.clear();
+      const int writers = current_->matched_writers();
+      lock.unlock();
+      auto fresh = make();  // its transient-local history arrives as it matches
+      const auto until = std::chrono::steady_clock::now() + overlap_;
+      while (fresh->matched_writers() < writers && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // its history delivered
+      lock.lock();
+      previous_ = std::move(current_);
+      current_ = std::move(fresh);
+      ++rotations_;
+      auto old = std::move(previous_);
+      lock.unlock();
+      old.reset();  // not under the lock: its callbacks take it
+      lock.lock();
+    }
+  }
+
+  Bus& bus_;
+  const std::size_t keep_;
+  std::function<std::string(const T&)> group_;
+  ReaderHandlers<T> user_;
+  const std::chrono::milliseconds overlap_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::set<std::string> seen_;
+  bool due_ = false, stop_ = false;
+  int rotations_ = 0;
+  std::unique_ptr<Reader<T>> current_, previous_;
+  std::thread rotator_;
 };
 
 }  // namespace parex::bus
