@@ -183,6 +183,11 @@ int run_soak(const SoakOptions& o) {
       } catch (const std::exception& e) {
         ++failed;
         if (first_failure.empty()) first_failure = fmt::format("run {}: {}", i, e.what());
+        int status = 0;
+        if (waitpid(daemon, &status, WNOHANG) == daemon) {
+          fmt::print("{}: the daemon exited (status {}) at run {}: {}\n", vendor, WEXITSTATUS(status), i, e.what());
+          break;
+        }
       }
       if (i == 1 || i % o.every == 0 || i == o.runs) {
         const auto now = Clock::now();

@@ -1,9 +1,10 @@
 // Across machines: a Fast DDS discovery server, with the client profile of configs/dds/ as it
 // is (a server on 127.0.0.1:11811). Without the server nobody meets; with it a SciRoc run
 // completes; killing it mid-run does not stop the run already matched; restarted, it lets a
-// new agent join. The LAN profiles of configs/dds/, with only their addresses edited, on three
-// network namespaces with no multicast route (the executor's host and two robot hosts), on both
-// vendors and across them. And docker/compose.yaml is valid (docker-compose config, no engine).
+// new agent join; the same on four network namespaces (executor, two robot hosts, the server's
+// host). The LAN profiles of configs/dds/, with only their addresses edited, on three network
+// namespaces with no multicast route (the executor's host and two robot hosts), on both vendors
+// and across them. And docker/compose.yaml is valid (docker-compose config, no engine).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -182,17 +183,24 @@ INSTANTIATE_TEST_SUITE_P(Vendors, Lan,
                                            std::make_pair(std::string("fastdds"), std::string("cyclonedds"))),
                          [](const auto& info) { return info.param.first + "_to_" + info.param.second; });
 
-TEST(DiscoveryServer, OnThreeHostsWithNoMulticastTheFleetMeetsThroughTheServer) {
+// Four hosts, multicast off on every link: the executor's (host 0), two robot hosts (1, 2) and
+// the discovery server's (3), which the robot hosts reach through host 0 (it routes). The
+// fleet meets only through the server; the server killed mid-run does not stop the run; back
+// again, it lets a new agent join, and a spy on the executor's host sees it.
+TEST(DiscoveryServer, OnFourHostsTheFleetMeetsThroughTheServerAndOutlivesIt) {
   if (!fs::exists("/usr/bin/fast-discovery-server")) GTEST_SKIP() << "no fast-discovery-server (Debian: fastdds-tools, which scripts/setup installs)";
   std::string why;
-  auto rig = test::NetnsRig::create(3, 214, why);
+  auto rig = test::NetnsRig::create(4, 214, why);
   if (!rig) GTEST_SKIP() << why;
   const std::string net = "10.214.";
-  for (int h = 0; h < 3; ++h) std::system(("ip -n " + rig->ns(h) + " route flush 224.0.0.0/4 2>/dev/null").c_str());
-  std::system(("ip -n " + rig->ns(2) + " route add " + net + "1.0/24 via " + net + "2.1").c_str());
+  for (int h = 0; h < 4; ++h) std::system(("ip -n " + rig->ns(h) + " route flush 224.0.0.0/4 2>/dev/null").c_str());
+  std::system(("ip netns exec " + rig->ns(0) + " sysctl -qw net.ipv4.ip_forward=1").c_str());
+  for (int h : {1, 2}) std::system(("ip -n " + rig->ns(h) + " route add " + net + "0.0/16 via " + net + std::to_string(h) + ".1").c_str());
+  std::system(("ip -n " + rig->ns(3) + " route add " + net + "0.0/16 via " + net + "3.1").c_str());
   // The client profile with the server's address edited, as a user would.
+  const std::string server_ip = net + "3.2";
   std::string text = read_text(kClientProfile);
-  text = std::regex_replace(text, std::regex("<address>127\\.0\\.0\\.1</address>"), "<address>" + net + "1.1</address>");
+  text = std::regex_replace(text, std::regex("<address>127\\.0\\.0\\.1</address>"), "<address>" + server_ip + "</address>");
   const fs::path profile = fs::temp_directory_path() / ("parex-ds-ns-" + std::to_string(::getpid()) + ".xml");
   std::ofstream(profile) << text;
   auto in_host = [&](int h, std::vector<std::string> argv) {
@@ -200,19 +208,41 @@ TEST(DiscoveryServer, OnThreeHostsWithNoMulticastTheFleetMeetsThroughTheServer) 
     args.insert(args.end(), argv.begin(), argv.end());
     return std::make_unique<test::ChildProcess>("/usr/sbin/ip", args);
   };
-  auto ds = in_host(0, {"/usr/bin/fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811"});
-  ASSERT_TRUE(ds->wait_for_line("### Server is running ###", 20s));
+  auto start_server = [&] {
+    auto ds = in_host(3, {"/usr/bin/fast-discovery-server", "-i", "0", "-l", server_ip, "-p", "11811"});
+    EXPECT_TRUE(ds->wait_for_line("### Server is running ###", 20s));
+    return ds;
+  };
+  auto ds = start_server();
   std::vector<std::unique_ptr<test::ChildProcess>> agents;
   for (const auto& [h, id] : std::vector<std::pair<int, const char*>>{{1, "robot1"}, {1, "robot2"}, {2, "robot3"}, {2, "diners"}}) {
     agents.push_back(in_host(h, {kBin + "/parex-agent", "--fleet", (kSciRoc / "fleet.yaml").string(), "--id", id, "--domain-id", "11",
                                  "--time-scale", "0.1", "--durations", "fixed"}));
   }
+  const fs::path trace = fs::temp_directory_path() / ("parex-ds4-" + std::to_string(::getpid()) + ".jsonl");
   auto exec = in_host(0, {kBin + "/parex-executor", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(),
                           (kSciRoc / "plan-3.plan").string(), "--domain-id", "11", "--time-scale", "0.1", "--wait-agents", "4", "--agent-timeout", "40",
-                          "-q"});
+                          "--trace", trace.string(), "-q"});
+  ASSERT_TRUE(test::wait_for_trace_event(trace, "end", 60s));
+  ds->kill_hard();  // mid-run: what is matched stays matched
   const std::string out = exec->read_all(90s);
   EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()});
+  const std::string checked = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << checked;
+  // Back again: a new agent on a robot host joins; a spy on the executor's host sees it.
+  ds = start_server();
+  auto extra = in_host(2, {kBin + "/parex-agent", "--id", "newcomer", "--can", "wait_table *", "--domain-id", "11"});
+  bool seen = false;
+  std::string json;
+  for (int attempt = 0; attempt < 5 && !seen; ++attempt) {
+    auto spy = in_host(0, {kBin + "/parex-spy", "--domain-id", "11", "--once", "--json", "--wait", "3"});
+    json = spy->read_all(30s);
+    spy->wait_exit(10s);
+    seen = json.find("\"newcomer\"") != std::string::npos && json.find("\"robot1\"") != std::string::npos;
+  }
+  EXPECT_TRUE(seen) << json;
+  fs::remove(trace);
   fs::remove(profile);
 }
-

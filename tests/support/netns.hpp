@@ -13,7 +13,7 @@ namespace parex::test {
 
 class NetnsRig {
  public:
-  // `hosts` namespaces (2 or 3); `subnet` picks 10.<subnet>.<link>.0/24 for the links.
+  // `hosts` namespaces (host 0 linked to each other one); `subnet` picks 10.<subnet>.<link>.0/24 for the links.
   static std::unique_ptr<NetnsRig> create(int hosts, int subnet, std::string& why_not);
   ~NetnsRig();
   NetnsRig(const NetnsRig&) = delete;

@@ -195,6 +195,7 @@ class Client::Impl {
   bus::PlanStatus wait(std::string run_id, const std::function<void(const Feedback&)>& feedback, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);
     watching_ = run_id;
+    fed_.clear();
     feedback_.clear();
     const bool bounded = timeout.count() > 0;
     const auto deadline = Clock::now() + timeout;
@@ -215,6 +216,7 @@ class Client::Impl {
         // Failed and planned again: the request goes on as the run named; follow it.
         run_id = bus::replanned_as(it->second);
         watching_ = run_id;
+        fed_.clear();
         continue;
       }
       if (it != plans_.end() && terminal(it->second.state)) {
@@ -390,7 +392,7 @@ class Client::Impl {
   bus::RecentMap<std::string, bus::PlanStatus> plans_{options_.keep_runs};
   bus::RecentMap<std::string, bus::KnowledgeState> facts_{options_.keep_runs};
   std::string watching_;
-  bus::RecentMap<std::pair<std::string, int>, std::pair<bus::ActionState, double>> fed_{20000};  // steps' last feedback
+  std::map<std::pair<std::string, int>, std::pair<bus::ActionState, double>> fed_;  // the watched run's steps' last feedback
   std::deque<Feedback> feedback_;
   std::string daemon_;
   // The readers after what their callbacks touch (destroyed first, also if the constructor

@@ -143,24 +143,23 @@ class RotatingReader final : public Reader<T> {
   }
   ~RotatingReader() override {
     {
-      std::lock_guard lock(mutex_);
+      std::lock_guard lock(groups_mutex_);
       stop_ = true;
     }
     cv_.notify_all();
     rotator_.join();
-    std::unique_ptr<Reader<T>> a, b;
+    std::unique_ptr<Reader<T>> r;
     {
-      std::lock_guard lock(mutex_);
-      a = std::move(current_);
-      b = std::move(previous_);
+      std::lock_guard lock(readers_mutex_);
+      r = std::move(current_);
     }
   }
   int matched_writers() const override {
-    std::lock_guard lock(mutex_);
-    return current_ ? current_->matched_writers() : 0;
+    std::lock_guard lock(readers_mutex_);
+    return current_->matched_writers();
   }
   int rotations() const {
-    std::lock_guard lock(mutex_);
+    std::lock_guard lock(readers_mutex_);
     return rotations_;
   }
 
@@ -174,37 +173,40 @@ class RotatingReader final : public Reader<T> {
     h.on_writer_lost = user_.on_writer_lost;
     return bus_.reader<T>(std::move(h));
   }
-  // On a vendor thread: counts the groups; past the bound, wakes the rotator.
+  // On a vendor thread, which holds the vendor reader's lock: only groups_mutex_ is taken
+  // here, and nobody calls into the vendor while holding it.
   void note(const std::string& g) {
-    std::lock_guard lock(mutex_);
+    std::lock_guard lock(groups_mutex_);
     if (seen_.insert(g).second && seen_.size() > 2 * keep_) {
       due_ = true;
       cv_.notify_all();
     }
   }
   void rotate_loop() {
-    std::unique_lock lock(mutex_);
     for (;;) {
-      cv_.wait(lock, [&] { return stop_ || due_; });
-      if (stop_) return;
-      due_ = false;
-      seen_.clear();
+      {
+        std::unique_lock lock(groups_mutex_);
+        cv_.wait(lock, [&] { return stop_ || due_; });
+        if (stop_) return;
+        due_ = false;
+        seen_.clear();
+      }
+      // Only this thread replaces current_: reading it here needs no lock.
       const int writers = current_->matched_writers();
-      lock.unlock();
       auto fresh = make();  // its transient-local history arrives as it matches
       const auto until = std::chrono::steady_clock::now() + overlap_;
       while (fresh->matched_writers() < writers && std::chrono::steady_clock::now() < until) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));  // its history delivered
-      lock.lock();
-      previous_ = std::move(current_);
-      current_ = std::move(fresh);
-      ++rotations_;
-      auto old = std::move(previous_);
-      lock.unlock();
-      old.reset();  // not under the lock: its callbacks take it
-      lock.lock();
+      std::unique_ptr<Reader<T>> old;
+      {
+        std::lock_guard lock(readers_mutex_);
+        old = std::move(current_);
+        current_ = std::move(fresh);
+        ++rotations_;
+      }
+      old.reset();  // waits for its callbacks in progress: no lock of ours held
     }
   }
 
@@ -213,12 +215,13 @@ class RotatingReader final : public Reader<T> {
   std::function<std::string(const T&)> group_;
   ReaderHandlers<T> user_;
   const std::chrono::milliseconds overlap_;
-  mutable std::mutex mutex_;
+  std::mutex groups_mutex_;  // seen_, due_, stop_
   std::condition_variable cv_;
   std::set<std::string> seen_;
   bool due_ = false, stop_ = false;
+  mutable std::mutex readers_mutex_;  // current_, rotations_
+  std::unique_ptr<Reader<T>> current_;
   int rotations_ = 0;
-  std::unique_ptr<Reader<T>> current_, previous_;
   std::thread rotator_;
 };
 
