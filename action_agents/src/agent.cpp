@@ -1,6 +1,7 @@
 // The agent's loop: calls in, bids and status out, performers polled on one thread.
 #include "parex/agents/agent.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -135,8 +136,12 @@ void Agent::remember_run(const std::string& run_id) {
   if (std::find(runs_.begin(), runs_.end(), run_id) != runs_.end()) return;
   runs_.push_back(run_id);
   if (runs_.size() <= bus_.options().keep_runs) return;
-  // The oldest run is forgotten: what was accepted and how it ended.
+  // The oldest run is forgotten (what was accepted and how it ended), unless work of it is
+  // still here: then it stays until a later run comes (never run a step twice).
   const std::string old = runs_.front();
+  for (const auto& w : work_) {
+    if (w.call.run_id == old) return;
+  }
   runs_.pop_front();
   const auto lo = std::make_pair(old, std::numeric_limits<int>::min());
   const auto hi = std::make_pair(old, std::numeric_limits<int>::max());
@@ -244,7 +249,7 @@ void Agent::poll_work() {
              outcome->message, worked);
       Outcome kept = *outcome;
       kept.work_time = worked / options_.time_scale;  // for a repeated final report
-      finished_[{it->call.run_id, it->call.step_id}] = kept;
+      if (std::find(runs_.begin(), runs_.end(), it->call.run_id) != runs_.end()) finished_[{it->call.run_id, it->call.step_id}] = kept;
       ++completed_;
       it = work_.erase(it);
       announce();

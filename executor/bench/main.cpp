@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
   soak_cmd->add_option("--keep-runs", soak.keep_runs, "the daemon's --keep-runs (0: its default)")->check(CLI::Range(0, 1000000));
   soak_cmd->add_option("--domain-id", soak.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   soak_cmd->add_option("--out", soak.out_dir, "where soak.csv and soak.svg go")->capture_default_str();
+  soak_cmd->add_option("--daemon-log", soak.daemon_log, "write the daemon's log to FILE.VENDOR (a line per run: first dispatch, makespan)");
 
   bench::SolveOptions solve;
   auto* solve_cmd = app.add_subcommand("solve", "the embedded planner on every problem of the corpus: solved, states, time, makespan beside POPF's");

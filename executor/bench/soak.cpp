@@ -35,7 +35,7 @@ double rss_mb(pid_t pid) {
 // Child processes, SIGTERM'd and reaped when this goes; never outliving the benchmark.
 class Processes {
  public:
-  pid_t start(std::vector<std::string> args) {
+  pid_t start(std::vector<std::string> args, const std::string& log = {}) {
     std::fflush(nullptr);
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error("cannot fork");
@@ -44,13 +44,19 @@ class Processes {
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
-      std::freopen("/dev/null", "w", stdout);
+      std::freopen(log.empty() ? "/dev/null" : log.c_str(), "w", stdout);
       std::freopen("/dev/null", "w", stderr);
       execv(args[0].c_str(), argv.data());
       _exit(127);
     }
     pids_.push_back(pid);
     return pid;
+  }
+  // True (and forgotten: it is not signalled again) when `pid` has exited.
+  bool reaped(pid_t pid, int* status) {
+    if (waitpid(pid, status, WNOHANG) != pid) return false;
+    pids_.erase(std::remove(pids_.begin(), pids_.end(), pid), pids_.end());
+    return true;
   }
   ~Processes() {
     for (pid_t p : pids_) kill(p, SIGTERM);
@@ -147,7 +153,7 @@ int run_soak(const SoakOptions& o) {
     std::vector<std::string> daemon_args{o.bin_dir + "/parex-executor", "--serve", "--name", "soak", "--dds", vendor, "--domain-id", d,
                                          "--time-scale", scale, "--wait-agents", std::to_string(o.agents), "--agent-timeout", "30"};
     if (o.keep_runs > 0) daemon_args.insert(daemon_args.end(), {"--keep-runs", std::to_string(o.keep_runs)});
-    const pid_t daemon = processes.start(daemon_args);
+    const pid_t daemon = processes.start(daemon_args, o.daemon_log.empty() ? "" : o.daemon_log + "." + vendor);
     std::vector<pid_t> agents;
     for (int i = 0; i < o.agents; ++i) {
       agents.push_back(processes.start({o.bin_dir + "/parex-agent", "--fleet", fleet_file, "--id", sim::lattice_agent_id(i), "--dds", vendor,
@@ -184,7 +190,7 @@ int run_soak(const SoakOptions& o) {
         ++failed;
         if (first_failure.empty()) first_failure = fmt::format("run {}: {}", i, e.what());
         int status = 0;
-        if (waitpid(daemon, &status, WNOHANG) == daemon) {
+        if (processes.reaped(daemon, &status)) {
           fmt::print("{}: the daemon exited (status {}) at run {}: {}\n", vendor, WEXITSTATUS(status), i, e.what());
           break;
         }

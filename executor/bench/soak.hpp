@@ -20,6 +20,7 @@ struct SoakOptions {
   int domain_id = 152;    // clear of the test suite's domains
   std::string out_dir = ".";
   std::string bin_dir;    // where parex-executor and parex-agent are
+  std::string daemon_log; // the daemon's log lines (one per run: first dispatch, makespan) go here
 };
 
 // Prints the table, writes soak.csv and soak.svg (RSS against runs) into out_dir; 0, or 1 when

@@ -5,7 +5,7 @@ target_link_libraries(parex_bus_fastdds PRIVATE parex_idl_fastdds parex_warnings
 
 add_library(parex_bus_cyclonedds OBJECT cyclonedds/cyclonedds_bus.cpp)
 target_include_directories(parex_bus_cyclonedds PRIVATE include)
-target_link_libraries(parex_bus_cyclonedds PRIVATE parex_idl_cyclonedds parex_warnings)
+target_link_libraries(parex_bus_cyclonedds PRIVATE parex_idl_cyclonedds parex_warnings spdlog::spdlog)
 
 add_library(parex_bus STATIC src/bus.cpp src/messages.cpp src/sender_check.cpp)
 target_include_directories(parex_bus PUBLIC include)

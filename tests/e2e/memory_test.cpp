@@ -69,6 +69,24 @@ TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
     most.reply_requests = std::max(most.reply_requests, m.reply_requests);
   };
   std::thread daemon_thread([&] { daemon.serve(); });
+  // Whatever fails below, the threads are stopped and joined (no std::terminate).
+  struct Joiner {
+    daemon::Daemon& d;
+    agents::Agent& a;
+    std::thread& dt;
+    std::thread& at;
+    void stop() {
+      if (dt.joinable()) {
+        d.stop();
+        dt.join();
+      }
+      if (at.joinable()) {
+        a.stop();
+        at.join();
+      }
+    }
+    ~Joiner() { stop(); }
+  } joiner{daemon, agent, daemon_thread, agent_thread};
 
   const auto lattice = sim::make_lattice({2, 2, false});
   const auto plan = client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
@@ -114,7 +132,7 @@ TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
     const auto view = nlohmann::json::parse(spy.read_all(30s));
     EXPECT_LE(view.at("runs").size(), kKeep) << view.dump();
     EXPECT_GE(view.at("runs").size(), 1u) << view.dump();
-    std::string command = test::kBin + "/parex-ctl --dds " + vendor_name + " --domain-id " + std::to_string(d) + " --timeout 2 status " +
+    std::string command = "exec " + test::kBin + "/parex-ctl --dds " + vendor_name + " --domain-id " + std::to_string(d) + " --timeout 2 status " +
                           runs.front() + " 2>&1";
     test::ChildProcess ctl("/bin/sh", {"-c", command});
     const std::string said = ctl.read_all(30s);
@@ -122,10 +140,7 @@ TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
     EXPECT_NE(said.find("too old to be known"), std::string::npos) << said;
   }
 
-  daemon.stop();
-  daemon_thread.join();
-  agent.stop();
-  agent_thread.join();
+  joiner.stop();
 
   EXPECT_GE(most.plan_runs, kKeep / 2);  // it does keep runs, up to the bound
   EXPECT_LE(most.plan_runs, kKeep);

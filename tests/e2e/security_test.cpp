@@ -33,7 +33,7 @@ int run(const std::string& program, const std::vector<std::string>& args, std::s
 
 // Runs a program with its stderr (where the log lines go) after its stdout, in one text.
 int run_logged(const std::string& program, const std::vector<std::string>& args, std::string* out) {
-  std::string command = kBin + "/" + program;
+  std::string command = "exec " + kBin + "/" + program;  // a timeout's kill reaches the program
   for (const auto& a : args) command += " '" + a + "'";
   test::ChildProcess p("/bin/sh", {"-c", command + " 2>&1"});
   *out = p.read_all(90s);

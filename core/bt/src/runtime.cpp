@@ -279,7 +279,7 @@ void Runtime::apply_due_timed_literals() {
       kb_.derive();
       til_applied_[i] = true;
       changed_ = true;
-      if (options_.on_timed_literal) options_.on_timed_literal(loop_.now());
+      if (options_.on_timed_literal) options_.on_timed_literal(tils[i].time);
     } else {
       loop_.wake_at(tils[i].time);
     }

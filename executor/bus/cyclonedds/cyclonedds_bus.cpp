@@ -5,6 +5,8 @@
 #include <cstring>
 #include <mutex>
 
+#include <spdlog/spdlog.h>
+
 #include "../src/backends.hpp"
 #include "../src/sender_check.hpp"
 #include "../src/writer_loss.hpp"
@@ -377,6 +379,7 @@ class CycloneReader final : public Reader<T> {
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &CycloneReader::on_data_available);
     dds_lset_liveliness_changed(listener, &CycloneReader::on_liveliness_changed);
+    if (senders) dds_lset_subscription_matched(listener, &CycloneReader::on_matched);
     reader_ = dds_create_reader(subscriber, topic, qos.q, listener);
     dds_delete_listener(listener);
     check(reader_, std::string("cannot create a reader on ") + Topic<T>::spec.name);
@@ -424,21 +427,38 @@ class CycloneReader final : public Reader<T> {
     }
   }
 
-  // The writer's participant, from the reader's matched publications (cached per writer).
+  // The writer's participant, from the reader's matched publications: noted when the writer
+  // matches (so a writer gone right after its last sample is still known), cached per writer.
+  bool remember_sender(dds_entity_t reader, dds_instance_handle_t writer) {
+    std::lock_guard lock(senders_mutex_);
+    if (senders_of_.count(writer)) return true;
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer);
+    if (!ep) return false;
+    GuidHead head{};
+    std::copy(ep->participant_key.v, ep->participant_key.v + head.size(), head.begin());
+    dds_builtintopic_free_endpoint(ep);
+    senders_of_.emplace(writer, head);
+    return true;
+  }
+  static void on_matched(dds_entity_t reader, const dds_subscription_matched_status_t st, void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    if (st.current_count_change > 0) {
+      self->remember_sender(reader, st.last_publication_handle);
+    } else if (st.current_count_change < 0) {
+      std::lock_guard lock(self->senders_mutex_);
+      self->senders_of_.erase(st.last_publication_handle);  // bounded by the writers matched
+    }
+  }
   bool from_its_agent(dds_entity_t reader, const T& sample, dds_instance_handle_t writer) {
     const std::string agent = claimed_agent(sample);
     if (agent.empty()) return true;
-    std::lock_guard lock(senders_mutex_);
-    auto it = senders_of_.find(writer);
-    if (it == senders_of_.end()) {
-      GuidHead head{};  // all zero: no certificate's
-      if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer)) {
-        std::copy(ep->participant_key.v, ep->participant_key.v + head.size(), head.begin());
-        dds_builtintopic_free_endpoint(ep);
-      }
-      it = senders_of_.emplace(writer, head).first;
+    if (!remember_sender(reader, writer)) {
+      spdlog::warn("DDS Security: dropped a {} sample naming agent {}: its writer is no longer matched, so who sent it is unknown",
+                   Topic<T>::spec.name, agent);
+      return false;
     }
-    return senders_->allows(Topic<T>::spec.name, agent, it->second);
+    std::lock_guard lock(senders_mutex_);
+    return senders_->allows(Topic<T>::spec.name, agent, senders_of_.at(writer));
   }
 
   ReaderHandlers<T> handlers_;

@@ -417,8 +417,15 @@ class RefusalLog final : public dds::DomainParticipantListener {
     using eprosima::fastrtps::rtps::DataHolderHelper;
     const auto* subject = DataHolderHelper::find_property_value(info.info.identity_token_, "dds.cert.sn");
     const auto* ca = DataHolderHelper::find_property_value(info.info.identity_token_, "dds.ca.sn");
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
     std::lock_guard lock(mutex_);
-    claims_[key(info.info.m_guid)] = {subject ? *subject : "", ca ? *ca : ""};
+    const std::string guid = key(info.info.m_guid);
+    if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+      claims_.erase(guid);  // bounded by the participants present
+      told_.erase(guid);
+      return;
+    }
+    claims_[guid] = {subject ? *subject : "", ca ? *ca : ""};
   }
 
   void onParticipantAuthentication(dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {

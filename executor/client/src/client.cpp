@@ -93,10 +93,15 @@ class Client::Impl {
     const std::size_t keep = options_.keep_runs;
     reply_reader_ = std::make_unique<bus::RotatingReader<bus::RequestReply>>(
         *bus_, keep, [](const bus::RequestReply& r) { return r.request_id; },
-        bus::ReaderHandlers<bus::RequestReply>{[this](const bus::RequestReply& r) { update([&] { replies_[r.request_id] = r; }); }, {}});
+        bus::ReaderHandlers<bus::RequestReply>{[this](const bus::RequestReply& r) { update([&] {
+                                                   if (!replies_.forgotten(r.request_id)) replies_[r.request_id] = r;
+                                                 });
+                                               },
+                                               {}});
     plan_reader_ = std::make_unique<bus::RotatingReader<bus::PlanStatus>>(*bus_, keep, [](const bus::PlanStatus& p) { return p.run_id; },
                                                                          bus::ReaderHandlers<bus::PlanStatus>{[this](const bus::PlanStatus& p) {
                                                     update([&] {
+                                                      if (plans_.forgotten(p.run_id)) return;  // a late repeat of an old run
                                                       auto [it, inserted] = plans_.try_emplace(p.run_id, p);
                                                       const auto& was = it->second;
                                                       const bool news = inserted || was.state != p.state || was.steps_succeeded != p.steps_succeeded ||
@@ -115,10 +120,14 @@ class Client::Impl {
         bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& a) {
                                                  update([&] {
                                                    if (watching_.empty() || a.run_id != watching_) return;
-                                                   // A repeat (the same state and progress, from a reader made again) is not news.
+                                                   // Only news: a state further on, or more progress in the same one (a reader
+                                                   // made again repeats what was said, and may say older things late).
                                                    const auto key = std::make_pair(a.run_id, a.step_id);
                                                    auto [it, fresh] = fed_.try_emplace(key, std::make_pair(a.state, a.progress));
-                                                   if (!fresh && it->second == std::make_pair(a.state, a.progress)) return;
+                                                   if (!fresh && !bus::is_forward(it->second.first, a.state) &&
+                                                       !(it->second.first == a.state && a.progress > it->second.second)) {
+                                                     return;
+                                                   }
                                                    it->second = {a.state, a.progress};
                                                    feedback_.push_back({Feedback::Kind::step, {}, a});
                                                  });
@@ -128,6 +137,7 @@ class Client::Impl {
         *bus_, keep, [](const bus::KnowledgeState& k) { return k.run_id; },
         bus::ReaderHandlers<bus::KnowledgeState>{[this](const bus::KnowledgeState& k) {
                                                    update([&] {
+                                                     if (facts_.forgotten(k.run_id)) return;
                                                      auto [it, inserted] = facts_.try_emplace(k.run_id, k);
                                                      if (!inserted && k.happenings >= it->second.happenings) it->second = k;
                                                    });

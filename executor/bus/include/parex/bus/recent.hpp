@@ -43,6 +43,9 @@ class RecentMap {
     auto it = entries_.find(key);
     return it == entries_.end() ? nullptr : &it->second;
   }
+  // Whether `key` was held and forgotten (the newest 10 x keep forgotten keys): a late repeat
+  // of an old run must not come back in and push a newer one out.
+  bool forgotten(const K& key) const { return gone_.count(key) > 0; }
   // As std::map's; a new entry past the bound forgets the oldest.
   std::pair<iterator, bool> try_emplace(const K& key, const V& value) {
     auto r = entries_.try_emplace(key, value);
@@ -58,13 +61,21 @@ class RecentMap {
     order_.push_back(key);
     if (order_.size() > keep_) {  // keep_ >= 1: the oldest is never the one just made
       entries_.erase(order_.front());
+      gone_.insert(order_.front());
+      gone_order_.push_back(order_.front());
       order_.pop_front();
+      if (gone_order_.size() > 10 * keep_) {
+        gone_.erase(gone_order_.front());
+        gone_order_.pop_front();
+      }
     }
   }
 
   std::size_t keep_;
   Map entries_;
   std::deque<K> order_;
+  std::set<K> gone_;
+  std::deque<K> gone_order_;
 };
 
 // A writer of a keyed, transient-local topic whose history is bounded by the runs (or
@@ -130,14 +141,18 @@ class RotatingWriter final : public Writer<T> {
 // groups (runs; the history a new reader gets holds up to `keep` of them): Fast DDS 2.9 readers keep every instance they ever saw, also
 // after its writers are gone (measured: about 340 B each); deleting the reader frees them.
 // The new reader is made first and the old one deleted once the new one is matched with as
-// many writers (at most `overlap` later): in between, both deliver, so handlers see repeats
-// (which parex's handlers take as they come: states only move forward), never a gap.
+// many writers: in between, both deliver, so handlers see repeats (which parex's handlers
+// take as they come: states only move forward), never a gap. A new reader not matched within
+// `overlap` is dropped and the old one kept (tried again later). Runs count only once the new
+// reader's history has arrived, and rotations are at least `min_interval` apart.
 template <class T>
 class RotatingReader final : public Reader<T> {
  public:
   RotatingReader(Bus& bus, std::size_t keep, std::function<std::string(const T&)> group, ReaderHandlers<T> handlers,
-                 std::chrono::milliseconds overlap = std::chrono::milliseconds(3000))
-      : bus_(bus), keep_(keep < 1 ? 1 : keep), group_(std::move(group)), user_(std::move(handlers)), overlap_(overlap) {
+                 std::chrono::milliseconds overlap = std::chrono::milliseconds(3000),
+                 std::chrono::milliseconds min_interval = std::chrono::milliseconds(5000))
+      : bus_(bus), keep_(keep < 1 ? 1 : keep), group_(std::move(group)), user_(std::move(handlers)), overlap_(overlap),
+        min_interval_(min_interval) {
     current_ = make();
     rotator_ = std::thread([this] { rotate_loop(); });
   }
@@ -183,14 +198,17 @@ class RotatingReader final : public Reader<T> {
     }
   }
   void rotate_loop() {
+    auto last = std::chrono::steady_clock::now();
     for (;;) {
       {
         std::unique_lock lock(groups_mutex_);
         cv_.wait(lock, [&] { return stop_ || due_; });
         if (stop_) return;
+        // Not more often than min_interval (stop still ends the wait).
+        if (cv_.wait_until(lock, last + min_interval_, [&] { return stop_; })) return;
         due_ = false;
-        seen_.clear();
       }
+      last = std::chrono::steady_clock::now();
       // Only this thread replaces current_: reading it here needs no lock.
       const int writers = current_->matched_writers();
       auto fresh = make();  // its transient-local history arrives as it matches
@@ -198,13 +216,19 @@ class RotatingReader final : public Reader<T> {
       while (fresh->matched_writers() < writers && std::chrono::steady_clock::now() < until) {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // its history delivered
       std::unique_ptr<Reader<T>> old;
-      {
+      if (fresh->matched_writers() < writers) {
+        old = std::move(fresh);  // not matched in time (discovery slow or down): keep the old one
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));  // its history delivered
         std::lock_guard lock(readers_mutex_);
         old = std::move(current_);
         current_ = std::move(fresh);
         ++rotations_;
+      }
+      {
+        std::lock_guard lock(groups_mutex_);
+        seen_.clear();  // the history the new reader brought does not count
       }
       old.reset();  // waits for its callbacks in progress: no lock of ours held
     }
@@ -214,7 +238,7 @@ class RotatingReader final : public Reader<T> {
   const std::size_t keep_;
   std::function<std::string(const T&)> group_;
   ReaderHandlers<T> user_;
-  const std::chrono::milliseconds overlap_;
+  const std::chrono::milliseconds overlap_, min_interval_;
   std::mutex groups_mutex_;  // seen_, due_, stop_
   std::condition_variable cv_;
   std::set<std::string> seen_;
