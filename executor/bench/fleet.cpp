@@ -17,6 +17,7 @@
 #include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/dispatch/plan_run.hpp"
 #include "parex/sim/lattice.hpp"
+#include "rss.hpp"
 
 namespace parex::bench {
 
@@ -36,15 +37,6 @@ struct Row {
   bool ok = false;
   std::string failure;
 };
-
-double rss_mb(pid_t pid) {
-  std::ifstream in("/proc/" + (pid == 0 ? std::string("self") : std::to_string(pid)) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return 0.0;
-}
 
 double cpu_seconds() {
   rusage u{};

@@ -16,21 +16,13 @@
 
 #include "parex/client/client.hpp"
 #include "parex/sim/lattice.hpp"
+#include "rss.hpp"
 
 namespace parex::bench {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double rss_mb(pid_t pid) {
-  std::ifstream in("/proc/" + (pid == 0 ? std::string("self") : std::to_string(pid)) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return 0.0;
-}
 
 // Child processes, SIGTERM'd and reaped when this goes; never outliving the benchmark.
 class Processes {
@@ -156,14 +148,17 @@ int run_soak(const SoakOptions& o) {
     const pid_t daemon = processes.start(daemon_args, o.daemon_log.empty() ? "" : o.daemon_log + "." + vendor);
     std::vector<pid_t> agents;
     for (int i = 0; i < o.agents; ++i) {
-      agents.push_back(processes.start({o.bin_dir + "/parex-agent", "--fleet", fleet_file, "--id", sim::lattice_agent_id(i), "--dds", vendor,
-                                        "--domain-id", d, "--time-scale", scale}));
+      std::vector<std::string> args{o.bin_dir + "/parex-agent", "--fleet", fleet_file, "--id", sim::lattice_agent_id(i), "--dds", vendor,
+                                    "--domain-id", d, "--time-scale", scale};
+      if (o.keep_runs > 0) args.insert(args.end(), {"--keep-runs", std::to_string(o.keep_runs)});
+      agents.push_back(processes.start(args));
     }
     client::ClientOptions co;
     co.vendor = bus::parse_vendor(vendor);
     co.domain_id = o.domain_id;
     co.daemon = "soak";
     co.timeout = std::chrono::seconds(30);
+    if (o.keep_runs > 0) co.keep_runs = static_cast<std::size_t>(o.keep_runs);
     client::Client c(co);
     auto row = [&](int runs, double seconds, double rate) {
       Row r{vendor, runs, seconds, rate, rss_mb(daemon), rss_mb(0), {}};

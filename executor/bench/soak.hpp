@@ -16,7 +16,7 @@ struct SoakOptions {
   int width = 3, depth = 5;  // the plan: a lattice of width x depth one-second steps
   double time_scale = 0.001;  // wall seconds per plan second
   int every = 1000;       // a row every this many runs
-  int keep_runs = 0;      // the daemon's --keep-runs; 0: its default
+  int keep_runs = 0;      // --keep-runs of the daemon, the agents and the client; 0: their default
   int domain_id = 152;    // clear of the test suite's domains
   std::string out_dir = ".";
   std::string bin_dir;    // where parex-executor and parex-agent are

@@ -138,8 +138,11 @@ class RotatingWriter final : public Writer<T> {
 };
 
 // A reader of a keyed, transient-local topic that is made again once it has seen 2 x `keep`
-// groups (runs; the history a new reader gets holds up to `keep` of them): Fast DDS 2.9 readers keep every instance they ever saw, also
-// after its writers are gone (measured: about 340 B each); deleting the reader frees them.
+// groups (runs; the history a new reader gets holds up to `keep` of them): Fast DDS 2.9
+// readers keep every instance they ever saw, also after its writers are gone (measured: about
+// 340 B each); deleting the reader frees them. On Cyclone DDS it stays a plain reader: Cyclone
+// frees a reader's instances when their writers go, and re-made readers made its memory grow
+// instead (measured: a soak client 16.6 -> 22.7 MB over 1,000 runs, against flat).
 // The new reader is made first and the old one deleted once the new one is matched with as
 // many writers: in between, both deliver, so handlers see repeats (which parex's handlers
 // take as they come: states only move forward), never a gap. A new reader not matched within
@@ -152,7 +155,7 @@ class RotatingReader final : public Reader<T> {
                  std::chrono::milliseconds overlap = std::chrono::milliseconds(3000),
                  std::chrono::milliseconds min_interval = std::chrono::milliseconds(5000))
       : bus_(bus), keep_(keep < 1 ? 1 : keep), group_(std::move(group)), user_(std::move(handlers)), overlap_(overlap),
-        min_interval_(min_interval) {
+        min_interval_(min_interval), rotates_(bus.vendor() == Vendor::fastdds) {
     current_ = make();
     rotator_ = std::thread([this] { rotate_loop(); });
   }
@@ -191,6 +194,7 @@ class RotatingReader final : public Reader<T> {
   // On a vendor thread, which holds the vendor reader's lock: only groups_mutex_ is taken
   // here, and nobody calls into the vendor while holding it.
   void note(const std::string& g) {
+    if (!rotates_) return;
     std::lock_guard lock(groups_mutex_);
     if (seen_.insert(g).second && seen_.size() > 2 * keep_) {
       due_ = true;
@@ -239,6 +243,7 @@ class RotatingReader final : public Reader<T> {
   std::function<std::string(const T&)> group_;
   ReaderHandlers<T> user_;
   const std::chrono::milliseconds overlap_, min_interval_;
+  const bool rotates_;
   std::mutex groups_mutex_;  // seen_, due_, stop_
   std::condition_variable cv_;
   std::set<std::string> seen_;
