@@ -170,10 +170,7 @@ TEST_P(Lan, ASciRocRunAcrossThreeHostsWithTheLanProfilesAndNoMulticast) {
   const std::string out = exec->read_all(90s);
   EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
-  // The trace re-validates against the plan's conditions at its actual times.
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()});
-  const std::string checked = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << checked;
+  EXPECT_TRUE(test::sciroc_trace_revalidates(trace));
   fs::remove(trace);
 }
 
@@ -228,9 +225,7 @@ TEST(DiscoveryServer, OnFourHostsTheFleetMeetsThroughTheServerAndOutlivesIt) {
   const std::string out = exec->read_all(90s);
   EXPECT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()});
-  const std::string checked = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << checked;
+  EXPECT_TRUE(test::sciroc_trace_revalidates(trace));
   // Back again: a new agent on a robot host joins; a spy on the executor's host sees it.
   ds = start_server();
   auto extra = in_host(2, {kBin + "/parex-agent", "--id", "newcomer", "--can", "wait_table *", "--domain-id", "11"});

@@ -1,5 +1,5 @@
 // Shared by the multi-process tests: where the programs and fixtures are, starting the SciRoc
-// fleet as agent processes, and a bounded wait for an event in a run's trace.
+// fleet as agent processes, a bounded wait for an event in a run's trace, and its re-validation.
 #pragma once
 
 #include <netinet/in.h>
@@ -12,6 +12,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "child_process.hpp"
 #include "parex/bt/trace.hpp"
@@ -54,6 +56,16 @@ inline bool wait_for_trace_event(const std::filesystem::path& trace, const std::
 
 // A free TCP port on 127.0.0.1 (bound and released here); with `and_next`, port + 1 is free too
 // (Groot2 takes two). 0 when none was found.
+// A SciRoc run's trace replayed against the plan's conditions at its actual times
+// (`parex-plan check-trace`, bounded): success, or the checker's output.
+inline ::testing::AssertionResult sciroc_trace_revalidates(const std::filesystem::path& trace, int robots = 3) {
+  ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(),
+                                            (kSciRoc / ("problem-" + std::to_string(robots) + ".pddl")).string(), trace.string()});
+  const std::string out = check.read_all(std::chrono::seconds(30));
+  if (check.wait_exit(std::chrono::seconds(10)).value_or(-1) == 0) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << out;
+}
+
 inline int free_tcp_port(bool and_next = false) {
   auto bind_port = [](int port) {  // the port bound (0: any), or -1
     const int s = ::socket(AF_INET, SOCK_STREAM, 0);

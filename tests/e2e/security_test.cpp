@@ -142,10 +142,7 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
   std::string out;
   ASSERT_EQ(run_logged("parex-executor", args, &out), 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
-  // The trace re-validates against the plan's conditions at its actual times.
-  std::string checked;
-  EXPECT_EQ(run("parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), trace.string()}, &checked), 0)
-      << checked;
+  EXPECT_TRUE(test::sciroc_trace_revalidates(trace));
   fs::remove(trace);
   if (vendor == "fastdds") {
     // Each refused handshake is said once, with who the participant claimed to be and why.
