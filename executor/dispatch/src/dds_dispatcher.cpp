@@ -488,6 +488,9 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
       a.id = bid.agent_id;
       a.answered_ping = true;
       a.answered = true;
+      // An agent given up on for its silence answers: it is there again. (It announces itself
+      // only when its state changes, so an idle one would otherwise stay lost for good.)
+      if (!a.capabilities.empty()) a.alive = true;
     }
     return;
   }

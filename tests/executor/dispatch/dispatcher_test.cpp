@@ -194,3 +194,61 @@ TEST(DdsDispatcher, ALateJoinerSeesOnlyTheNewestRunsSteps) {
   EXPECT_EQ(seen.count_if([](const bus::ActionStatus& s) { return s.run_id == "run-aaaaaaaa-0001"; }), 0u);
   reader.reset();
 }
+
+// An agent the dispatcher gave up on for its silence, while the agent itself stayed up and idle
+// (it announces itself only when its state changes), is ready again for the next run as soon
+// as it answers a ping: a daemon must not stop hearing its fleet after one hiccup. (A soak of
+// 3,000 runs ended that way: every later run "fewer than 4 agent(s) answered".)
+TEST(DdsDispatcher, AnAgentLostToSilenceIsReadyAgainOnceItAnswersAPing) {
+  const int d = test::domain::kDispatcherRevive;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-revive-0001-aaaa";
+  o.silence = 300ms;
+  o.bid_timeout = 500ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+
+  // The scripted agent: announces itself once; answers every ping, bids for a step once, and
+  // once assigned says ASSIGNED and RUNNING, then nothing.
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  info->write({"quiet-agent", {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  std::atomic<bool> bid_once{false};
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                if (c.kind == bus::CallKind::call_for_bids && (c.step_id < 0 || !bid_once.exchange(true))) {
+                                                  bids->write({c.run_id, c.step_id, c.call_id, "quiet-agent", 1.0});
+                                                } else if (c.kind == bus::CallKind::assign && c.target_agent == "quiet-agent") {
+                                                  bus::ActionStatus s;
+                                                  s.run_id = c.run_id;
+                                                  s.step_id = c.step_id;
+                                                  s.call_id = c.call_id;
+                                                  s.agent_id = "quiet-agent";
+                                                  s.state = bus::ActionState::assigned;
+                                                  status->write(s);
+                                                  s.state = bus::ActionState::running;
+                                                  status->write(s);
+                                                }
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(1, 30s));
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "home", "depot"}, 60.0});
+  bool failed = false;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!failed && std::chrono::steady_clock::now() < deadline) {
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_TRUE(e.has_value());
+    failed = e->kind == bt::StepEvent::Kind::failed;  // lost to silence, then no bids
+  }
+  ASSERT_TRUE(failed) << "the silent agent was never given up on";
+  bool lost = false;
+  for (const auto& a : dispatcher.agents()) lost = lost || (a.id == "quiet-agent" && !a.alive);
+  ASSERT_TRUE(lost) << "the precondition: the dispatcher counts the agent as lost";
+  o.run_id = "run-revive-0002-bbbb";
+  dispatcher.reset(o);
+  EXPECT_TRUE(dispatcher.wait_for_agents(1, 10s)) << "the agent answers pings, yet it is not counted";
+  reader.reset();
+}
