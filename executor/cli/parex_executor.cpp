@@ -56,17 +56,21 @@ struct Flags {
 // What Groot2 sees of the run: live (--groot PORT) and as a .btlog file (--btlog). The tree is
 // the one --format groot writes for the plan. A replan's plan (and, in the daemon, each new
 // run) becomes Groot2's tree; the .btlog holds one tree, the first run's. Thread-safe: the
-// daemon's runs report from their own threads, and Groot2 follows the latest started.
+// daemon's runs report from their own threads, and Groot2 follows the latest started. A run's
+// first plan is given here, so that Groot2 never finds the port open and the tree not yet there.
 class Monitor {
  public:
-  explicit Monitor(const Flags& f) : builder_(f.builder) {
+  explicit Monitor(const Flags& f, const graph::PlanGraph* first = nullptr, double time_scale = 1.0) : builder_(f.builder) {
     if (!f.btlog.empty()) btlog_path_ = f.btlog;
+    groot_ = f.groot_port != 0;
+    if (first) follow(*first, time_scale);
     if (f.groot_port) {
-      server_ = std::make_unique<groot::GrootServer>(f.groot_bind, f.groot_port, "");
+      server_ = std::make_unique<groot::GrootServer>(f.groot_bind, f.groot_port, tree_ ? tree_->xml : "");
+      if (book_) server_->set_status(book_->status_buffer());
       fmt::print(stderr, "Groot2: connect to {}:{} (ports {} and {})\n", f.groot_bind, f.groot_port, f.groot_port, f.groot_port + 1);
     }
   }
-  bool wanted() const { return server_ || !btlog_path_.empty(); }
+  bool wanted() const { return groot_ || !btlog_path_.empty(); }
   // A run of this plan starts; `owner` tells whose updates count from now on.
   void follow(const graph::PlanGraph& g, double time_scale, int owner = 0) {
     if (!wanted()) return;
@@ -107,7 +111,7 @@ class Monitor {
   std::mutex mutex_;
   double scale_ = 1.0;
   int owner_ = 0;
-  bool logged_ = false;
+  bool groot_ = false, logged_ = false;
   std::optional<bt::GrootTree> tree_;
   std::optional<bt::GrootStatusBook> book_;
   std::unique_ptr<bt::BtLogWriter> log_;
@@ -138,8 +142,7 @@ void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
 }
 
 int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g, std::ofstream* trace) {
-  Monitor monitor(f);
-  monitor.follow(g, 1.0);
+  Monitor monitor(f, &g, 1.0);
   sim::DurationModel model;
   model.kind = sim::DurationModel::parse(f.durations);
   for (const auto& o : f.overrides) {
@@ -211,8 +214,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     signalled = true;
     active.with([](dispatch::DdsDispatcher& d) { d.interrupt("interrupted by a signal: running steps cancelled"); });
   });
-  Monitor monitor(f);  // after the signal waiter: its threads block the signals too
-  monitor.follow(g, f.time_scale);
+  Monitor monitor(f, &g, f.time_scale);  // after the signal waiter: its threads block the signals too
 
   auto b = make_bus(f);
   dispatch::DdsDispatcher d(*b, dopt);

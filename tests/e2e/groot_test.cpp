@@ -75,8 +75,11 @@ struct TreeFacts {
 TreeFacts read_tree(const std::string& xml) {
   TreeFacts t;
   tinyxml2::XMLDocument doc;
-  EXPECT_EQ(doc.Parse(xml.c_str()), tinyxml2::XML_SUCCESS);
-  const auto* bt = doc.FirstChildElement("root")->FirstChildElement("BehaviorTree");
+  EXPECT_EQ(doc.Parse(xml.c_str()), tinyxml2::XML_SUCCESS) << "the tree: '" << xml << "'";
+  const auto* root = doc.FirstChildElement("root");
+  const auto* bt = root ? root->FirstChildElement("BehaviorTree") : nullptr;
+  EXPECT_TRUE(bt) << "no <root><BehaviorTree>";
+  if (!bt) return t;
   std::vector<const tinyxml2::XMLElement*> todo{bt->FirstChildElement()};
   while (!todo.empty()) {
     const auto* e = todo.back();
@@ -213,6 +216,7 @@ TEST(Groot2, TheDaemonShowsTheRunItStartedLast) {
   for (auto line = daemon.read_line(30s); line && line->rfind("serving as ", 0) != 0; line = daemon.read_line(30s)) {
   }
   Groot2Client client(port);
+  EXPECT_EQ(client.request('T'), (std::vector<std::string>{"error", "no tree yet: no run has started"}));
   std::string last_id;
   for (int robots : {3, 1}) {
     const std::string n = std::to_string(robots);

@@ -71,6 +71,10 @@ struct GrootServer::Impl {
     std::string header(static_cast<const char*>(head.data()), kRequestHeader);
     header[0] = static_cast<char>(kProtocol);
     const char type = header[1];
+    if (type == 'T' || type == 'S') {
+      std::lock_guard lock(mutex);
+      if (xml.empty()) return error("no tree yet: no run has started");  // Groot2 asks again
+    }
     zmq::multipart_t reply;
     {
       std::lock_guard lock(mutex);

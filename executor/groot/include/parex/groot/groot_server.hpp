@@ -9,7 +9,8 @@
 // REMOVE_ALL_HOOKS ('A') / DISABLE_ALL_HOOKS ('X') the header alone, TOGGLE_RECORDING ('r')
 // and GET_TRANSITIONS ('t') as BehaviorTree.CPP answers with recording off. Breakpoints ('I',
 // 'U', 'R') are refused, and a bad header or an unknown type gets BehaviorTree.CPP's error
-// reply: two frames, "error" and the reason. Nothing a client sends can stop or slow the run.
+// reply: two frames, "error" and the reason; so do FULLTREE and STATUS while there is no tree yet
+// (a daemon before its first run). Nothing a client sends can stop or slow the run.
 #pragma once
 
 #include <memory>
