@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <limits>
 #include <thread>
 
 namespace parex::agents {
@@ -143,10 +142,8 @@ void Agent::remember_run(const std::string& run_id) {
     if (w.call.run_id == old) return;
   }
   runs_.pop_front();
-  const auto lo = std::make_pair(old, std::numeric_limits<int>::min());
-  const auto hi = std::make_pair(old, std::numeric_limits<int>::max());
-  accepted_.erase(accepted_.lower_bound(lo), accepted_.upper_bound(hi));
-  finished_.erase(finished_.lower_bound(lo), finished_.upper_bound(hi));
+  bus::erase_run(accepted_, old);
+  bus::erase_run(finished_, old);
 }
 
 AgentMemory Agent::memory() const {
@@ -207,8 +204,7 @@ void Agent::begin(Work& w) {
   announce();
 }
 
-void Agent::poll_work() {
-  // Start queued work while there is capacity.
+void Agent::start_queued() {
   int running = 0;
   for (auto& w : work_) running += w.running ? 1 : 0;
   for (auto& w : work_) {
@@ -223,6 +219,11 @@ void Agent::poll_work() {
       }
     }
   }
+}
+
+void Agent::poll_work() {
+  start_queued();
+  const int completed_before = completed_;
   for (auto it = work_.begin(); it != work_.end();) {
     if (it->held && Clock::now() >= it->held_until) {
       // The executor stopped renewing it: give it back, and let it be won again later.
@@ -261,6 +262,8 @@ void Agent::poll_work() {
       ++it;
     }
   }
+  // What ended made room: the work queued behind it starts now, not at the next wake.
+  if (completed_ != completed_before) start_queued();
 }
 
 void Agent::on_call(const bus::Call& c) {
@@ -296,7 +299,7 @@ void Agent::run() {
   for (;;) {
     std::deque<bus::Call> calls;
     // Sleep until a call arrives, some work may finish, or a progress report is due.
-    auto until = Clock::now() + std::chrono::milliseconds(200);
+    auto until = Clock::now() + options_.idle_wake;
     for (const auto& w : work_) {
       until = std::min(until, w.last_report + options_.progress_period);
       if (!w.running) continue;  // queued: it starts when running work ends (a wake below)

@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
   soak_cmd->add_option("--keep-runs", soak.keep_runs, "--keep-runs of the daemon, the agents and the client (0: their default)")->check(CLI::Range(0, 1000000));
   soak_cmd->add_option("--domain-id", soak.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   soak_cmd->add_option("--out", soak.out_dir, "where soak.csv and soak.svg go")->capture_default_str();
+  soak_cmd->add_option("--trace-dir", soak.trace_dir, "the daemon writes each run's trace into DIR/VENDOR (a file per run)");
   soak_cmd->add_option("--daemon-log", soak.daemon_log, "write the daemon's log to FILE.VENDOR (a line per run: first dispatch, makespan)");
 
   bench::SolveOptions solve;

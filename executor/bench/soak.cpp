@@ -68,7 +68,16 @@ struct Row {
   double seconds = 0, runs_per_s = 0;
   double daemon_mb = 0, client_mb = 0;
   std::vector<double> agent_mb;
+  // Since the last row, median per run: submit -> the daemon's accepting reply, and accepted ->
+  // the run's end seen by the client (the makespan, plus the end's way to the client).
+  double submit_ms = 0, run_ms = 0;
 };
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
 
 void write_svg(const std::string& path, const std::vector<Row>& rows) {
   const int width = 860, height = 420, left = 70, right = 200, top = 40, bottom = 50;
@@ -134,8 +143,8 @@ int run_soak(const SoakOptions& o) {
   }
   fmt::print("soak: {} runs of a {}-step lattice ({} wide, {} deep; critical path {} ms), {} agent processes, 1 plan s = {} ms\n", o.runs,
              o.width * o.depth, o.width, o.depth, o.depth * o.time_scale * 1000, o.agents, o.time_scale * 1000);
-  fmt::print("{:<11} {:>7} {:>9} {:>8} {:>11} {:>11} {:>11} {:>11}\n", "vendor", "runs", "seconds", "runs/s", "daemon MB", "agent MB", "agents max",
-             "client MB");
+  fmt::print("{:<11} {:>7} {:>9} {:>8} {:>11} {:>11} {:>11} {:>11} {:>10} {:>10}\n", "vendor", "runs", "seconds", "runs/s", "daemon MB", "agent MB",
+             "agents max", "client MB", "submit ms", "run ms");
   std::vector<Row> rows;
   int failed = 0;
   for (const auto& vendor : o.vendors) {
@@ -145,6 +154,7 @@ int run_soak(const SoakOptions& o) {
     std::vector<std::string> daemon_args{o.bin_dir + "/parex-executor", "--serve", "--name", "soak", "--dds", vendor, "--domain-id", d,
                                          "--time-scale", scale, "--wait-agents", std::to_string(o.agents), "--agent-timeout", "30"};
     if (o.keep_runs > 0) daemon_args.insert(daemon_args.end(), {"--keep-runs", std::to_string(o.keep_runs)});
+    if (!o.trace_dir.empty()) daemon_args.insert(daemon_args.end(), {"--trace-dir", o.trace_dir + "/" + vendor});
     const pid_t daemon = processes.start(daemon_args, o.daemon_log.empty() ? "" : o.daemon_log + "." + vendor);
     std::vector<pid_t> agents;
     for (int i = 0; i < o.agents; ++i) {
@@ -160,12 +170,15 @@ int run_soak(const SoakOptions& o) {
     co.timeout = std::chrono::seconds(30);
     if (o.keep_runs > 0) co.keep_runs = static_cast<std::size_t>(o.keep_runs);
     client::Client c(co);
+    std::vector<double> submit_ms, run_ms;
     auto row = [&](int runs, double seconds, double rate) {
-      Row r{vendor, runs, seconds, rate, rss_mb(daemon), rss_mb(0), {}};
+      Row r{vendor, runs, seconds, rate, rss_mb(daemon), rss_mb(0), {}, median(submit_ms), median(run_ms)};
+      submit_ms.clear();
+      run_ms.clear();
       for (pid_t a : agents) r.agent_mb.push_back(rss_mb(a));
       const double max_agent = r.agent_mb.empty() ? 0 : *std::max_element(r.agent_mb.begin(), r.agent_mb.end());
-      fmt::print("{:<11} {:>7} {:>9.1f} {:>8.1f} {:>11.1f} {:>11.1f} {:>11.1f} {:>11.1f}\n", vendor, runs, seconds, rate, r.daemon_mb,
-                 r.agent_mb.empty() ? 0.0 : r.agent_mb[0], max_agent, r.client_mb);
+      fmt::print("{:<11} {:>7} {:>9.1f} {:>8.1f} {:>11.1f} {:>11.1f} {:>11.1f} {:>11.1f} {:>10.2f} {:>10.2f}\n", vendor, runs, seconds, rate,
+                 r.daemon_mb, r.agent_mb.empty() ? 0.0 : r.agent_mb[0], max_agent, r.client_mb, r.submit_ms, r.run_ms);
       std::fflush(stdout);
       rows.push_back(std::move(r));
     };
@@ -175,8 +188,12 @@ int run_soak(const SoakOptions& o) {
     std::string first_failure;
     for (int i = 1; i <= o.runs; ++i) {
       try {
+        const auto submitted = Clock::now();
         const std::string run = c.submit(submission);
+        const auto accepted = Clock::now();
         const bus::PlanStatus end = c.wait(run, {}, std::chrono::seconds(60));
+        submit_ms.push_back(std::chrono::duration<double, std::milli>(accepted - submitted).count());
+        run_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - accepted).count());
         if (end.state != bus::PlanState::succeeded) {
           ++failed;
           if (first_failure.empty()) first_failure = fmt::format("run {} ({}) ended {}: {}", i, run, bus::to_string(end.state), end.message);
@@ -201,11 +218,12 @@ int run_soak(const SoakOptions& o) {
     if (!first_failure.empty()) fmt::print("{}: {} run(s) did not succeed; the first: {}\n", vendor, failed, first_failure);
   }
   std::ofstream csv(std::filesystem::path(o.out_dir) / "soak.csv");
-  csv << "vendor,runs,seconds,runs_per_s,daemon_rss_mb,client_rss_mb";
+  csv << "vendor,runs,seconds,runs_per_s,daemon_rss_mb,client_rss_mb,submit_p50_ms,run_p50_ms";
   for (int i = 0; i < o.agents; ++i) csv << ",agent_" << sim::lattice_agent_id(i) << "_rss_mb";
   csv << "\n";
   for (const auto& r : rows) {
-    csv << fmt::format("{},{},{:.3f},{:.2f},{:.2f},{:.2f}", r.vendor, r.runs, r.seconds, r.runs_per_s, r.daemon_mb, r.client_mb);
+    csv << fmt::format("{},{},{:.3f},{:.2f},{:.2f},{:.2f},{:.3f},{:.3f}", r.vendor, r.runs, r.seconds, r.runs_per_s, r.daemon_mb, r.client_mb,
+                       r.submit_ms, r.run_ms);
     for (double a : r.agent_mb) csv << fmt::format(",{:.2f}", a);
     csv << "\n";
   }

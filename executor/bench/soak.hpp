@@ -21,6 +21,7 @@ struct SoakOptions {
   std::string out_dir = ".";
   std::string bin_dir;    // where parex-executor and parex-agent are
   std::string daemon_log; // the daemon's log lines (one per run: first dispatch, makespan) go here
+  std::string trace_dir;  // the daemon writes each run's trace here (--trace-dir)
 };
 
 // Prints the table, writes soak.csv and soak.svg (RSS against runs) into out_dir; 0, or 1 when

@@ -12,7 +12,6 @@
 
 #include <algorithm>
 #include <deque>
-#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -128,11 +127,9 @@ class Spy {
       runs_.pop_front();
       forgotten_.try_emplace(old, true);
       s_.plans.erase(old);
-      const auto lo = std::make_pair(old, std::numeric_limits<int>::min());
-      const auto hi = std::make_pair(old, std::numeric_limits<int>::max());
-      s_.steps.erase(s_.steps.lower_bound(lo), s_.steps.upper_bound(hi));
-      s_.texts.erase(s_.texts.lower_bound(lo), s_.texts.upper_bound(hi));
-      s_.started.erase(s_.started.lower_bound(lo), s_.started.upper_bound(hi));
+      bus::erase_run(s_.steps, old);
+      bus::erase_run(s_.texts, old);
+      bus::erase_run(s_.started, old);
     }
     return true;
   }

@@ -58,6 +58,7 @@ struct AgentOptions {
   int crash_after = 0;      // abort the process during its N-th action (tests); 0 = never
   std::chrono::milliseconds poll_period{10};
   std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working
+  std::chrono::milliseconds idle_wake{200};        // the longest sleep with nothing due (a stop is looked at)
   // A reservation (a step won ahead of its start) not renewed by the executor for this long is
   // given back (reported CANCELLED): an executor that died must not leave work held forever.
   std::chrono::milliseconds hold_timeout{30000};
@@ -99,6 +100,7 @@ class Agent {
   void accept(const bus::Call& c);  // assign, reserve, or start of a step not reserved here
   void release(const bus::Call& c);  // start: a reserved step may begin
   void begin(Work& w);
+  void start_queued();  // starts queued work while there is capacity
   void poll_work();
   void announce();
   void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "", double work_time = 0.0);

@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,12 @@
 #include "parex/bus/bus.hpp"
 
 namespace parex::bus {
+
+// Erases every entry of one run from a map keyed by (run id, step).
+template <class Map>
+void erase_run(Map& map, const std::string& run_id) {
+  map.erase(map.lower_bound({run_id, std::numeric_limits<int>::min()}), map.upper_bound({run_id, std::numeric_limits<int>::max()}));
+}
 
 // The newest `keep` entries by first insertion; the oldest are forgotten first. A std::map's
 // interface where it is used: find / end / count / at / try_emplace / operator[] / iteration

@@ -1,0 +1,102 @@
+// parex-agent's work queue, against a scripted executor in this process: a step assigned while
+// the agent is busy starts the moment the step before it ends, not at the agent's next idle wake.
+// (A daemon's soak lost 200 ms in a fifth of its runs that way: the queued step waited for the
+// agent's 200 ms sleep.) The idle wake is made a minute here, so a late start cannot pass.
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <thread>
+
+#include "collector.hpp"
+#include "domains.hpp"
+#include "parex/agents/agent.hpp"
+
+using namespace parex;
+using namespace std::chrono_literals;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Seen {
+  bus::ActionStatus status;
+  Clock::time_point at;
+};
+
+}  // namespace
+
+TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
+  const int d = test::domain::kAgentQueue;
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  agents::AgentOptions ao;
+  ao.id = "queue-agent";
+  ao.capabilities = {bus::parse_capability("work *")};
+  ao.time_scale = 0.3;
+  ao.idle_wake = 60s;
+  ao.progress_period = 60s;
+  agents::SimulatedWork work;
+  work.durations = "fixed";
+  work.time_scale = ao.time_scale;
+  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
+  std::thread agent_thread([&] { agent.run(); });
+  struct Joiner {
+    agents::Agent& a;
+    std::thread& t;
+    ~Joiner() {
+      a.stop();
+      t.join();
+    }
+  } joiner{agent, agent_thread};
+
+  // The scripted executor.
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto calls = exec_bus->writer<bus::Call>();
+  std::mutex m;
+  std::vector<Seen> seen;
+  auto statuses = exec_bus->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
+                                                          std::lock_guard l(m);
+                                                          seen.push_back({s, Clock::now()});
+                                                        },
+                                                        {}});
+  auto first = [&](int step, bus::ActionState state) -> std::optional<Clock::time_point> {
+    std::lock_guard l(m);
+    for (const auto& s : seen) {
+      if (s.status.step_id == step && s.status.state == state) return s.at;
+    }
+    return std::nullopt;
+  };
+  const std::string run = "run-queue-0001-aaaa";
+  // Assigned (again until the agent says so: a first call to a new reader may be lost).
+  auto assign = [&](int step) {
+    bus::Call c;
+    c.run_id = run;
+    c.step_id = step;
+    c.call_id = "queue-call-" + std::to_string(step);
+    c.kind = bus::CallKind::assign;
+    c.action = "work";
+    c.args = {"t" + std::to_string(step)};
+    c.expected_duration = 1.0;  // 0.3 s
+    c.target_agent = ao.id;
+    const auto deadline = Clock::now() + 30s;
+    while (!first(step, bus::ActionState::assigned) && Clock::now() < deadline) {
+      calls->write(c);
+      std::this_thread::sleep_for(50ms);
+    }
+    return first(step, bus::ActionState::assigned).has_value();
+  };
+  ASSERT_TRUE(assign(0));
+  ASSERT_TRUE(assign(1));
+  ASSERT_FALSE(first(1, bus::ActionState::running)) << "the precondition: step 1 queued behind step 0";
+
+  const auto deadline = Clock::now() + 20s;
+  while (!first(1, bus::ActionState::running) && Clock::now() < deadline) std::this_thread::sleep_for(10ms);
+  const auto done0 = first(0, bus::ActionState::succeeded);
+  const auto running1 = first(1, bus::ActionState::running);
+  ASSERT_TRUE(done0) << "step 0 never ended";
+  ASSERT_TRUE(running1) << "step 1 did not start within 20 s of being queued";
+  // Started when step 0 ended: within the same wake (seconds of slack for a loaded machine;
+  // without the fix it waits for the 60 s idle wake).
+  EXPECT_LT(std::chrono::duration<double>(*running1 - *done0).count(), 5.0);
+  EXPECT_GE(*running1, *done0 - 1s);
+  statuses.reset();
+}
