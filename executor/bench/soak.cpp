@@ -207,6 +207,13 @@ int run_soak(const SoakOptions& o) {
           break;
         }
       }
+      if (int status = 0; processes.reaped(daemon, &status)) {
+        // Its runs went to another daemon of that name (one left over on the domain): not a measurement.
+        fmt::print("{}: the daemon exited (status {}) by run {}: is another daemon named soak on domain {}?\n", vendor, WEXITSTATUS(status), i,
+                   o.domain_id);
+        ++failed;
+        break;
+      }
       if (i == 1 || i % o.every == 0 || i == o.runs) {
         const auto now = Clock::now();
         const double rate = i == 1 ? 0.0 : (i - last_runs) / std::chrono::duration<double>(now - last).count();
