@@ -4,7 +4,9 @@
 
 #include <atomic>
 #include <limits>
+#include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "collector.hpp"
@@ -250,5 +252,54 @@ TEST(DdsDispatcher, AnAgentLostToSilenceIsReadyAgainOnceItAnswersAPing) {
   o.run_id = "run-revive-0002-bbbb";
   dispatcher.reset(o);
   EXPECT_TRUE(dispatcher.wait_for_agents(1, 10s)) << "the agent answers pings, yet it is not counted";
+  reader.reset();
+}
+
+// An agent that bids and then never answers its assignment (the assignment lost on the way, or
+// the agent gone deaf): the assignment is sent again under the same call, and after the
+// retries the step fails naming it. The executor's own ASSIGNED sample, which its status reader
+// gets back, must not pass for the agent's acknowledgement (it did: the resends never went out,
+// and only the 30 s silence below would have ended the wait).
+TEST(DdsDispatcher, AnAssignmentTheAgentNeverAcknowledgesIsSentAgainThenFails) {
+  const int d = test::domain::kDispatcherUnacked;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-unacked-0001-aaaa";
+  o.bid_timeout = 300ms;
+  o.bid_retries = 2;
+  o.bid_ahead = false;
+  o.silence = 30000ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  info->write({"deaf-agent-0001", {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  std::mutex m;
+  std::map<std::string, int> assigns;  // call id -> assignments received on it
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                if (c.kind == bus::CallKind::call_for_bids) {
+                                                  bids->write({c.run_id, c.step_id, c.call_id, "deaf-agent-0001", 1.0});
+                                                } else if (c.kind == bus::CallKind::assign && c.target_agent == "deaf-agent-0001") {
+                                                  std::lock_guard l(m);
+                                                  ++assigns[c.call_id];  // and never a status sample
+                                                }
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(1, 30s));
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "home", "depot"}, 2.0});
+  std::optional<bt::StepEvent> failed;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (!failed && std::chrono::steady_clock::now() < deadline) {
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_TRUE(e.has_value());
+    if (e->kind == bt::StepEvent::Kind::failed) failed = e;
+  }
+  ASSERT_TRUE(failed) << "the step never failed: the unacknowledged assignment was taken as acknowledged";
+  EXPECT_NE(failed->message.find("never acknowledged"), std::string::npos) << failed->message;
+  std::lock_guard l(m);
+  ASSERT_EQ(assigns.size(), 1u) << "one auction, one call";
+  EXPECT_GE(assigns.begin()->second, 2) << "the assignment was not sent again";
   reader.reset();
 }
