@@ -31,12 +31,14 @@ std::string certificate_subject(const std::string& file);
 std::string certificate_problem(const std::string& file);
 
 // The agent id a sample speaks for, when only that agent may write it; empty otherwise. The
-// executor writes PENDING, BIDDING, ASSIGNED and "no bids" samples naming no agent or the
-// assignee; an agent's reports (RUNNING and on) must come from the agent.
+// executor writes PENDING, BIDDING, "no bids" and its award (ASSIGNED saying "awarded", which
+// the dispatcher never takes for an acknowledgement) naming no agent or the assignee; an agent's
+// reports (its ASSIGNED acknowledgement, RUNNING and on) must come from the agent.
 inline std::string claimed_agent(const Bid& s) { return s.agent_id; }
 inline std::string claimed_agent(const AgentInfo& s) { return s.agent_id; }
 inline std::string claimed_agent(const ActionStatus& s) {
-  return s.state >= ActionState::running && !s.agent_id.empty() ? s.agent_id : std::string();
+  const bool agents = s.state >= ActionState::running || (s.state == ActionState::assigned && s.message != "awarded");
+  return agents && !s.agent_id.empty() ? s.agent_id : std::string();
 }
 template <class T>
 std::string claimed_agent(const T&) {
