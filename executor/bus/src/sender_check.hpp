@@ -37,7 +37,7 @@ std::string certificate_problem(const std::string& file);
 inline std::string claimed_agent(const Bid& s) { return s.agent_id; }
 inline std::string claimed_agent(const AgentInfo& s) { return s.agent_id; }
 inline std::string claimed_agent(const ActionStatus& s) {
-  const bool agents = s.state >= ActionState::running || (s.state == ActionState::assigned && s.message != "awarded");
+  const bool agents = s.state >= ActionState::running || (s.state == ActionState::assigned && s.message != kAwarded);
   return agents && !s.agent_id.empty() ? s.agent_id : std::string();
 }
 template <class T>

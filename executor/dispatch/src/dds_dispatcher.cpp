@@ -20,10 +20,6 @@ std::string describe(const bt::StepCall& c) {
   return s + ")";
 }
 
-// The message of the ASSIGNED sample the executor writes when it awards a step (an agent's own
-// ASSIGNED, its acknowledgement, says "" or "reserved").
-const std::string kAwarded = "awarded";
-
 // Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
 // agents whose ids sort first as strings).
 bool natural_less(const std::string& a, const std::string& b) {
@@ -602,7 +598,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
   a.reserved = w.reserve && !w.start_requested;
   a.next_refresh = a.assigned_at + options_.hold_refresh;
-  write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, kAwarded);
+  write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, bus::kAwarded);
   calls_->write(assignment_call(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
   record(std::move(a));
@@ -643,7 +639,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   if (a.finished) return;
   // Our own award, read back (a participant's readers get its writers' samples): it says
   // nothing of the agent. Taken for an acknowledgement, a lost assignment was never sent again.
-  if (s.state == bus::ActionState::assigned && s.message == kAwarded) return;
+  if (s.state == bus::ActionState::assigned && s.message == bus::kAwarded) return;
   a.last_heard = Clock::now();  // progress reports and repeats count as signs of life
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;

@@ -205,4 +205,8 @@ const char* to_string(PlanState state);
 bool is_forward(ActionState current, ActionState next);
 bool is_terminal(ActionState state);
 
+// The message of the ASSIGNED sample the executor writes when it awards a step. An agent's own
+// ASSIGNED, its acknowledgement, says "" or "reserved"; the award is never an acknowledgement.
+inline constexpr const char* kAwarded = "awarded";
+
 }  // namespace parex::bus
