@@ -72,6 +72,7 @@ inline constexpr int kDaemonRestartCyclone = 128;
 inline constexpr int kDispatcherRevive = 129;
 inline constexpr int kAgentQueue = 130;
 inline constexpr int kDispatcherUnacked = 131;
+inline constexpr int kRotatingLongRun = 132;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86.
 
 }  // namespace parex::test::domain

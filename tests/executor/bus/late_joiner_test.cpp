@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <set>
 #include <thread>
 
 #include "collector.hpp"
 #include "domains.hpp"
+#include "parex/bus/recent.hpp"
 #include "wire_samples.hpp"
 
 using namespace parex;
@@ -69,3 +71,51 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });
+
+// A rotating writer (bounded by runs) and a long run beside many short ones: the long run's
+// steps written generations ago stay for a late joiner while the run goes on, and the short
+// runs beyond the bound are gone. Without the copy of a spanning run into the new generation,
+// its early steps left with the generation that held them.
+TEST(RotatingWriter, ALongRunKeepsItsEarlyStepsWhileShortRunsComeAndGo) {
+  const int d = test::domain::kRotatingLongRun;
+  auto writer_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  bus::RotatingWriter<bus::ActionStatus> w(*writer_bus, 4, [](const bus::ActionStatus& s) { return s.run_id; });
+  auto status = [](const std::string& run, int step, bus::ActionState state) {
+    bus::ActionStatus s;
+    s.run_id = run;
+    s.step_id = step;
+    s.call_id = run.substr(0, 8) + "-" + std::to_string(step);
+    s.state = state;
+    s.agent_id = "a1";
+    return s;
+  };
+  const std::string long_run = run_id(1000);
+  int step = 0;
+  for (int i = 0; i < 12; ++i) {  // 12 short runs through a writer keeping 4: several rotations
+    w.write(status(long_run, step++, bus::ActionState::succeeded));  // the long run goes on
+    w.write(status(run_id(i), 0, bus::ActionState::succeeded));
+  }
+  w.write(status(long_run, step++, bus::ActionState::running));
+  ASSERT_GE(w.rotations(), 4);
+
+  test::Collector<bus::ActionStatus> late;
+  auto reader_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto reader = reader_bus->reader<bus::ActionStatus>(late.handlers());
+  std::set<int> long_steps;
+  std::set<std::string> short_runs;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (static_cast<int>(long_steps.size()) < step && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(50ms);
+    for (const auto& s : late.samples()) {
+      if (s.run_id == long_run) long_steps.insert(s.step_id);
+    }
+  }
+  std::this_thread::sleep_for(300ms);  // the rest of the history
+  for (const auto& s : late.samples()) {
+    if (s.run_id != long_run) short_runs.insert(s.run_id);
+  }
+  EXPECT_EQ(static_cast<int>(long_steps.size()), step) << "the long run's early steps left with an old generation";
+  EXPECT_LE(short_runs.size(), 4u);
+  EXPECT_FALSE(short_runs.count(run_id(0))) << "the first short run is beyond the bound";
+  EXPECT_TRUE(short_runs.count(run_id(11))) << "the newest short run";
+}

@@ -85,6 +85,12 @@ class RecentMap {
   std::deque<K> gone_order_;
 };
 
+// The instance a sample of a keyed topic updates (its key fields, as one string).
+inline std::string instance_key(const ActionStatus& s) { return s.run_id + "\n" + std::to_string(s.step_id); }
+inline std::string instance_key(const PlanStatus& s) { return s.run_id; }
+inline std::string instance_key(const KnowledgeState& s) { return s.run_id; }
+inline std::string instance_key(const RequestReply& s) { return s.request_id; }
+
 // A writer of a keyed, transient-local topic whose history is bounded by the runs (or
 // requests) it holds, not by the samples of one: every sample belongs to a group (its run
 // id), and the writer holds at most `keep` groups. It writes through one of two generations of
@@ -92,41 +98,43 @@ class RecentMap {
 // the previous one is deleted: its instances leave every reader, and late joiners get only
 // the newer runs. Deleting the writer is what both vendors' late joiners handle (DDS-NOTES
 // fact 5: unregister and dispose alone are not).
+// A group that is still written to while others come and go (a long run beside many short
+// ones) would lose the instances it has in the generation deleted: a group written to the
+// generation that becomes the previous one, with instances in the one deleted, is copied whole
+// (the last sample of each of its instances) into the new generation. The copy counts as one
+// of the new generation's groups, not as a write: a group that then ends stays in that copy
+// until it is deleted in turn.
 template <class T>
 class RotatingWriter final : public Writer<T> {
  public:
   RotatingWriter(Bus& bus, std::size_t keep, std::function<std::string(const T&)> group)
-      : bus_(bus), per_generation_(keep < 2 ? 1 : (keep + 1) / 2), group_(std::move(group)), current_(bus.writer<T>()) {}
+      : bus_(bus), per_generation_(keep < 2 ? 1 : (keep + 1) / 2), group_(std::move(group)) {
+    current_.writer = bus.writer<T>();
+  }
 
   void write(const T& sample) override {
     std::lock_guard lock(mutex_);
     const std::string g = group_(sample);
-    if (!current_groups_.count(g)) {
-      if (current_groups_.size() >= per_generation_) {
-        previous_ = std::move(current_);  // the old previous generation is deleted here
-        previous_groups_ = std::move(current_groups_);
-        current_groups_.clear();
-        current_ = bus_.writer<T>();
-        ++rotations_;
-      }
-      current_groups_.insert(g);
-    }
-    current_->write(sample);
+    if (!current_.groups.count(g) && current_.groups.size() >= per_generation_) rotate();
+    current_.groups.insert(g);
+    current_.written.insert(g);
+    current_.writer->write(sample);
+    current_.last[instance_key(sample)] = sample;
   }
   bool wait_for_acks(std::chrono::milliseconds timeout) override {
     std::lock_guard lock(mutex_);
-    const bool a = current_->wait_for_acks(timeout);
-    return (previous_ ? previous_->wait_for_acks(timeout) : true) && a;
+    const bool a = current_.writer->wait_for_acks(timeout);
+    return (previous_.writer ? previous_.writer->wait_for_acks(timeout) : true) && a;
   }
   int matched_readers() const override {
     std::lock_guard lock(mutex_);
-    return current_->matched_readers();
+    return current_.writer->matched_readers();
   }
   // The groups (runs) whose samples the writers hold now.
   std::size_t groups() const {
     std::lock_guard lock(mutex_);
-    std::set<std::string> all(current_groups_);
-    all.insert(previous_groups_.begin(), previous_groups_.end());
+    std::set<std::string> all(current_.groups);
+    all.insert(previous_.groups.begin(), previous_.groups.end());
     return all.size();
   }
   int rotations() const {
@@ -135,12 +143,37 @@ class RotatingWriter final : public Writer<T> {
   }
 
  private:
+  struct Generation {
+    std::unique_ptr<Writer<T>> writer;
+    std::set<std::string> groups;   // whose samples it holds
+    std::set<std::string> written;  // those written to it (not copied into it)
+    std::map<std::string, T> last;  // instance -> its last sample here
+  };
+
+  void rotate() {
+    Generation next;
+    next.writer = bus_.writer<T>();
+    std::set<std::string> spanning;  // written now, with instances in the generation deleted
+    for (const auto& [key, s] : previous_.last) {
+      if (current_.written.count(group_(s))) spanning.insert(group_(s));
+    }
+    for (const Generation* from : {&previous_, &current_}) {  // the newer sample of an instance wins
+      for (const auto& [key, s] : from->last) {
+        if (spanning.count(group_(s))) next.last[key] = s;
+      }
+    }
+    for (const auto& [key, s] : next.last) next.writer->write(s);
+    next.groups = spanning;
+    previous_ = std::move(current_);  // the old previous generation is deleted here
+    current_ = std::move(next);
+    ++rotations_;
+  }
+
   Bus& bus_;
   const std::size_t per_generation_;
   std::function<std::string(const T&)> group_;
   mutable std::mutex mutex_;
-  std::unique_ptr<Writer<T>> current_, previous_;
-  std::set<std::string> current_groups_, previous_groups_;
+  Generation current_, previous_;
   int rotations_ = 0;
 };
 
