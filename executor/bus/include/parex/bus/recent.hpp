@@ -154,8 +154,8 @@ class RotatingWriter final : public Writer<T> {
     Generation next;
     next.writer = bus_.writer<T>();
     std::set<std::string> spanning;  // written now, with instances in the generation deleted
-    for (const auto& [key, s] : previous_.last) {
-      if (current_.written.count(group_(s))) spanning.insert(group_(s));
+    for (const auto& g : current_.written) {
+      if (previous_.groups.count(g)) spanning.insert(g);
     }
     for (const Generation* from : {&previous_, &current_}) {  // the newer sample of an instance wins
       for (const auto& [key, s] : from->last) {
