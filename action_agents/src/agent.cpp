@@ -26,14 +26,16 @@ Agent::Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory)
   // them); older runs' leave with the writer generation that held them.
   status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
                                                                      [](const bus::ActionStatus& s) { return s.run_id; });
-  calls_ = bus_.reader<bus::Call>({[this](const bus::Call& c) {
-                                     {
-                                       std::lock_guard lock(mutex_);
-                                       inbox_.push_back(c);
-                                     }
-                                     cv_.notify_one();
-                                   },
-                                   {}});
+  // The fleet's calls, and those the executor addresses to this agent alone (its channel).
+  calls_ = bus_.call_reader_for({[this](const bus::Call& c) {
+                                   {
+                                     std::lock_guard lock(mutex_);
+                                     inbox_.push_back(c);
+                                   }
+                                   cv_.notify_one();
+                                 },
+                                 {}},
+                                {options_.id});
   announce();
 }
 

@@ -67,7 +67,7 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
   client::Client c(co);
   auto watch_bus = bus::make_bus(client_vendor, {domain, "parex-bench-daemon", std::chrono::milliseconds(1000), {}});
   std::map<std::string, Clock::time_point> first_call;
-  auto calls = watch_bus->reader<bus::Call>({[&](const bus::Call& call) {
+  auto calls = watch_bus->call_reader_for({[&](const bus::Call& call) {
                                                if (call.step_id < 0 || call.kind != bus::CallKind::call_for_bids) return;
                                                {
                                                  std::lock_guard lock(m);
@@ -75,7 +75,8 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
                                                }
                                                cv.notify_all();
                                              },
-                                             {}});
+                                             {}},
+                                           {"*"});
   const std::string n = std::to_string(robots);
   const client::Submission plan = client::Submission::from_files(plan_dir + "/domain.pddl", plan_dir + "/problem-" + n + ".pddl",
                                                                  plan_dir + "/plan-" + n + ".plan");

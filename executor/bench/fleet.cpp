@@ -120,6 +120,7 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   dopt.run_id = bt::new_run_id();
   dopt.time_scale = scale;
   dopt.bid_ahead = o.bid_ahead;
+  dopt.direct_calls = o.direct_calls;
   dispatch::DdsDispatcher d(*b, dopt);
   const auto spawned = Clock::now();
   AgentFleet fleet(o, l, agents, vendor, domain, scale);

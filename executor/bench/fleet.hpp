@@ -22,6 +22,7 @@ struct FleetOptions {
   std::string out_dir = ".";
   std::string bin_dir;  // where parex-agent is
   bool bid_ahead = true;
+  bool direct_calls = true;  // calls to one agent on its channel (DispatchOptions::direct_calls)
 };
 
 // Prints the table, writes fleet.csv and fleet.svg into out_dir; 0, or 1 when a run failed.

@@ -83,7 +83,8 @@ class Spy {
                                             if (!inserted && bus::is_forward(it->second.state, st.state)) it->second = st;
                                           },
                                           {}});
-    calls_ = b.reader<bus::Call>({[this](const bus::Call& c) {
+    // The fleet's calls and those addressed to single agents (their channels).
+    calls_ = b.call_reader_for({[this](const bus::Call& c) {
                                     std::lock_guard l(m_);
                                     s_.calls.push_back(c);
                                     if (s_.calls.size() > 10) s_.calls.pop_front();
@@ -93,7 +94,8 @@ class Spy {
                                       s_.texts[{c.run_id, c.step_id}] = text + ")";
                                     }
                                   },
-                                  {}});
+                                  {}},
+                                 {"*"});
     bids_ = b.reader<bus::Bid>({[this](const bus::Bid& c) {
                                   std::lock_guard l(m_);
                                   s_.bids.push_back(c);

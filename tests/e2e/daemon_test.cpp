@@ -63,7 +63,12 @@ struct DaemonProcess {
       log.push_back(*line);
       if (line->rfind("serving as ", 0) == 0) return;
     }
-    ADD_FAILURE() << "the daemon did not report serving within 30 s";
+    ADD_FAILURE() << "the daemon did not report serving within 30 s" << daemons_here();
+  }
+  // When a daemon did not serve (a namesake already serves, say), the parex daemons on this host, as ps sees them.
+  static std::string daemons_here() {
+    ChildProcess ps("/bin/sh", {"-c", "ps -eo pid,ppid,etime,args | grep '[p]arex-executor --serve'"});
+    return "\nparex daemons on this host (pid ppid elapsed args):\n" + ps.read_all(5s);
   }
   // SIGTERM; the exit status (-1 if it did not exit within the bound) and the rest of the log.
   int stop() {

@@ -3,6 +3,7 @@
 #include <dds/dds.h>
 
 #include <cstring>
+#include <map>
 #include <mutex>
 
 #include <spdlog/spdlog.h>
@@ -537,6 +538,13 @@ class CycloneBus final : public Bus {
   std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(8); }
   std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(9); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(0, std::move(h)); }
+  std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) override {
+    return std::make_unique<CycloneWriter<Call>>(in_partitions(publishers_, partitions, dds_create_publisher), topic<Call>(0), options_.lease);
+  }
+  std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call> h, const std::vector<std::string>& partitions) override {
+    return std::make_unique<CycloneReader<Call>>(in_partitions(subscribers_, partitions, dds_create_subscriber), topic<Call>(0), std::move(h),
+                                                 options_.lease, senders_.get());
+  }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(1, std::move(h)); }
   std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(2, std::move(h)); }
   std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(3, std::move(h)); }
@@ -559,6 +567,22 @@ class CycloneBus final : public Bus {
     if (!topics_[index]) topics_[index] = make_topic(Wire<T>::desc(), Topic<T>::spec.name);
     return topics_[index];
   }
+  // A publisher (subscriber) in other partitions than the fleet's, made once per list: an
+  // agent's channel (Bus::call_writer_to). Deleted with the participant.
+  dds_entity_t in_partitions(std::map<std::vector<std::string>, dds_entity_t>& made, const std::vector<std::string>& partitions,
+                             dds_entity_t (*make)(dds_entity_t, const dds_qos_t*, const dds_listener_t*)) {
+    std::lock_guard lock(topics_mutex_);
+    if (auto it = made.find(partitions); it != made.end()) return it->second;
+    std::vector<const char*> names;
+    for (const auto& p : partitions) names.push_back(p.c_str());
+    Qos qos;
+    dds_qset_partition(qos.q, static_cast<uint32_t>(names.size()), names.data());
+    const dds_entity_t e = make(participant_, qos.q, nullptr);
+    check(e, "cannot create a publisher or subscriber in partition " + partitions.front());
+    made.emplace(partitions, e);
+    return e;
+  }
+
   template <class T>
   std::unique_ptr<Writer<T>> writer(int index) {
     return std::make_unique<CycloneWriter<T>>(publisher_, topic<T>(index), options_.lease);
@@ -575,6 +599,8 @@ class CycloneBus final : public Bus {
   dds_entity_t subscriber_ = 0;
   std::mutex topics_mutex_;
   dds_entity_t topics_[10] = {};
+  std::map<std::vector<std::string>, dds_entity_t> publishers_;
+  std::map<std::vector<std::string>, dds_entity_t> subscribers_;
 };
 
 }  // namespace

@@ -536,6 +536,12 @@ class FastBus final : public Bus {
   std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(); }
   std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(std::move(h)); }
+  std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) override {
+    return std::make_unique<FastWriter<Call>>(publisher_in(partitions), topic_for<Call>(), options_.lease);
+  }
+  std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call> h, const std::vector<std::string>& partitions) override {
+    return std::make_unique<FastReader<Call>>(subscriber_in(partitions), topic_for<Call>(), std::move(h), options_.lease, senders_.get());
+  }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
   std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(std::move(h)); }
   std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(std::move(h)); }
@@ -559,6 +565,26 @@ class FastBus final : public Bus {
     topics_.emplace(name, topic);
     return topic;
   }
+  // A publisher (subscriber) in other partitions than the fleet's, made once per list: an
+  // agent's channel (Bus::call_writer_to). Deleted with the participant.
+  template <class Entity, class Qos, class Make>
+  Entity* in_partitions(std::map<std::vector<std::string>, Entity*>& made, const std::vector<std::string>& partitions, Qos qos, Make make) {
+    std::lock_guard lock(partitions_mutex_);
+    if (auto it = made.find(partitions); it != made.end()) return it->second;
+    qos.partition().clear();
+    for (const auto& p : partitions) qos.partition().push_back(p.c_str());
+    Entity* e = make(qos);
+    if (!e) throw BusError("Fast DDS: cannot create a publisher or subscriber in partition " + partitions.front());
+    made.emplace(partitions, e);
+    return e;
+  }
+  dds::Publisher* publisher_in(const std::vector<std::string>& partitions) {
+    return in_partitions(publishers_, partitions, publisher_->get_qos(), [&](const dds::PublisherQos& q) { return participant_->create_publisher(q); });
+  }
+  dds::Subscriber* subscriber_in(const std::vector<std::string>& partitions) {
+    return in_partitions(subscribers_, partitions, subscriber_->get_qos(), [&](const dds::SubscriberQos& q) { return participant_->create_subscriber(q); });
+  }
+
   template <class T>
   std::unique_ptr<Writer<T>> writer() {
     return std::make_unique<FastWriter<T>>(publisher_, topic_for<T>(), options_.lease);
@@ -573,6 +599,9 @@ class FastBus final : public Bus {
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, dds::Topic*> topics_;
+  std::mutex partitions_mutex_;
+  std::map<std::vector<std::string>, dds::Publisher*> publishers_;
+  std::map<std::vector<std::string>, dds::Subscriber*> subscribers_;
   std::unique_ptr<SenderCheck> senders_;
   std::unique_ptr<RefusalLog> refusals_;  // ~FastBus deletes the participant before this
 };

@@ -1,6 +1,7 @@
 // Vendor selection and the bounds every writer checks before publishing.
 #include "parex/bus/bus.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -34,6 +35,27 @@ std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options) {
     if (!problem.empty()) throw BusError("DDS Security: the certificate " + files.certificate.substr(7) + " " + problem + " (parex-keys add --force renews it)");
   }
   return vendor == Vendor::fastdds ? make_fastdds_bus(options) : make_cyclonedds_bus(options);
+}
+
+std::string agent_channel(const std::string& partition, const std::string& agent_id) {
+  if (agent_id.empty()) return {};
+  if (agent_id != "*" && agent_id.find_first_of("*?[]\\") != std::string::npos) return {};
+  return (partition.empty() ? std::string() : partition + "/") + "parex-to/" + agent_id;
+}
+
+std::unique_ptr<Writer<Call>> Bus::call_writer_to(const std::string& agent_id) {
+  const std::string channel = agent_channel(options().partition, agent_id);
+  if (channel.empty() || agent_id == "*") return nullptr;
+  return make_writer_in(Tag<Call>{}, {channel});
+}
+
+std::unique_ptr<Reader<Call>> Bus::call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids) {
+  std::vector<std::string> partitions{options().partition};  // the fleet's calls ("": the default partition)
+  for (const auto& id : agent_ids) {
+    std::string channel = agent_channel(options().partition, id);
+    if (!channel.empty() && std::find(partitions.begin(), partitions.end(), channel) == partitions.end()) partitions.push_back(std::move(channel));
+  }
+  return make_reader_in(Tag<Call>{}, std::move(handlers), partitions);
 }
 
 SecurityFiles security_files(const std::string& dir_name) {

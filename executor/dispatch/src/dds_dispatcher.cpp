@@ -4,7 +4,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <thread>
 
@@ -52,6 +55,8 @@ bool natural_less(const std::string& a, const std::string& b) {
 DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus), options_(std::move(options)) {
   t0_ = Clock::now();
   calls_ = bus_.writer<bus::Call>();
+  static std::atomic<int> dispatchers{0};
+  direct_ping_ = "direct-" + std::to_string(::getpid()) + "-" + std::to_string(++dispatchers) + "-";
   status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
                                                                      [](const bus::ActionStatus& s) { return s.run_id; });
   bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
@@ -127,6 +132,7 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
       calls_->write(ping);
       next_ping = Clock::now() + std::chrono::milliseconds(200);
     }
+    ping_directs(Clock::now());
     std::unique_lock lock(inbox_mutex_);
     inbox_cv_.wait_until(lock, std::min(next_ping, deadline), [&] { return !inbox_.empty() || interrupted_.has_value(); });
     if (interrupted_) return false;
@@ -276,7 +282,7 @@ void DdsDispatcher::start(const bt::StepCall& call) {
     Assignment& a = it->second;
     a.reserved = false;
     a.ack_deadline = Clock::now() + options_.bid_timeout;
-    calls_->write(assignment_call(call.step, a, bus::CallKind::start));
+    send(call.step, a, bus::CallKind::start);
     if (on_note) on_note({"release", call.step, a.agent, a.cost, now()});
     return;
   }
@@ -296,7 +302,7 @@ void DdsDispatcher::cancel_reservations() {
   for (int step : live) {
     Assignment& a = assigned_.at(step);
     if (!a.reserved) continue;
-    calls_->write(assignment_call(step, a, bus::CallKind::cancel));
+    send(step, a, bus::CallKind::cancel);
     finish(step, a);
   }
   for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? windows_.erase(w) : std::next(w);
@@ -323,8 +329,21 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.resend_every = options_.first_resend;
   w.next_resend = Clock::now() + w.resend_every;
   if (attempt == 0 && on_note) on_note({"call", call.step, "", 0.0, now()});
-  windows_.emplace(w.call_id, std::move(w));
-  calls_->write(c);
+  // Only some of the fleet can answer (a robot's own action): the call goes to each of them on
+  // its channel, and the others never see it. Every live agent can: once, to the fleet.
+  int live = 0;
+  for (const auto& [id, a] : agents_) live += a.alive && a.state != bus::AgentState::offline;
+  w.direct = !w.expected.empty() && static_cast<int>(w.expected.size()) < live &&
+             std::all_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) { return direct_ready(a); });
+  const auto& [id, window] = *windows_.emplace(w.call_id, std::move(w)).first;
+  if (!window.direct) {
+    calls_->write(c);
+    return;
+  }
+  for (const auto& a : window.expected) {
+    c.target_agent = a;
+    direct_.at(a).writer->write(c);
+  }
 }
 
 std::pair<int, int> DdsDispatcher::load(const std::string& agent) const {
@@ -347,7 +366,7 @@ void DdsDispatcher::record(Assignment a) {
     // Two auctions for one step both awarded (one closed while the other was being opened):
     // the earlier winner is told to drop it, so no step runs twice.
     spdlog::warn("step {} was awarded twice ({} then {}): the first award is cancelled", step, old->second.agent, a.agent);
-    calls_->write(assignment_call(step, old->second, bus::CallKind::cancel));
+    send(step, old->second, bus::CallKind::cancel);
     finish(step, old->second);
   }
   if (!a.finished) {
@@ -371,6 +390,9 @@ bool DdsDispatcher::outstanding() const {
 Clock::time_point DdsDispatcher::next_deadline(Clock::time_point limit) const {
   auto deadline = limit;
   for (const auto& [id, w] : windows_) deadline = std::min({deadline, w.deadline, w.next_resend});
+  for (const auto& [id, d] : direct_) {
+    if (!d.ready) deadline = std::min(deadline, d.next_ping);
+  }
   for (int step : live_) {
     const Assignment& a = assigned_.at(step);
     if (a.reserved) deadline = std::min(deadline, a.next_refresh);
@@ -428,7 +450,7 @@ void DdsDispatcher::cancel(int step) {
     }
     return;
   }
-  calls_->write(assignment_call(step, it->second, bus::CallKind::cancel));
+  send(step, it->second, bus::CallKind::cancel);
   finish(step, it->second);
 }
 
@@ -444,9 +466,15 @@ void DdsDispatcher::process(const Item& item) {
     a.state = seen->info.state;
     a.concurrency = std::max(1, static_cast<int>(seen->info.concurrency));
     a.alive = true;
+    if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id);
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
+    if (auto d = direct_.find(lost->id); d != direct_.end()) {  // asked again when it is back
+      d->second.ready = false;
+      d->second.ping_every = options_.first_resend;
+      d->second.next_ping = Clock::now();
+    }
     std::vector<int> steps;
     for (int step : live_) {
       if (assigned_.at(step).agent == lost->id) steps.push_back(step);
@@ -472,7 +500,7 @@ void DdsDispatcher::lose(int step, const std::string& why) {
   }
   // Tell it to stop, should it still be there, and ask the others under a new call id:
   // whatever the lost agent reports later on the old call is ignored.
-  calls_->write(assignment_call(step, a, bus::CallKind::cancel));
+  send(step, a, bus::CallKind::cancel);
   if (on_note) on_note({"rebid", step, a.agent, 0.0, now()});
   const bt::StepCall call = a.call;
   const bool reserved = a.reserved;
@@ -483,6 +511,13 @@ void DdsDispatcher::lose(int step, const std::string& why) {
 void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (bid.run_id != options_.run_id) return;
   if (bid.step_id < 0) {
+    if (bid.call_id == direct_ping_ + bid.agent_id) {
+      if (auto d = direct_.find(bid.agent_id); d != direct_.end() && !d->second.ready) {
+        d->second.ready = true;
+        d->second.matched = d->second.writer->matched_readers();
+      }
+      return;
+    }
     if (bid.call_id == ping_call_) {
       auto& a = agents_[bid.agent_id];
       a.id = bid.agent_id;
@@ -598,8 +633,9 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
   a.reserved = w.reserve && !w.start_requested;
   a.next_refresh = a.assigned_at + options_.hold_refresh;
+  a.direct = direct_ready(a.agent);
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, bus::kAwarded);
-  calls_->write(assignment_call(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
+  send(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign);
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
   record(std::move(a));
 }
@@ -615,6 +651,55 @@ bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a, bus::Cal
   c.expected_duration = a.call.expected_duration;
   c.target_agent = a.agent;
   return c;
+}
+
+void DdsDispatcher::send(int step, const Assignment& a, bus::CallKind kind) {
+  const bus::Call c = assignment_call(step, a, kind);
+  if (a.direct) {
+    if (auto it = direct_.find(a.agent); it != direct_.end() && it->second.writer) {
+      it->second.writer->write(c);
+      return;
+    }
+  }
+  calls_->write(c);
+}
+
+bool DdsDispatcher::direct_ready(const std::string& agent) {
+  auto it = direct_.find(agent);
+  if (!options_.direct_calls || it == direct_.end() || !it->second.ready) return false;
+  Direct& d = it->second;
+  if (d.writer->matched_readers() == d.matched) return true;
+  // A reader came or went (the agent restarted, say): its new reader may not be in step yet.
+  d.ready = false;
+  d.ping_every = options_.first_resend;
+  d.next_ping = Clock::now();
+  return false;
+}
+
+void DdsDispatcher::open_direct(const std::string& agent) {
+  if (!options_.direct_calls || direct_.count(agent)) return;
+  Direct d;
+  d.writer = bus_.call_writer_to(agent);
+  if (!d.writer) return;  // an id that cannot name a channel: the fleet's calls only
+  d.ping_every = options_.first_resend;
+  d.next_ping = Clock::now();
+  direct_.emplace(agent, std::move(d));
+}
+
+void DdsDispatcher::ping_directs(Clock::time_point t) {
+  for (auto& [id, d] : direct_) {
+    if (d.ready || t < d.next_ping) continue;
+    d.next_ping = t + d.ping_every;
+    d.ping_every = std::min(d.ping_every * 2, std::chrono::milliseconds(1000));
+    if (d.writer->matched_readers() == 0) continue;  // not matched yet: look again then
+    bus::Call ping;
+    ping.run_id = options_.run_id;
+    ping.step_id = -1;
+    ping.call_id = direct_ping_ + id;
+    ping.kind = bus::CallKind::call_for_bids;
+    ping.target_agent = id;
+    d.writer->write(ping);
+  }
 }
 
 void DdsDispatcher::on_status(const bus::ActionStatus& s) {
@@ -700,6 +785,7 @@ void DdsDispatcher::check_deadlines() {
     w.next_resend = t + w.resend_every;
   }
   for (const auto& id : expired) close_window(id);
+  ping_directs(t);
   std::vector<int> silent;
   for (int step : live_) {
     const Assignment& a = assigned_.at(step);
@@ -714,7 +800,7 @@ void DdsDispatcher::check_deadlines() {
   for (int step : live) {
     Assignment& a = assigned_.at(step);
     if (a.reserved && t >= a.next_refresh) {
-      calls_->write(assignment_call(step, a, bus::CallKind::reserve));  // renewed, or the agent gives it back
+      send(step, a, bus::CallKind::reserve);  // renewed, or the agent gives it back
       a.next_refresh = t + options_.hold_refresh;
     }
     if (a.acknowledged || t < a.ack_deadline) continue;
@@ -727,7 +813,7 @@ void DdsDispatcher::check_deadlines() {
     }
     ++a.resends;
     a.ack_deadline = t + options_.bid_timeout;
-    calls_->write(assignment_call(step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign));
+    send(step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign);
   }
   award_closed();
 }

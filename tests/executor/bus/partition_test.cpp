@@ -25,3 +25,101 @@ TEST(BusPartitions, FleetsInDifferentPartitionsNeverMeet) {
   ASSERT_TRUE(in_a.wait_for(1, 20s));
   EXPECT_FALSE(in_b.wait_for(1, 1500ms)) << "a reader in another partition received the sample";
 }
+
+namespace {
+
+struct ChannelCombo {
+  bus::Vendor writer;
+  bus::Vendor reader;
+  std::string partition;  // the fleet's
+  int domain;
+};
+
+class AgentChannel : public ::testing::TestWithParam<ChannelCombo> {};
+
+bus::Call call(const std::string& id, const std::string& target = "") {
+  bus::Call c;
+  c.run_id = "0a1b2c3d-4e5f-6071-8293-a4b5c6d7e8f9";
+  c.step_id = 1;
+  c.call_id = id;
+  c.kind = target.empty() ? bus::CallKind::call_for_bids : bus::CallKind::assign;
+  c.action = "move";
+  c.target_agent = target;
+  return c;
+}
+
+std::size_t with_prefix(test::Collector<bus::Call>& c, const std::string& prefix) {
+  return c.count_if([&](const bus::Call& s) { return s.call_id.rfind(prefix, 0) == 0; });
+}
+
+}  // namespace
+
+TEST(AgentChannelNames, AreThePartitionUnderTheFleetsAndNeverAPattern) {
+  EXPECT_EQ(bus::agent_channel("", "robot1"), "parex-to/robot1");
+  EXPECT_EQ(bus::agent_channel("kitchen", "robot1"), "kitchen/parex-to/robot1");
+  EXPECT_EQ(bus::agent_channel("", "*"), "parex-to/*");  // an observer's: every agent's
+  EXPECT_EQ(bus::agent_channel("", "r*"), "");
+  EXPECT_EQ(bus::agent_channel("", "r?"), "");
+  EXPECT_EQ(bus::agent_channel("", "r[1]"), "");
+  EXPECT_EQ(bus::agent_channel("", ""), "");
+}
+
+// Calls written to one agent's channel reach that agent's reader and an observer's ("*"), never
+// another agent's or a reader of the fleet's calls only; the fleet's calls still reach them all.
+TEST_P(AgentChannel, ACallToOneAgentReachesOnlyThatAgent) {
+  const ChannelCombo combo = GetParam();
+  auto exec_bus = bus::make_bus(combo.writer, {combo.domain, combo.partition, 1000ms});
+  auto agent_bus = bus::make_bus(combo.reader, {combo.domain, combo.partition, 1000ms});
+  test::Collector<bus::Call> at_a1, at_a2, at_observer, at_fleet_only;
+  auto r1 = agent_bus->call_reader_for(at_a1.handlers(), {"a1"});
+  auto r2 = agent_bus->call_reader_for(at_a2.handlers(), {"a2"});
+  auto observer = agent_bus->call_reader_for(at_observer.handlers(), {"*"});
+  auto fleet_only = agent_bus->reader<bus::Call>(at_fleet_only.handlers());
+  auto fleet = exec_bus->writer<bus::Call>();
+  auto to_a1 = exec_bus->call_writer_to("a1");
+  ASSERT_TRUE(to_a1);
+  EXPECT_FALSE(exec_bus->call_writer_to("a*")) << "an id with a wildcard must not make a channel";
+  // Matched: a1's channel has a1's reader and the observer; the fleet's writer all four.
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while ((to_a1->matched_readers() < 2 || fleet->matched_readers() < 4) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_EQ(to_a1->matched_readers(), 2) << "a1's channel should match a1's reader and the observer only";
+  ASSERT_EQ(fleet->matched_readers(), 4);
+  // In step (a sample just after a match can be lost, DDS-NOTES fact 8): write until each arrived.
+  while ((with_prefix(at_a1, "sync-a1") == 0 || with_prefix(at_a2, "sync-all") == 0 || with_prefix(at_fleet_only, "sync-all") == 0 ||
+          with_prefix(at_observer, "sync-a1") == 0) &&
+         std::chrono::steady_clock::now() < deadline) {
+    to_a1->write(call("sync-a1", "a1"));
+    fleet->write(call("sync-all"));
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_GT(with_prefix(at_a1, "sync-a1"), 0U) << "a1's channel never reached a1";
+  ASSERT_GT(with_prefix(at_observer, "sync-a1"), 0U) << "a1's channel never reached the observer";
+  ASSERT_GT(with_prefix(at_a2, "sync-all"), 0U) << "the fleet's calls never reached a2's channel reader";
+  for (int i = 0; i < 5; ++i) to_a1->write(call("to-a1-" + std::to_string(i), "a1"));
+  fleet->write(call("after"));
+  ASSERT_TRUE(to_a1->wait_for_acks(10s));
+  ASSERT_TRUE(fleet->wait_for_acks(10s));
+  EXPECT_EQ(with_prefix(at_a1, "to-a1-"), 5U);
+  EXPECT_EQ(with_prefix(at_observer, "to-a1-"), 5U);
+  EXPECT_EQ(with_prefix(at_a2, "after"), 1U);
+  EXPECT_EQ(with_prefix(at_fleet_only, "after"), 1U);
+  EXPECT_EQ(with_prefix(at_a1, "after"), 1U) << "an agent's channel reader must take the fleet's calls too";
+  EXPECT_EQ(with_prefix(at_a2, "sync-a1") + with_prefix(at_a2, "to-a1-"), 0U) << "a2 received calls written to a1's channel";
+  EXPECT_EQ(with_prefix(at_fleet_only, "sync-a1") + with_prefix(at_fleet_only, "to-a1-"), 0U)
+      << "a reader of the fleet's calls received calls written to a1's channel";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, AgentChannel,
+    ::testing::Values(ChannelCombo{bus::Vendor::fastdds, bus::Vendor::fastdds, "", test::domain::kAgentChannelBase + 0},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, "", test::domain::kAgentChannelBase + 1},
+                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "", test::domain::kAgentChannelBase + 2},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "", test::domain::kAgentChannelBase + 3},
+                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "kitchen", test::domain::kAgentChannelBase + 4},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "kitchen", test::domain::kAgentChannelBase + 5}),
+    [](const auto& info) {
+      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader) +
+             (info.param.partition.empty() ? "" : "_in_a_partition");
+    });

@@ -95,7 +95,19 @@ class Bus {
     return make_reader(Tag<T>{}, std::move(handlers));
   }
 
+  // Calls addressed to one agent: a parex/call writer in that agent's channel, a DDS partition
+  // of its own under the fleet's (agent_channel), so that no other agent's participant receives,
+  // acknowledges or tracks those samples. Null when the id cannot name a channel (it holds a
+  // partition wildcard): write to the fleet's writer<Call>() then.
+  std::unique_ptr<Writer<Call>> call_writer_to(const std::string& agent_id);
+  // A parex/call reader that takes the fleet's calls and those in the channels of `agent_ids`
+  // ("*" for every agent's: an observer). Ids that cannot name a channel are left out.
+  std::unique_ptr<Reader<Call>> call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids);
+
  protected:
+  // `partitions` replaces the fleet's partition on this endpoint ("" is the default partition).
+  virtual std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) = 0;
+  virtual std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call>, const std::vector<std::string>& partitions) = 0;
   virtual std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) = 0;
   virtual std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) = 0;
   virtual std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) = 0;
@@ -119,6 +131,11 @@ class Bus {
   virtual std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo>) = 0;
   virtual std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState>) = 0;
 };
+
+// The partition of the calls addressed to `agent_id` in the fleet `partition`:
+// "parex-to/ID" under it ("PARTITION/parex-to/ID"); "" when the id holds a partition wildcard
+// (* ? [ ] \\), which would make the channel a pattern. "*" gives every agent's channels.
+std::string agent_channel(const std::string& partition, const std::string& agent_id);
 
 // Creates a participant of the given vendor. Readers and writers must be destroyed before
 // the bus. Vendor configuration (loopback-only profiles) comes from the vendors' usual

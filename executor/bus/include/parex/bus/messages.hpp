@@ -37,7 +37,7 @@ struct Call {
   std::string action;
   std::vector<std::string> args;
   double expected_duration = 0.0;
-  std::string target_agent;  // assign / cancel: the agent addressed; empty for a call for bids
+  std::string target_agent;  // the agent addressed: always for assign / reserve / start / cancel; a call for bids has it only when written to that agent's channel
 
   bool operator==(const Call&) const = default;
 };

@@ -44,6 +44,11 @@ struct DispatchOptions {
   // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
   // matched to several writers reported a killed one only at the participant lease (~20 s).
   std::chrono::milliseconds silence{2000};
+  // Calls to one agent (assignments, reservations, starts, cancels, and calls for bids that
+  // only a few agents can answer) go on that agent's channel (Bus::call_writer_to) once it
+  // answered a ping there, so the other agents' participants never receive them. Off: every
+  // call goes to the whole fleet, as before (for comparison in benchmarks).
+  bool direct_calls = true;
 };
 
 struct AgentView {
@@ -135,6 +140,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     std::map<std::string, Offer> bids;
     bool reserve = false;          // an auction ahead of the step's start
     bool start_requested = false;  // ... and the step was started before it closed
+    bool direct = false;           // written to each expected agent's channel, not to the fleet
   };
   struct Assignment {
     bt::StepCall call;
@@ -151,6 +157,18 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     std::chrono::steady_clock::time_point ack_deadline;
     std::chrono::steady_clock::time_point last_heard;
     bus::ActionState last = bus::ActionState::assigned;
+    // Its calls go on the agent's channel (decided when it is made, so that they all travel on
+    // one writer and arrive in the order written: a start never overtakes its reservation).
+    bool direct = false;
+  };
+  // The channel of calls to one agent, used once the agent answered a ping written on it: a
+  // call written just after a match can be lost (DDS-NOTES fact 8).
+  struct Direct {
+    std::unique_ptr<bus::Writer<bus::Call>> writer;
+    bool ready = false;  // the agent answered a ping written here
+    int matched = 0;     // readers matched when it did (another count: ask again)
+    std::chrono::milliseconds ping_every{20};
+    std::chrono::steady_clock::time_point next_ping;
   };
 
   void enqueue(Item item);
@@ -186,6 +204,13 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void check_deadlines();
   // The call addressed to an assignment's agent: assign (again) or cancel.
   bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
+  // Writes that call on the assignment's channel (the agent's, or the fleet's).
+  void send(int step, const Assignment& a, bus::CallKind kind);
+  // The agent's channel can be used: it answered a ping there, and no reader came or went since.
+  bool direct_ready(const std::string& agent);
+  // Opens a channel to an agent just seen, and pings the channels not answered yet.
+  void open_direct(const std::string& agent);
+  void ping_directs(std::chrono::steady_clock::time_point t);
   // The agent running `step` is gone (lost liveliness or silent): rebid or fail, by policy.
   void lose(int step, const std::string& why);
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
@@ -197,6 +222,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bus::Bus& bus_;
   DispatchOptions options_;
   std::unique_ptr<bus::Writer<bus::Call>> calls_;
+  std::map<std::string, Direct> direct_;  // by agent id
+  std::string direct_ping_;               // the call id prefix of this dispatcher's channel pings
   // The newest runs' step states (the bus's keep_runs), for late joiners and a resume.
   std::unique_ptr<bus::RotatingWriter<bus::ActionStatus>> status_;
   std::mutex inbox_mutex_;
