@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "collector.hpp"
 #include "domains.hpp"
 #include "e2e_support.hpp"
 #include "parex/bt/trace.hpp"
@@ -175,3 +176,46 @@ TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   for (const auto& [layer, agents] : agents_of_layer) EXPECT_EQ(agents.size(), 20u) << "layer " << layer + 1 << "\n" << out;
   for (const auto& p : {files.domain, files.problem, files.plan, trace}) fs::remove(p);
 }
+
+// Robot-bound steps (each robot's own actions): once an agent answered a ping on its channel,
+// its assignments and the calls for bids only it can answer travel there. A reader of the
+// fleet's calls alone then sees fewer of them than an observer of every channel, which sees them
+// all; the run completes. With every call written to the fleet (the old way) both would see the
+// same calls.
+class AgentChannels : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AgentChannels, ARobotsStepsAreCalledOnItsChannelNotToTheWholeFleet) {
+  const std::string vendor = GetParam();
+  const int d = test::domain::kAgentChannelRunBase + (vendor == "cyclonedds");
+  const sim::Lattice l{2, 8, true};
+  const auto files = write_lattice(l, "channels-" + vendor);
+  auto watch = bus::make_bus(bus::parse_vendor(vendor), {d, "", 1000ms});
+  test::Collector<bus::Call> fleet_only, every_channel;
+  auto r1 = watch->reader<bus::Call>(fleet_only.handlers());
+  auto r2 = watch->call_reader_for(every_channel.handlers(), {"*"});
+  std::vector<std::unique_ptr<test::ChildProcess>> fleet;
+  for (int i = 0; i < l.width; ++i) {
+    std::vector<std::string> args{"--id", sim::lattice_agent_id(i), "--dds", vendor, "--domain-id", std::to_string(d), "--time-scale", "0.05",
+                                  "--durations", "fixed"};
+    for (const auto& c : sim::lattice_capabilities(l, i)) {
+      args.push_back("--can");
+      args.push_back(c);
+    }
+    fleet.push_back(test::agent(args));
+  }
+  test::ChildProcess exec(kBin + "/parex-executor", {files.domain.string(), files.problem.string(), files.plan.string(), "--dds", vendor,
+                                                     "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2",
+                                                     "--agent-timeout", "60", "-q"});
+  const std::string out = exec.read_all(120s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  std::this_thread::sleep_for(500ms);  // the last calls reach our readers
+  auto addressed = [](test::Collector<bus::Call>& c) {
+    return c.count_if([](const bus::Call& s) { return s.step_id >= 0 && s.kind != bus::CallKind::call_for_bids; });
+  };
+  const std::size_t everywhere = addressed(every_channel), on_fleet = addressed(fleet_only);
+  EXPECT_GE(everywhere, static_cast<std::size_t>(l.width * l.depth)) << "the observer of every channel missed assignments\n" << out;
+  EXPECT_LT(on_fleet, everywhere / 2) << "most assignments still went to the whole fleet (" << on_fleet << " of " << everywhere << ")\n" << out;
+  for (const auto& p : {files.domain, files.problem, files.plan}) fs::remove(p);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, AgentChannels, ::testing::Values("fastdds", "cyclonedds"));
