@@ -11,6 +11,9 @@
       <transport_descriptor>
         <transport_id>parex_udp</transport_id>
         <type>UDPv4</type>
+        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
+        <sendBufferSize>2097152</sendBufferSize>
+        <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_discovery_client" is_default_profile="true">

@@ -16,6 +16,9 @@
           <address>192.168.1.10</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>20</maxInitialPeersRange>
+        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
+        <sendBufferSize>2097152</sendBufferSize>
+        <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_lan" is_default_profile="true">

@@ -13,6 +13,9 @@
         </interfaceWhiteList>
         <!-- Announcements go to the ports of participant ids 0..159 of 127.0.0.1. -->
         <maxInitialPeersRange>160</maxInitialPeersRange>
+        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
+        <sendBufferSize>2097152</sendBufferSize>
+        <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_loopback" is_default_profile="true">

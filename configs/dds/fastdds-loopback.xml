@@ -12,6 +12,11 @@
         <!-- 120 participants per domain on this host (was 20): announcements go to the ports of
              participant ids 0..119 of 127.0.0.1; more would reach domain id + 1 (see *-fleet.xml). -->
         <maxInitialPeersRange>120</maxInitialPeersRange>
+        <!-- Bursts (twenty bids at once for each of twenty calls) overflowed the system's default
+             208 KiB socket buffers: UDP drops, each repaired only at the next heartbeat. Linux caps
+             these at net.core.rmem_max / wmem_max (README, "Fleets"). -->
+        <sendBufferSize>2097152</sendBufferSize>
+        <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="parex_loopback" is_default_profile="true">

@@ -135,6 +135,12 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   rs.run_id = dopt.run_id;
   rs.plans = plans.get();
   rs.facts = facts.get();
+  std::ofstream trace;
+  if (!o.trace_dir.empty()) {
+    std::filesystem::create_directories(o.trace_dir);
+    trace.open(o.trace_dir + "/" + vendor + "-" + kind + "-" + std::to_string(agents) + "-" + std::to_string(row.steps) + ".jsonl");
+    rs.trace = &trace;
+  }
   const double cpu0 = cpu_seconds();
   const auto out = dispatch::run_plan(d, loaded, g, rs);
   row.cpu_us_per_step = (cpu_seconds() - cpu0) * 1e6 / row.steps;

@@ -23,6 +23,7 @@ struct FleetOptions {
   std::string bin_dir;  // where parex-agent is
   bool bid_ahead = true;
   bool direct_calls = true;  // calls to one agent on its channel (DispatchOptions::direct_calls)
+  std::string trace_dir;     // a trace per row there (VENDOR-KIND-AGENTS-STEPS.jsonl), when set
 };
 
 // Prints the table, writes fleet.csv and fleet.svg into out_dir; 0, or 1 when a run failed.

@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_flag("!--no-direct-calls", fleet.direct_calls, "write every call to the whole fleet (no agent channels), to compare");
+  fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
   fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
 
   bench::SoakOptions soak;
