@@ -339,11 +339,14 @@ void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds
 template <class T>
 class CycloneWriter final : public Writer<T> {
  public:
-  CycloneWriter(dds_entity_t publisher, dds_entity_t topic, std::chrono::milliseconds lease) {
+  // `depth`: another keep-last depth than the topic's (0: the topic's).
+  CycloneWriter(dds_entity_t publisher, dds_entity_t topic, std::chrono::milliseconds lease, int depth = 0) {
     Qos qos;
-    apply_common(qos.q, Topic<T>::spec, lease, true);
+    TopicSpec spec = Topic<T>::spec;
+    if (depth > 0) spec.history_depth = depth;
+    apply_common(qos.q, spec, lease, true);
     // DDS-NOTES fix 2: late joiners get only the durability-service depth of history.
-    dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, Topic<T>::spec.history_depth,
+    dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, spec.history_depth,
                                 DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     writer_ = dds_create_writer(publisher, topic, qos.q, nullptr);
     check(writer_, std::string("cannot create a writer on ") + Topic<T>::spec.name);
@@ -539,7 +542,8 @@ class CycloneBus final : public Bus {
   std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(9); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(0, std::move(h)); }
   std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) override {
-    return std::make_unique<CycloneWriter<Call>>(in_partitions(publishers_, partitions, dds_create_publisher), topic<Call>(0), options_.lease);
+    return std::make_unique<CycloneWriter<Call>>(in_partitions(publishers_, partitions, dds_create_publisher), topic<Call>(0), options_.lease,
+                                                 Topic<Call>::channel_depth);
   }
   std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call> h, const std::vector<std::string>& partitions) override {
     return std::make_unique<CycloneReader<Call>>(in_partitions(subscribers_, partitions, dds_create_subscriber), topic<Call>(0), std::move(h),

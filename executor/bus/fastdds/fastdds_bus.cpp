@@ -292,11 +292,14 @@ void apply_common(Qos& q, const TopicSpec& spec, std::chrono::milliseconds lease
 template <class T>
 class FastWriter final : public Writer<T> {
  public:
-  FastWriter(dds::Publisher* publisher, dds::Topic* topic, std::chrono::milliseconds lease)
+  // `depth`: another keep-last depth than the topic's (0: the topic's).
+  FastWriter(dds::Publisher* publisher, dds::Topic* topic, std::chrono::milliseconds lease, int depth = 0)
       : publisher_(publisher) {
     dds::DataWriterQos q;
     publisher->get_default_datawriter_qos(q);
-    apply_common(q, Topic<T>::spec, lease);
+    TopicSpec spec = Topic<T>::spec;
+    if (depth > 0) spec.history_depth = depth;
+    apply_common(q, spec, lease);
     // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
     q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
     // A heartbeat piggybacked on every fragment of a large sample announces it before it is
@@ -537,7 +540,7 @@ class FastBus final : public Bus {
   std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(); }
   std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(std::move(h)); }
   std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) override {
-    return std::make_unique<FastWriter<Call>>(publisher_in(partitions), topic_for<Call>(), options_.lease);
+    return std::make_unique<FastWriter<Call>>(publisher_in(partitions), topic_for<Call>(), options_.lease, Topic<Call>::channel_depth);
   }
   std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call> h, const std::vector<std::string>& partitions) override {
     return std::make_unique<FastReader<Call>>(subscriber_in(partitions), topic_for<Call>(), std::move(h), options_.lease, senders_.get());

@@ -20,6 +20,10 @@ struct Topic;
 template <>
 struct Topic<Call> {
   static constexpr TopicSpec spec{"parex/call", Durability::volatile_, 1000, false};
+  // A writer in one agent's channel (Bus::call_writer_to) holds this many: the calls to one
+  // agent not yet acknowledged. Cyclone DDS keeps a writer's whole keep-last depth, acknowledged
+  // or not (a daemon with four channels of 1000 held some 20 MB more).
+  static constexpr int channel_depth = 100;
 };
 template <>
 struct Topic<Bid> {
