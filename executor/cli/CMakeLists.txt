@@ -4,4 +4,4 @@ target_include_directories(parex_cli INTERFACE include)
 target_link_libraries(parex_cli INTERFACE Threads::Threads)
 
 add_executable(parex-executor parex_executor.cpp)
-target_link_libraries(parex-executor PRIVATE parex_groot parex_daemon parex_dispatch parex_sim parex_pddl parex_planner parex_cli nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt parex_warnings)
+target_link_libraries(parex-executor PRIVATE parex_groot parex_daemon parex_dispatch parex_sim parex_pddl parex_planner parex_cli nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt spdlog::spdlog parex_warnings)

@@ -3,6 +3,7 @@
 // interrupted), 2 bad input or usage.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <spdlog/cfg/env.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -371,6 +372,7 @@ int serve(const Flags& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  spdlog::cfg::load_env_levels();  // SPDLOG_LEVEL=debug shows what the dispatcher decides (its channels, say)
   CLI::App app{"parex-executor: execute a PDDL temporal plan as early as its causal order allows"};
   Flags f;
   app.add_option("DOMAIN", f.domain, "domain file (not with --serve)")->check(CLI::ExistingFile);

@@ -140,8 +140,14 @@ TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
   auto args = executor_args(vendor, d);
   args.insert(args.end(), {"--trace", trace.string()});
   std::string out;
-  ASSERT_EQ(run_logged("parex-executor", args, &out), 0) << out;
+  ::setenv("SPDLOG_LEVEL", "debug", 1);  // the executor says when an agent's channel is in use
+  const int code = run_logged("parex-executor", args, &out);
+  ::unsetenv("SPDLOG_LEVEL");
+  ASSERT_EQ(code, 0) << out;
   EXPECT_NE(out.find("ratio"), std::string::npos) << out;
+  // The permissions allow the agents' channels (partitions under the fleet's): calls to a robot
+  // go on its own, past access control.
+  EXPECT_NE(out.find("calls to robot1 now go on its channel"), std::string::npos) << out;
   EXPECT_TRUE(test::sciroc_trace_revalidates(trace));
   fs::remove(trace);
   if (vendor == "fastdds") {

@@ -515,6 +515,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
       if (auto d = direct_.find(bid.agent_id); d != direct_.end() && !d->second.ready) {
         d->second.ready = true;
         d->second.matched = d->second.writer->matched_readers();
+        spdlog::debug("calls to {} now go on its channel ({} reader(s) there)", bid.agent_id, d->second.matched);
       }
       return;
     }
