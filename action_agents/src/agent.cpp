@@ -114,7 +114,7 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
   }
   s.work_time = work_time;
   // A step held for later says so: a resumed executor must not take it for work under way.
-  s.message = message.empty() && w.held && state == bus::ActionState::assigned ? "reserved" : message;
+  s.message = message.empty() && w.held && state == bus::ActionState::assigned ? bus::kReserved : message;
   status_->write(s);
 }
 
@@ -190,6 +190,11 @@ void Agent::release(const bus::Call& c) {
   for (auto& w : work_) {
     if (w.call.run_id == c.run_id && w.call.step_id == c.step_id && w.call.call_id == c.call_id) {
       w.held = false;  // poll_work starts it as soon as there is capacity
+      // The executor waits to hear of the start: RUNNING follows in this pass when a slot is
+      // free; otherwise the step queues, and ASSIGNED says the start came.
+      int running = 0;
+      for (const auto& other : work_) running += other.running ? 1 : 0;
+      if (!w.running && running >= options_.concurrency) report(w, bus::ActionState::assigned, 0.0);
       return;
     }
   }

@@ -11,8 +11,7 @@
       <transport_descriptor>
         <transport_id>parex_udp</transport_id>
         <type>UDPv4</type>
-        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
-        <sendBufferSize>2097152</sendBufferSize>
+        <!-- Bursts of bids overflowed the 208 KiB default receive buffer (see fastdds-loopback.xml). -->
         <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>

@@ -16,8 +16,7 @@
           <address>192.168.1.10</address>
         </interfaceWhiteList>
         <maxInitialPeersRange>20</maxInitialPeersRange>
-        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
-        <sendBufferSize>2097152</sendBufferSize>
+        <!-- Bursts of bids overflowed the 208 KiB default receive buffer (see fastdds-loopback.xml). -->
         <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>

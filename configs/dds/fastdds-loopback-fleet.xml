@@ -13,8 +13,7 @@
         </interfaceWhiteList>
         <!-- Announcements go to the ports of participant ids 0..159 of 127.0.0.1. -->
         <maxInitialPeersRange>160</maxInitialPeersRange>
-        <!-- Bursts of bids overflowed 208 KiB default socket buffers (see fastdds-loopback.xml). -->
-        <sendBufferSize>2097152</sendBufferSize>
+        <!-- Bursts of bids overflowed the 208 KiB default receive buffer (see fastdds-loopback.xml). -->
         <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>

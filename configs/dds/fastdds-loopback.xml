@@ -13,9 +13,9 @@
              participant ids 0..119 of 127.0.0.1; more would reach domain id + 1 (see *-fleet.xml). -->
         <maxInitialPeersRange>120</maxInitialPeersRange>
         <!-- Bursts (twenty bids at once for each of twenty calls) overflowed the system's default
-             208 KiB socket buffers: UDP drops, each repaired only at the next heartbeat. Linux caps
-             these at net.core.rmem_max / wmem_max (README, "Fleets"). -->
-        <sendBufferSize>2097152</sendBufferSize>
+             208 KiB receive buffer: UDP drops, each repaired only at the next heartbeat. Linux caps
+             it at net.core.rmem_max (README, "Running a fleet by hand"). The send buffer stays the
+             system's: a 2 MiB one let a large request burst past its readers' buffers and be lost. -->
         <receiveBufferSize>2097152</receiveBufferSize>
       </transport_descriptor>
     </transport_descriptors>

@@ -259,7 +259,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
       if (step < 0 || step >= total) continue;
       if (st.state == bus::ActionState::succeeded) {
         rs.run.resume_succeeded.push_back(step);
-      } else if (st.state == bus::ActionState::running || (st.state == bus::ActionState::assigned && st.message != "reserved")) {
+      } else if (st.state == bus::ActionState::running || (st.state == bus::ActionState::assigned && st.message != bus::kReserved)) {
         // Under way, or queued at its agent behind other work: adopted. A step an agent only
         // holds (won ahead by the crashed executor) is run as if new: its holder bids for it
         // like the others, and gives it back unless it wins again.

@@ -187,7 +187,7 @@ class AgentChannels : public ::testing::TestWithParam<std::string> {};
 TEST_P(AgentChannels, ARobotsStepsAreCalledOnItsChannelNotToTheWholeFleet) {
   const std::string vendor = GetParam();
   const int d = test::domain::kAgentChannelRunBase + (vendor == "cyclonedds");
-  const sim::Lattice l{2, 8, true};
+  const sim::Lattice l{2, 30, true};
   const auto files = write_lattice(l, "channels-" + vendor);
   auto watch = bus::make_bus(bus::parse_vendor(vendor), {d, "", 1000ms});
   test::Collector<bus::Call> fleet_only, every_channel;

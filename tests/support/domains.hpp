@@ -75,6 +75,7 @@ inline constexpr int kDispatcherUnacked = 131;
 inline constexpr int kRotatingLongRun = 132;
 inline constexpr int kAgentChannelBase = 133;  // +0..5: (writer vendor, reader vendor, partition)
 inline constexpr int kAgentChannelRunBase = 139;  // +0 Fast DDS, +1 Cyclone DDS
+inline constexpr int kDispatcherLostStart = 141;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86.
 
 }  // namespace parex::test::domain

@@ -141,6 +141,25 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
     lock.unlock();
     for (const auto& i : items) process(i);
   }
+  // Their channels too, for a moment: until then calls to them go to the whole fleet (and an
+  // agent that reads no channel never answers there).
+  const auto channels_by = std::min(deadline, Clock::now() + std::chrono::milliseconds(500));
+  auto channels_ready = [&] {
+    return std::all_of(agents_.begin(), agents_.end(), [&](const auto& a) {
+      auto d = direct_.find(a.first);
+      return !a.second.alive || !a.second.answered_ping || d == direct_.end() || d->second.ready || d->second.writer->matched_readers() == 0;
+    });
+  };
+  while (!channels_ready() && Clock::now() < channels_by) {
+    ping_directs(Clock::now());
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, std::min(next_deadline(channels_by), channels_by), [&] { return !inbox_.empty() || interrupted_.has_value(); });
+    if (interrupted_) return false;
+    std::deque<Item> items;
+    items.swap(inbox_);
+    lock.unlock();
+    for (const auto& i : items) process(i);
+  }
   return true;
 }
 
@@ -281,6 +300,11 @@ void DdsDispatcher::start(const bt::StepCall& call) {
   if (auto it = assigned_.find(call.step); it != assigned_.end() && it->second.reserved && !it->second.finished) {
     Assignment& a = it->second;
     a.reserved = false;
+    // The start is a volatile sample too: it counts as heard of at the agent's next ASSIGNED
+    // (not a reservation's) or RUNNING, and is sent again until then.
+    a.started = true;
+    a.acknowledged = false;
+    a.resends = 0;
     a.ack_deadline = Clock::now() + options_.bid_timeout;
     send(call.step, a, bus::CallKind::start);
     if (on_note) on_note({"release", call.step, a.agent, a.cost, now()});
@@ -465,7 +489,13 @@ void DdsDispatcher::process(const Item& item) {
     a.capabilities = seen->info.capabilities;
     a.state = seen->info.state;
     a.concurrency = std::max(1, static_cast<int>(seen->info.concurrency));
+    const bool back = !a.alive;
     a.alive = true;
+    if (auto d = direct_.find(a.id); d != direct_.end() && (back || seen->info.state == bus::AgentState::offline)) {
+      d->second.ready = false;  // a restarted agent's reader may not be in step yet: ask again
+      d->second.ping_every = options_.first_resend;
+      d->second.next_ping = Clock::now();
+    }
     if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id);
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
@@ -514,7 +544,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
     if (bid.call_id == direct_ping_ + bid.agent_id) {
       if (auto d = direct_.find(bid.agent_id); d != direct_.end() && !d->second.ready) {
         d->second.ready = true;
-        d->second.matched = d->second.writer->matched_readers();
+        d->second.matched = d->second.pinged_matched;
         spdlog::debug("calls to {} now go on its channel ({} reader(s) there)", bid.agent_id, d->second.matched);
       }
       return;
@@ -634,7 +664,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
   a.reserved = w.reserve && !w.start_requested;
   a.next_refresh = a.assigned_at + options_.hold_refresh;
-  a.direct = direct_ready(a.agent);
+  a.direct = route_for(a.agent);
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, bus::kAwarded);
   send(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign);
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
@@ -665,6 +695,17 @@ void DdsDispatcher::send(int step, const Assignment& a, bus::CallKind kind) {
   calls_->write(c);
 }
 
+bool DdsDispatcher::route_for(const std::string& agent) {
+  // While anything of ours is outstanding at the agent (a second award of one step, say), its
+  // calls keep the way they went: two writers are not ordered with each other.
+  if (auto o = outstanding_.find(agent); o != outstanding_.end()) {
+    for (int step : o->second) {
+      if (auto it = assigned_.find(step); it != assigned_.end() && !it->second.finished) return it->second.direct;
+    }
+  }
+  return direct_ready(agent);
+}
+
 bool DdsDispatcher::direct_ready(const std::string& agent) {
   auto it = direct_.find(agent);
   if (!options_.direct_calls || it == direct_.end() || !it->second.ready) return false;
@@ -690,9 +731,14 @@ void DdsDispatcher::open_direct(const std::string& agent) {
 void DdsDispatcher::ping_directs(Clock::time_point t) {
   for (auto& [id, d] : direct_) {
     if (d.ready || t < d.next_ping) continue;
+    const int matched = d.writer->matched_readers();
+    if (matched == 0) {
+      d.next_ping = t + options_.first_resend;  // not matched yet: look again soon
+      continue;
+    }
     d.next_ping = t + d.ping_every;
     d.ping_every = std::min(d.ping_every * 2, std::chrono::milliseconds(1000));
-    if (d.writer->matched_readers() == 0) continue;  // not matched yet: look again then
+    d.pinged_matched = matched;  // an answer vouches for these readers, not for ones matched later
     bus::Call ping;
     ping.run_id = options_.run_id;
     ping.step_id = -1;
@@ -727,6 +773,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   // nothing of the agent. Taken for an acknowledgement, a lost assignment was never sent again.
   if (s.state == bus::ActionState::assigned && s.message == bus::kAwarded) return;
   a.last_heard = Clock::now();  // progress reports and repeats count as signs of life
+  if (a.started && s.state == bus::ActionState::assigned && s.message == bus::kReserved) return;  // from before the start
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
   if (s.state != bus::ActionState::assigned) a.last = s.state;
@@ -814,7 +861,7 @@ void DdsDispatcher::check_deadlines() {
     }
     ++a.resends;
     a.ack_deadline = t + options_.bid_timeout;
-    send(step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign);
+    send(step, a, a.reserved ? bus::CallKind::reserve : a.started ? bus::CallKind::start : bus::CallKind::assign);
   }
   award_closed();
 }

@@ -303,3 +303,74 @@ TEST(DdsDispatcher, AnAssignmentTheAgentNeverAcknowledgesIsSentAgainThenFails) {
   EXPECT_GE(assigns.begin()->second, 2) << "the assignment was not sent again";
   reader.reset();
 }
+
+// A step won ahead is started by one call; when that call is lost the agent keeps holding the
+// step (its reservation was acknowledged long before). The start is sent again until the agent
+// says it came: this scripted agent ignores the first start, and the step runs on the second.
+TEST(DdsDispatcher, ALostStartOfAReservedStepIsSentAgain) {
+  const int d = test::domain::kDispatcherLostStart;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-loststart-0001-aaaa";
+  o.bid_timeout = 300ms;
+  o.bid_retries = 3;
+  o.silence = 30000ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  const std::string me = "forgetful-agent-0001";
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  info->write({me, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  std::mutex m;
+  int starts = 0;
+  auto report = [&](const bus::Call& c, bus::ActionState state, const std::string& message) {
+    bus::ActionStatus s;
+    s.run_id = c.run_id;
+    s.step_id = c.step_id;
+    s.call_id = c.call_id;
+    s.state = state;
+    s.agent_id = me;
+    s.message = message;
+    if (state == bus::ActionState::succeeded) s.work_time = 0.01;
+    status->write(s);
+  };
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                if (c.kind == bus::CallKind::call_for_bids) {
+                                                  bids->write({c.run_id, c.step_id, c.call_id, me, 1.0});
+                                                } else if (c.target_agent != me) {
+                                                } else if (c.kind == bus::CallKind::reserve) {
+                                                  report(c, bus::ActionState::assigned, bus::kReserved);
+                                                } else if (c.kind == bus::CallKind::start) {
+                                                  std::lock_guard l(m);
+                                                  if (++starts == 1) return;  // lost
+                                                  report(c, bus::ActionState::running, "");
+                                                  report(c, bus::ActionState::succeeded, "");
+                                                }
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(1, 30s));
+  dispatcher.begin(1);
+  const bt::StepCall call{0, "move", {"r", "home", "depot"}, 2.0};
+  dispatcher.prepare(call);
+  const auto held_by = std::chrono::steady_clock::now() + 20s;
+  while (!dispatcher.reserved(0) && std::chrono::steady_clock::now() < held_by) {
+    dispatcher.drain();
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(dispatcher.reserved(0)) << "the auction ahead did not end in a reservation";
+  dispatcher.start(call);
+  std::optional<bt::StepEvent> done;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (!done && std::chrono::steady_clock::now() < deadline) {
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_TRUE(e.has_value());
+    ASSERT_NE(e->kind, bt::StepEvent::Kind::failed) << e->message;
+    if (e->kind == bt::StepEvent::Kind::done) done = e;
+  }
+  ASSERT_TRUE(done) << "the step never ran: its lost start was not sent again";
+  std::lock_guard l(m);
+  EXPECT_GE(starts, 2);
+  reader.reset();
+}

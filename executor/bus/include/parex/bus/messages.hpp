@@ -208,5 +208,9 @@ bool is_terminal(ActionState state);
 // The message of the ASSIGNED sample the executor writes when it awards a step. An agent's own
 // ASSIGNED, its acknowledgement, says "" or "reserved"; the award is never an acknowledgement.
 inline constexpr const char* kAwarded = "awarded";
+// The message of an agent's ASSIGNED for a step it holds (won ahead, not started). After the
+// executor's start call such a sample is from before it: the start is acknowledged by ASSIGNED
+// "" (queued behind other work) or RUNNING.
+inline constexpr const char* kReserved = "reserved";
 
 }  // namespace parex::bus

@@ -151,6 +151,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
     bool finished = false;
     bool reserved = false;  // held by the agent until the start call
+    bool started = false;   // ... which was sent: acknowledged by ASSIGNED (not "reserved") or RUNNING
     std::optional<std::chrono::steady_clock::time_point> running_since;  // its RUNNING report
     std::chrono::steady_clock::time_point assigned_at;
     std::chrono::steady_clock::time_point next_refresh;
@@ -166,7 +167,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   struct Direct {
     std::unique_ptr<bus::Writer<bus::Call>> writer;
     bool ready = false;  // the agent answered a ping written here
-    int matched = 0;     // readers matched when it did (another count: ask again)
+    int matched = 0;     // readers matched when the answered ping was written (another count: ask again)
+    int pinged_matched = 0;
     std::chrono::milliseconds ping_every{20};
     std::chrono::steady_clock::time_point next_ping;
   };
@@ -208,6 +210,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void send(int step, const Assignment& a, bus::CallKind kind);
   // The agent's channel can be used: it answered a ping there, and no reader came or went since.
   bool direct_ready(const std::string& agent);
+  // The way a new assignment to the agent goes: that of its assignments still outstanding here,
+  // else its channel when ready.
+  bool route_for(const std::string& agent);
   // Opens a channel to an agent just seen, and pings the channels not answered yet.
   void open_direct(const std::string& agent);
   void ping_directs(std::chrono::steady_clock::time_point t);
