@@ -664,7 +664,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
   a.reserved = w.reserve && !w.start_requested;
   a.next_refresh = a.assigned_at + options_.hold_refresh;
-  a.direct = route_for(a.agent);
+  a.direct = route_for(w.call.step, a.agent);
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, bus::kAwarded);
   send(w.call.step, a, a.reserved ? bus::CallKind::reserve : bus::CallKind::assign);
   if (on_note) on_note({"assign", w.call.step, a.agent, a.cost, now()});
@@ -695,14 +695,11 @@ void DdsDispatcher::send(int step, const Assignment& a, bus::CallKind kind) {
   calls_->write(c);
 }
 
-bool DdsDispatcher::route_for(const std::string& agent) {
-  // While anything of ours is outstanding at the agent (a second award of one step, say), its
-  // calls keep the way they went: two writers are not ordered with each other.
-  if (auto o = outstanding_.find(agent); o != outstanding_.end()) {
-    for (int step : o->second) {
-      if (auto it = assigned_.find(step); it != assigned_.end() && !it->second.finished) return it->second.direct;
-    }
-  }
+bool DdsDispatcher::route_for(int step, const std::string& agent) {
+  // The step awarded again to the agent that still has it (two auctions both awarded): the
+  // same way, or the first award's cancel could overtake the second (two writers are not
+  // ordered with each other). Other steps' calls may go either way: each has its own call id.
+  if (auto it = assigned_.find(step); it != assigned_.end() && !it->second.finished && it->second.agent == agent) return it->second.direct;
   return direct_ready(agent);
 }
 

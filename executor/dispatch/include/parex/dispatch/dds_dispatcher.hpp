@@ -210,9 +210,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void send(int step, const Assignment& a, bus::CallKind kind);
   // The agent's channel can be used: it answered a ping there, and no reader came or went since.
   bool direct_ready(const std::string& agent);
-  // The way a new assignment to the agent goes: that of its assignments still outstanding here,
-  // else its channel when ready.
-  bool route_for(const std::string& agent);
+  // The way a new assignment of `step` to the agent goes: that of the agent's unfinished
+  // assignment of the same step (awarded twice), else its channel when ready.
+  bool route_for(int step, const std::string& agent);
   // Opens a channel to an agent just seen, and pings the channels not answered yet.
   void open_direct(const std::string& agent);
   void ping_directs(std::chrono::steady_clock::time_point t);
