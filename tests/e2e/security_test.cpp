@@ -234,9 +234,11 @@ TEST(SecureWire, NoPlanTextInClearOnASecureDomainAndSomeOnAPlainOne) {
   if (::geteuid() != 0 || !fs::exists("/usr/bin/tcpdump")) GTEST_SKIP() << "capturing loopback needs tcpdump (scripts/setup installs it) and root";
   auto capture = [&](int d, bool secure) {
     const fs::path pcap = temp("wire-" + std::to_string(d) + ".pcap");
-    // Only this domain's ports (RTPS: 7400 + 250 d and the next 249): other tests run beside this one.
+    // Only what goes to this domain's ports (RTPS: 7400 + 250 d and the next 249): other tests
+    // run beside this one, and a Fast DDS participant sends from an ephemeral port, which may
+    // fall in this range (a source-or-destination filter once caught another test's plain run).
     const int base = 7400 + 250 * d;
-    test::ChildProcess dump("/usr/bin/tcpdump", {"-i", "lo", "-U", "-w", pcap.string(), "udp", "portrange",
+    test::ChildProcess dump("/usr/bin/tcpdump", {"-i", "lo", "-U", "-w", pcap.string(), "udp", "dst", "portrange",
                                                  std::to_string(base) + "-" + std::to_string(base + 249)});
     std::this_thread::sleep_for(1s);
     {
