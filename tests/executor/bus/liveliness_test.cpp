@@ -22,8 +22,10 @@ class Liveliness : public ::testing::TestWithParam<Combo> {};
 
 constexpr auto kLease = 500ms;
 // Detection may take up to one lease after the last assertion; the margin absorbs a loaded
-// 2-core machine (the vendors check leases on their own timer threads).
-constexpr auto kMargin = 3000ms;
+// 2-core machine (the vendors check leases on their own timer threads). Fast DDS may report the
+// loss only at the participant's lease (DDS-NOTES fact 10; the bus sets it to at least 2 s):
+// 3 s was once too little in the sanitized pass (fast DDS to Fast DDS, not seen in 3.5 s).
+constexpr auto kMargin = 6000ms;
 
 }  // namespace
 
