@@ -14,6 +14,8 @@
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastrtps/attributes/LibrarySettingsAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <spdlog/spdlog.h>
 
@@ -21,6 +23,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "../src/backends.hpp"
 #include "../src/sender_check.hpp"
@@ -32,6 +35,7 @@ namespace parex::bus {
 namespace {
 
 namespace dds = eprosima::fastdds::dds;
+namespace fastrtps = eprosima::fastrtps;
 using eprosima::fastrtps::Duration_t;
 using eprosima::fastrtps::fixed_string;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
@@ -300,6 +304,16 @@ class FastWriter final : public Writer<T> {
     TopicSpec spec = Topic<T>::spec;
     if (depth > 0) spec.history_depth = depth;
     apply_common(q, spec, lease);
+    // Calls and bids: the writer keeps its history (transient-local) though the topic is
+    // volatile; volatile readers still get no history, so what they receive is unchanged. A
+    // volatile Fast DDS 2.9 writer drops each sample once every reader has acknowledged it,
+    // which leaves holes in its history. A reader whose acknowledged mark stays below a hole
+    // (one matched while samples were being written) then gets, with every later sample, a GAP
+    // from that hole to the newest sequence number, and walks it one number at a time (a gettid
+    // syscall each, in Debian's build). On parex/call that cost grew with every call: a fleet of
+    // 20 interchangeable agents fell behind at about call 3,500 of a 10,000-step run, and failed.
+    // Requests and controls stay volatile: a request can be megabytes, and they are few.
+    if constexpr (std::is_same_v<T, Call> || std::is_same_v<T, Bid>) q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
     // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
     q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
     // A heartbeat piggybacked on every fragment of a large sample announces it before it is
@@ -467,6 +481,13 @@ class FastBus final : public Bus {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     // DDS-NOTES trap: the XML default profile applies only through get_default_*_qos().
     factory->load_profiles();
+    // In-process delivery off: Fast DDS 2.9 delivers nothing in-process from a transient-local
+    // writer to a volatile reader, as call and bid writers are (FastWriter). Samples
+    // between participants of one process, and a participant's own, go by loopback UDP instead.
+    // Set after the XML profiles load, so that no library_settings there turns it back on.
+    fastrtps::LibrarySettingsAttributes library = fastrtps::xmlparser::XMLProfileManager::library_settings();
+    library.intraprocess_delivery = fastrtps::INTRAPROCESS_OFF;
+    fastrtps::xmlparser::XMLProfileManager::library_settings(library);
     dds::DomainParticipantQos pq;
     factory->get_default_participant_qos(pq);
     pq.name("parex");

@@ -72,6 +72,57 @@ INSTANTIATE_TEST_SUITE_P(
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });
 
+// Volatile topics stay volatile for their readers: a parex/call reader that joins after 200 calls
+// (another reader took them) gets none of them, only what is written once it is matched. (The
+// Fast DDS backend's writers keep their history on every topic; this is what must not change.)
+class VolatileLateJoiner : public ::testing::TestWithParam<Combo> {};
+
+TEST_P(VolatileLateJoiner, ACallReaderThatJoinsLateGetsNoCallWrittenBeforeIt) {
+  const Combo combo = GetParam();
+  auto writer_bus = bus::make_bus(combo.writer, {combo.domain, "", 1000ms});
+  auto reader_bus = bus::make_bus(combo.reader, {combo.domain, "", 1000ms});
+  auto writer = writer_bus->writer<bus::Call>();
+  test::Collector<bus::Call> early;
+  auto early_reader = reader_bus->reader<bus::Call>(early.handlers());
+  auto call = [](const std::string& id) {
+    bus::Call c;
+    c.run_id = run_id(1);
+    c.call_id = id;
+    c.kind = bus::CallKind::call_for_bids;
+    c.action = "move";
+    return c;
+  };
+  // In step with the early reader first (a sample just after a match can be lost, DDS-NOTES fact 8).
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (early.samples().empty() && std::chrono::steady_clock::now() < deadline) {
+    writer->write(call("sync"));
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_FALSE(early.samples().empty()) << "the early reader never matched the writer";
+  for (int i = 0; i < 200; ++i) writer->write(call("old-" + std::to_string(i)));
+  ASSERT_TRUE(writer->wait_for_acks(10s));
+
+  test::Collector<bus::Call> late;
+  auto late_reader = reader_bus->call_reader_for(late.handlers(), {"a1"});
+  while (late.samples().empty() && std::chrono::steady_clock::now() < deadline) {
+    writer->write(call("new"));
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_FALSE(late.samples().empty()) << "the late reader never matched the writer";
+  std::this_thread::sleep_for(500ms);  // anything older would come with the history; give it time
+  for (const auto& c : late.samples()) EXPECT_EQ(c.call_id, "new") << "a late reader got a call written before it joined";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, VolatileLateJoiner,
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kVolatileLateJoinerBase + 0},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kVolatileLateJoinerBase + 1},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kVolatileLateJoinerBase + 2},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kVolatileLateJoinerBase + 3}),
+    [](const auto& info) {
+      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
+    });
+
 // A rotating writer (bounded by runs) and a long run beside many short ones: the long run's
 // steps written generations ago stay for a late joiner while the run goes on, and the short
 // runs beyond the bound are gone. Without the copy of a spanning run into the new generation,
