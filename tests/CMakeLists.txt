@@ -133,12 +133,13 @@ set_tests_properties(bench.daemon_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
-# parex-bench fleet on one small row: the real path (agent processes, a lattice), no figures asserted.
+# parex-bench fleet on small rows: the real path (agent processes, a lattice), and the floor
+# (echo processes) on both vendors; no figures asserted.
 add_test(NAME bench.fleet_runs_a_small_lattice
-         COMMAND parex-bench fleet --agents 4 --steps 40 --kinds interchangeable,robot-bound --dds cyclonedds --time-scale 0.02
+         COMMAND parex-bench fleet --floor --agents 4 --steps 40 --kinds interchangeable,robot-bound --dds fastdds,cyclonedds --time-scale 0.02
                  --domain-id 99 --out ${CMAKE_BINARY_DIR}/fleet-test)
 set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LABELS dds
-  PASS_REGULAR_EXPRESSION "cyclonedds +robot-bound +4 +40 +0.02 +10.000"
+  PASS_REGULAR_EXPRESSION "fastdds +floor +4 +40 +0.02 +10.000 .*cyclonedds +floor +4 +40 +0.02 +10.000 .*cyclonedds +robot-bound +4 +40 +0.02 +10.000"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
 # The secure pairs (same vendor only: across vendors they do not authenticate reliably).

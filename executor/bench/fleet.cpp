@@ -16,6 +16,7 @@
 
 #include "parex/dispatch/dds_dispatcher.hpp"
 #include "parex/dispatch/plan_run.hpp"
+#include "floor.hpp"
 #include "parex/sim/lattice.hpp"
 #include "rss.hpp"
 
@@ -165,6 +166,28 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   return row;
 }
 
+Row floor_row(const FleetOptions& o, const std::string& vendor, int agents, int steps, double scale, int domain) {
+  Row row;
+  row.vendor = vendor;
+  row.kind = "floor";
+  row.agents = agents;
+  row.time_scale = scale;
+  const int depth = std::max(1, steps / agents);
+  row.steps = agents * depth;
+  row.critical_path = depth;  // one plan second per layer
+  const auto f = run_floor(bus::parse_vendor(vendor), agents, depth, scale, domain, o.lease_ms, o.self_exe);
+  row.discovery_s = f.discovery_s;
+  if (!f.ok) {
+    row.failure = f.failure;
+    return row;
+  }
+  row.ok = true;
+  row.makespan = row.bound = f.makespan;
+  row.hop_p50_ms = f.hop_p50_ms;
+  row.hop_p99_ms = f.hop_p99_ms;
+  return row;
+}
+
 void write_svg(const std::string& path, const std::vector<Row>& rows) {
   const int bar = 26, gap = 8, left = 330, width = 820;
   const int height = static_cast<int>(rows.size()) * (bar + gap) + 60;
@@ -207,12 +230,18 @@ int run_fleet(const FleetOptions& o) {
     for (double scale : o.time_scales) {
       for (int steps : o.steps) {
         for (int agents : o.agents) {
-          for (const auto& kind : o.kinds) {
+          std::vector<std::string> kinds = o.kinds;
+          if (o.floor) kinds.insert(kinds.begin(), "floor");
+          for (const auto& kind : kinds) {
             fmt::print(stderr, "running {} {} agents {} steps {} scale {} ...\n", vendor, agents, steps, kind, scale);
-            Row r = run_row(o, vendor, kind, agents, steps, scale, o.domain_id);
+            Row r = kind == "floor" ? floor_row(o, vendor, agents, steps, scale, o.domain_id) : run_row(o, vendor, kind, agents, steps, scale, o.domain_id);
             if (!r.ok) {
               ++failures;
               fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6}  FAILED: {}\n", r.vendor, r.kind, r.agents, r.steps, r.time_scale, r.failure);
+            } else if (r.kind == "floor") {  // no executor: no CPU or memory of its own to show
+              fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9.3f} {:>9.3f} {:>8.4f} {:>7.2f} ms {:>7.2f} ms {:>9} {:>9} {:>9} {:>7.2f} s\n", r.vendor,
+                         r.kind, r.agents, r.steps, r.time_scale, r.critical_path, r.makespan, r.makespan / r.critical_path, r.hop_p50_ms,
+                         r.hop_p99_ms, "-", "-", "-", r.discovery_s);
             } else {
               fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9.3f} {:>9.3f} {:>8.4f} {:>7.2f} ms {:>7.2f} ms {:>6.0f} us {:>6.1f} MB {:>6.1f} MB {:>7.2f} s\n",
                          r.vendor, r.kind, r.agents, r.steps, r.time_scale, r.critical_path, r.makespan, r.makespan / r.critical_path,

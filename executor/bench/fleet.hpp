@@ -24,6 +24,8 @@ struct FleetOptions {
   bool bid_ahead = true;
   bool direct_calls = true;  // calls to one agent on its channel (DispatchOptions::direct_calls)
   std::string trace_dir;     // a trace per row there (VENDOR-KIND-AGENTS-STEPS.jsonl), when set
+  bool floor = false;        // also a "floor" row per lattice: the host's limit (floor.hpp)
+  std::string self_exe;      // parex-bench, for the floor agents
 };
 
 // Prints the table, writes fleet.csv and fleet.svg into out_dir; 0, or 1 when a run failed.

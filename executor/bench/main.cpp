@@ -12,6 +12,7 @@
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
+#include "floor.hpp"
 #include "solve.hpp"
 #include "sciroc.hpp"
 
@@ -83,6 +84,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
 
+  std::string floor_vendor = "fastdds", floor_id;
+  int floor_domain = 150, floor_lease = 1000;
+  double floor_scale = 0.1;
+  auto* floor_cmd = app.add_subcommand("fleet-floor-agent", "(internal) a floor agent of fleet --floor; exits on SIGTERM");
+  floor_cmd->group("");
+  floor_cmd->add_option("--dds", floor_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  floor_cmd->add_option("--domain-id", floor_domain)->check(CLI::Range(0, 232));
+  floor_cmd->add_option("--lease", floor_lease)->check(CLI::Range(50, 600000));
+  floor_cmd->add_option("--id", floor_id)->required();
+  floor_cmd->add_option("--time-scale", floor_scale)->check(CLI::PositiveNumber);
   bench::FleetOptions fleet;
   auto* fleet_cmd = app.add_subcommand("fleet", "dispatch at fleet scale: generated lattices, N agent processes, makespan over the plan's "
                                                 "critical path, overhead per step, executor CPU and memory, discovery time");
@@ -105,6 +116,9 @@ int main(int argc, char** argv) {
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_flag("!--no-direct-calls", fleet.direct_calls, "write every call to the whole fleet (no agent channels), to compare");
   fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
+  fleet_cmd->add_flag("--floor", fleet.floor,
+                      "also run each lattice with nothing of parex's dispatch: one START to each step's agent and one SUCCEEDED back "
+                      "(echo processes), the limit this host allows");
   fleet_cmd->add_option("--out", fleet.out_dir, "where fleet.csv and fleet.svg go")->capture_default_str();
 
   bench::SoakOptions soak;
@@ -156,9 +170,11 @@ int main(int argc, char** argv) {
       soak.bin_dir = exe.substr(0, exe.rfind('/'));
       return bench::run_soak(soak);
     }
+    if (*floor_cmd) return bench::run_floor_agent(bus::parse_vendor(floor_vendor), floor_domain, floor_lease, floor_id, floor_scale);
     if (*fleet_cmd) {
       const std::string exe = self_exe();
       fleet.bin_dir = exe.substr(0, exe.rfind('/'));
+      fleet.self_exe = exe;
       return bench::run_fleet(fleet);
     }
     if (*dispatch_cmd) {
