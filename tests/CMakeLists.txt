@@ -142,6 +142,13 @@ set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LAB
   PASS_REGULAR_EXPRESSION "fastdds +floor +4 +40 +0.02 +10.000 .*cyclonedds +floor +4 +40 +0.02 +10.000 .*cyclonedds +robot-bound +4 +40 +0.02 +10.000"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
+# parex-bench keymap, small, both vendors (Cyclone DDS with the domain re-made): no figures asserted.
+add_test(NAME bench.keymap_runs
+         COMMAND sh -c "$<TARGET_FILE:parex-bench> keymap --runs 300 --every 100 --renew-every 100 --domain-id 153 && $<TARGET_FILE:parex-bench> keymap --dds fastdds --runs 300 --every 100 --domain-id 153")
+set_tests_properties(bench.keymap_runs PROPERTIES TIMEOUT 120 LABELS dds
+  PASS_REGULAR_EXPRESSION "cyclonedds, participant re-made every 100 runs.*growth after the first 100 runs.*fastdds, one participant.*growth after the first 100 runs"
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
+
 # The secure pairs (same vendor only: across vendors they do not authenticate reliably).
 add_test(NAME bench.dispatch_secure_runs
          COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 123 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")

@@ -13,6 +13,7 @@
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
 #include "floor.hpp"
+#include "keymap.hpp"
 #include "solve.hpp"
 #include "sciroc.hpp"
 
@@ -140,6 +141,20 @@ int main(int argc, char** argv) {
   soak_cmd->add_option("--trace-dir", soak.trace_dir, "the daemon writes each run's trace into DIR/VENDOR (a file per run)");
   soak_cmd->add_option("--daemon-log", soak.daemon_log, "write the daemon's log to FILE.VENDOR (a line per run: first dispatch, makespan)");
 
+  bench::KeymapOptions keymap;
+  std::string keymap_vendor = "cyclonedds";
+  auto* keymap_cmd = app.add_subcommand("keymap", "a writer of per-run keyed samples alone in a process, many runs: its memory (Cyclone DDS "
+                                                  "0.10.2 keeps every key it was written; --renew-every re-makes the domain)");
+  keymap_cmd->add_option("--dds", keymap_vendor, "vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  keymap_cmd->add_option("--runs", keymap.runs, "runs")->check(CLI::Range(1, 10000000))->capture_default_str();
+  keymap_cmd->add_option("--steps", keymap.steps, "keyed samples per run")->check(CLI::Range(1, 100000))->capture_default_str();
+  keymap_cmd->add_option("--keep-runs", keymap.keep, "runs the rotating writer keeps")->check(CLI::Range(1, 1000000))->capture_default_str();
+  keymap_cmd->add_option("--renew-every", keymap.renew_every, "delete and re-make the participant every K runs (0: never)")
+      ->check(CLI::Range(0, 10000000))
+      ->capture_default_str();
+  keymap_cmd->add_option("--every", keymap.print_every, "a row every this many runs")->check(CLI::Range(1, 10000000))->capture_default_str();
+  keymap_cmd->add_option("--domain-id", keymap.domain_id, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+
   bench::SolveOptions solve;
   auto* solve_cmd = app.add_subcommand("solve", "the embedded planner on every problem of the corpus: solved, states, time, makespan beside POPF's");
   solve_cmd->add_option("--corpus", solve.corpus, "folders of domain.pddl, pNN.pddl and pNN.popf.plan (default: ../shared/corpus)");
@@ -165,6 +180,10 @@ int main(int argc, char** argv) {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain, echo_security);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*solve_cmd) return bench::run_solve(solve);
+    if (*keymap_cmd) {
+      keymap.vendor = bus::parse_vendor(keymap_vendor);
+      return bench::run_keymap(keymap);
+    }
     if (*soak_cmd) {
       const std::string exe = self_exe();
       soak.bin_dir = exe.substr(0, exe.rfind('/'));

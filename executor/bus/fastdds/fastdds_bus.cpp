@@ -313,7 +313,13 @@ class FastWriter final : public Writer<T> {
     // syscall each, in Debian's build). On parex/call that cost grew with every call: a fleet of
     // 20 interchangeable agents fell behind at about call 3,500 of a 10,000-step run, and failed.
     // Requests and controls stay volatile: a request can be megabytes, and they are few.
-    if constexpr (std::is_same_v<T, Call> || std::is_same_v<T, Bid>) q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    // Kept samples take their own size, not the type's maximum: a Call (unbounded arguments)
+    // is some 26 kB at most, and 1,000 kept calls plus 100 per channel held 65 MB more in the
+    // executor with the default preallocated payloads.
+    if constexpr (std::is_same_v<T, Call> || std::is_same_v<T, Bid>) {
+      q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      q.endpoint().history_memory_policy = fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+    }
     // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
     q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
     // A heartbeat piggybacked on every fragment of a large sample announces it before it is
