@@ -77,6 +77,7 @@ inline constexpr int kAgentChannelBase = 133;  // +0..5: (writer vendor, reader 
 inline constexpr int kAgentChannelRunBase = 139;  // +0 Fast DDS, +1 Cyclone DDS
 inline constexpr int kDispatcherLostStart = 141;
 inline constexpr int kVolatileLateJoinerBase = 142;  // +0..3: (writer vendor, reader vendor)
+inline constexpr int kDispatcherAfter = 146;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86,
 // bench.fleet 99, bench.keymap 153.
 

@@ -133,13 +133,7 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
       next_ping = Clock::now() + std::chrono::milliseconds(200);
     }
     ping_directs(Clock::now());
-    std::unique_lock lock(inbox_mutex_);
-    inbox_cv_.wait_until(lock, std::min(next_ping, deadline), [&] { return !inbox_.empty() || interrupted_.has_value(); });
-    if (interrupted_) return false;
-    std::deque<Item> items;
-    items.swap(inbox_);
-    lock.unlock();
-    for (const auto& i : items) process(i);
+    if (!process_until(std::min(next_ping, deadline))) return false;
   }
   // Their channels too, for a moment: until then calls to them go to the whole fleet (and an
   // agent that reads no channel never answers there).
@@ -152,13 +146,7 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
   };
   while (!channels_ready() && Clock::now() < channels_by) {
     ping_directs(Clock::now());
-    std::unique_lock lock(inbox_mutex_);
-    inbox_cv_.wait_until(lock, std::min(next_deadline(channels_by), channels_by), [&] { return !inbox_.empty() || interrupted_.has_value(); });
-    if (interrupted_) return false;
-    std::deque<Item> items;
-    items.swap(inbox_);
-    lock.unlock();
-    for (const auto& i : items) process(i);
+    if (!process_until(std::min(next_deadline(channels_by), channels_by))) return false;
   }
   return true;
 }
@@ -167,18 +155,10 @@ int DdsDispatcher::settle_discovery(std::chrono::milliseconds quiet, std::chrono
   const auto deadline = Clock::now() + limit;
   auto last_new = Clock::now();
   std::size_t known = agents_.size();
-  auto process_until = [&](Clock::time_point until) {
-    std::unique_lock lock(inbox_mutex_);
-    inbox_cv_.wait_until(lock, until, [&] { return !inbox_.empty() || interrupted_.has_value(); });
-    std::deque<Item> items;
-    items.swap(inbox_);
-    lock.unlock();
-    for (const auto& i : items) process(i);
-  };
   // Until the first agent shows (cross-vendor discovery can take a second), then until none
   // new has appeared for `quiet`.
   while (Clock::now() < deadline && (known == 0 || Clock::now() - last_new < quiet)) {
-    process_until(known == 0 ? deadline : std::min(deadline, last_new + quiet));
+    if (!process_until(known == 0 ? deadline : std::min(deadline, last_new + quiet))) break;
     if (agents_.size() != known) {
       known = agents_.size();
       last_new = Clock::now();
@@ -196,13 +176,7 @@ int DdsDispatcher::settle_discovery(std::chrono::milliseconds quiet, std::chrono
 
 std::map<int, bus::ActionStatus> DdsDispatcher::agent_reports(std::chrono::milliseconds listen) {
   const auto until = Clock::now() + listen;
-  while (Clock::now() < until) {
-    std::unique_lock lock(inbox_mutex_);
-    inbox_cv_.wait_until(lock, until, [&] { return !inbox_.empty(); });
-    std::deque<Item> items;
-    items.swap(inbox_);
-    lock.unlock();
-    for (const auto& i : items) process(i);
+  while (Clock::now() < until && process_until(until)) {
   }
   return reports_;
 }
@@ -218,10 +192,23 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
   record(std::move(a));
 }
 
-void DdsDispatcher::begin(int steps, bool announce) {
+void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>> after) {
   t0_ = Clock::now();
+  after_ = std::move(after);
   if (!announce) return;
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
+}
+
+bool DdsDispatcher::process_until(Clock::time_point until) {
+  std::deque<Item> items;
+  {
+    std::unique_lock lock(inbox_mutex_);
+    inbox_cv_.wait_until(lock, until, [&] { return !inbox_.empty() || interrupted_.has_value(); });
+    if (interrupted_) return false;
+    items.swap(inbox_);
+  }
+  for (const auto& i : items) process(i);
+  return true;
 }
 
 void DdsDispatcher::drain() {
@@ -370,6 +357,29 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   }
 }
 
+double DdsDispatcher::predecessors_left(int step) const {
+  double left = 0.0;
+  if (step < 0 || static_cast<std::size_t>(step) >= after_.size()) return left;
+  for (int p : after_[static_cast<std::size_t>(step)]) {
+    auto it = assigned_.find(p);
+    if (it == assigned_.end() || it->second.finished) continue;
+    double l = it->second.call.expected_duration;
+    if (it->second.running_since) l -= std::chrono::duration<double>(Clock::now() - *it->second.running_since).count() / options_.time_scale;
+    left = std::max(left, l);
+  }
+  return left;
+}
+
+bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
+  if (step < 0 || static_cast<std::size_t>(step) >= after_.size()) return false;
+  auto it = outstanding_.find(agent);
+  if (it == outstanding_.end()) return false;
+  for (int p : after_[static_cast<std::size_t>(step)]) {
+    if (it->second.count(p)) return true;
+  }
+  return false;
+}
+
 std::pair<int, int> DdsDispatcher::load(const std::string& agent) const {
   std::pair<int, int> l{0, 0};
   auto it = outstanding_.find(agent);
@@ -492,19 +502,13 @@ void DdsDispatcher::process(const Item& item) {
     const bool back = !a.alive;
     a.alive = true;
     if (auto d = direct_.find(a.id); d != direct_.end() && (back || seen->info.state == bus::AgentState::offline)) {
-      d->second.ready = false;  // a restarted agent's reader may not be in step yet: ask again
-      d->second.ping_every = options_.first_resend;
-      d->second.next_ping = Clock::now();
+      d->second.ask_again(options_.first_resend);  // a restarted agent's reader may not be in step yet
     }
     if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id);
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
-    if (auto d = direct_.find(lost->id); d != direct_.end()) {  // asked again when it is back
-      d->second.ready = false;
-      d->second.ping_every = options_.first_resend;
-      d->second.next_ping = Clock::now();
-    }
+    if (auto d = direct_.find(lost->id); d != direct_.end()) d->second.ask_again(options_.first_resend);  // when it is back
     std::vector<int> steps;
     for (int step : live_) {
       if (assigned_.at(step).agent == lost->id) steps.push_back(step);
@@ -638,20 +642,30 @@ void DdsDispatcher::award(const BidWindow& w) {
   }
   late_bidders_.erase(w.call.step);
   // The lowest cost wins, counting what this dispatcher gave the bidder that its bid may not
-  // know of; ties go to the least loaded, then to the first in natural id order.
+  // know of; ties go to an agent that runs a step this one waits for (free when it is enabled),
+  // then to the least loaded, then to the first in natural id order.
   const std::string* best = nullptr;
   double best_cost = 0.0;
+  bool best_before = false;
   std::pair<int, int> best_load{0, 0};
   const bool ahead = w.reserve && !w.start_requested;
+  const double enabled_in = ahead ? predecessors_left(w.call.step) : 0.0;
   for (const auto& [id, offer] : w.bids) {
-    const double cost = adjusted_cost(id, offer, w.call, ahead);
+    // Won ahead, a step starts no sooner than its predecessors end: being free before that
+    // is worth no more than being free then, and those tied go first to who runs one of them.
+    const double cost = ahead ? std::max(adjusted_cost(id, offer, w.call, ahead), enabled_in + w.call.expected_duration)
+                              : adjusted_cost(id, offer, w.call, ahead);
+    const bool before = runs_one_before(id, w.call.step);
     const auto l = load(id);
     constexpr double kSame = 1e-9;
+    const bool tie = best && cost <= best_cost + kSame && cost >= best_cost - kSame;
     const bool better = !best || cost < best_cost - kSame ||
-                        (cost <= best_cost + kSame && (l < best_load || (l == best_load && natural_less(id, *best))));
+                        (tie && (before > best_before ||
+                                 (before == best_before && (l < best_load || (l == best_load && natural_less(id, *best))))));
     if (better) {
       best = &id;
       best_cost = cost;
+      best_before = before;
       best_load = l;
     }
   }
@@ -709,9 +723,7 @@ bool DdsDispatcher::direct_ready(const std::string& agent) {
   Direct& d = it->second;
   if (d.writer->matched_readers() == d.matched) return true;
   // A reader came or went (the agent restarted, say): its new reader may not be in step yet.
-  d.ready = false;
-  d.ping_every = options_.first_resend;
-  d.next_ping = Clock::now();
+  d.ask_again(options_.first_resend);
   return false;
 }
 
@@ -720,8 +732,7 @@ void DdsDispatcher::open_direct(const std::string& agent) {
   Direct d;
   d.writer = bus_.call_writer_to(agent);
   if (!d.writer) return;  // an id that cannot name a channel: the fleet's calls only
-  d.ping_every = options_.first_resend;
-  d.next_ping = Clock::now();
+  d.ask_again(options_.first_resend);
   direct_.emplace(agent, std::move(d));
 }
 
@@ -896,12 +907,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
       deadline = std::min(deadline, at);
     }
-    std::unique_lock lock(inbox_mutex_);
-    inbox_cv_.wait_until(lock, deadline, [&] { return !inbox_.empty() || interrupted_.has_value(); });
-    std::deque<Item> items;
-    items.swap(inbox_);
-    lock.unlock();
-    for (const auto& i : items) process(i);
+    process_until(deadline);  // an interruption is answered at the top
   }
 }
 

@@ -374,3 +374,70 @@ TEST(DdsDispatcher, ALostStartOfAReservedStepIsSentAgain) {
   EXPECT_GE(starts, 2);
   reader.reset();
 }
+
+// Won ahead, a step goes to an agent that runs one of the steps it waits for: that agent is free
+// when the step is enabled. Here a1 and a2 offer the same for step 2, which waits for step 0
+// (a2 runs it) and not for step 1 (a1 runs it): a2 gets it, though a1 comes first in id order.
+TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
+  const int d = test::domain::kDispatcherAfter;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-after-0001-aaaa";
+  o.bid_timeout = 300ms;
+  o.bid_retries = 3;
+  o.silence = 30000ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  for (const std::string id : {"a1", "a2"}) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  // Offers: step 0 to a2, step 1 to a1; for step 2 the same from both.
+  auto offer = [](const std::string& agent, int step) {
+    if (step == 0) return agent == "a2" ? 1.0 : 50.0;
+    if (step == 1) return agent == "a1" ? 1.0 : 50.0;
+    return 20.0;
+  };
+  std::mutex m;
+  std::map<int, std::string> holder;  // step -> the agent it was assigned or reserved to
+  auto reader = agent_bus->reader<bus::Call>({[&](const bus::Call& c) {
+                                                if (c.kind == bus::CallKind::call_for_bids) {
+                                                  for (const std::string id : {"a1", "a2"}) bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : offer(id, c.step_id)});
+                                                  return;
+                                                }
+                                                if (c.kind != bus::CallKind::assign && c.kind != bus::CallKind::reserve) return;
+                                                bus::ActionStatus s;
+                                                s.run_id = c.run_id;
+                                                s.step_id = c.step_id;
+                                                s.call_id = c.call_id;
+                                                s.agent_id = c.target_agent;
+                                                s.state = c.kind == bus::CallKind::reserve ? bus::ActionState::assigned : bus::ActionState::running;
+                                                s.message = c.kind == bus::CallKind::reserve ? bus::kReserved : "";
+                                                status->write(s);  // runs, and never ends within the test
+                                                std::lock_guard l(m);
+                                                holder.emplace(c.step_id, c.target_agent);
+                                              },
+                                              {}});
+  ASSERT_TRUE(dispatcher.wait_for_agents(2, 30s));
+  dispatcher.begin(3, true, {{}, {}, {0}});
+  auto wait_for_holder = [&](int step) {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    for (;;) {
+      {
+        std::lock_guard l(m);
+        if (holder.count(step)) return holder.at(step);
+      }
+      if (std::chrono::steady_clock::now() > deadline) return std::string("nobody");
+      dispatcher.wake_at(dispatcher.now() + 0.05);
+      auto e = dispatcher.wait();
+      if (e && e->kind == bt::StepEvent::Kind::failed) return "failed: " + e->message;
+    }
+  };
+  dispatcher.start({0, "move", {"r", "a", "b"}, 2.0});
+  ASSERT_EQ(wait_for_holder(0), "a2");
+  dispatcher.start({1, "move", {"r", "c", "d"}, 2.0});
+  ASSERT_EQ(wait_for_holder(1), "a1");
+  dispatcher.prepare({2, "move", {"r", "b", "e"}, 2.0});  // ahead: step 0 still runs
+  EXPECT_EQ(wait_for_holder(2), "a2") << "won ahead by an agent that is busy with a step it does not wait for";
+  reader.reset();
+}

@@ -85,7 +85,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // answered.
   int settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit);
   // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
-  void begin(int steps, bool announce = true);
+  // `after[s]`: the steps whose END must come before step s STARTs (the planning graph's); of
+  // equal offers, an award goes first to an agent that runs one of them, since it is free when
+  // the step is enabled (a step won ahead by an agent busy with other work waits for it).
+  void begin(int steps, bool announce = true, std::vector<std::vector<int>> after = {});
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
   void reset(DispatchOptions options);
@@ -171,10 +174,19 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     int pinged_matched = 0;
     std::chrono::milliseconds ping_every{20};
     std::chrono::steady_clock::time_point next_ping;
+    // Not used again until the agent answers a ping; the first goes at once.
+    void ask_again(std::chrono::milliseconds first_resend) {
+      ready = false;
+      ping_every = first_resend;
+      next_ping = std::chrono::steady_clock::now();
+    }
   };
 
   void enqueue(Item item);
   void process(const Item& item);
+  // Waits for DDS events until `until` (or an interruption), then handles those that came;
+  // false, with nothing handled, when interrupted.
+  bool process_until(std::chrono::steady_clock::time_point until);
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
   void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false);
@@ -246,6 +258,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
   std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
   std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
+  std::vector<std::vector<int>> after_;  // per step, the steps that must end before it starts (begin)
+  bool runs_one_before(const std::string& agent, int step) const;
+  double predecessors_left(int step) const;  // plan seconds until the last of after_[step] should end
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
   std::set<int> live_;                        // the steps of assigned_ not finished: what the loops per event walk
   std::set<double> timers_;                   // plan times
