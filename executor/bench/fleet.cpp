@@ -2,11 +2,7 @@
 #include "fleet.hpp"
 
 #include <fmt/core.h>
-#include <signal.h>
-#include <sys/prctl.h>
 #include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +14,7 @@
 #include "parex/dispatch/plan_run.hpp"
 #include "floor.hpp"
 #include "parex/sim/lattice.hpp"
+#include "processes.hpp"
 #include "rss.hpp"
 
 namespace parex::bench {
@@ -45,7 +42,7 @@ double cpu_seconds() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
 }
 
-// The agent processes of one row; SIGTERM and reaped when it goes.
+// The agent processes of one row.
 class AgentFleet {
  public:
   AgentFleet(const FleetOptions& o, const sim::Lattice& l, int agents, const std::string& vendor, int domain, double scale) {
@@ -62,42 +59,19 @@ class AgentFleet {
         f << "]\n";
       }
     }
-    std::fflush(nullptr);  // a child must not inherit (and print again) what stdout holds
     const int per = std::max(1, o.agents_per_process);
     for (int first = 0; first < agents; first += per) {
       std::vector<std::string> args{exe, "--fleet", fleet_file, "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
                                     fmt::format("{}", scale), "--lease", std::to_string(o.lease_ms), "--id"};
       for (int i = first; i < std::min(agents, first + per); ++i) args.push_back(sim::lattice_agent_id(i));
-      const pid_t pid = fork();
-      if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the benchmark
-        std::vector<char*> argv;
-        for (auto& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        std::freopen("/dev/null", "w", stderr);  // their "ready" lines
-        std::freopen("/dev/null", "w", stdout);
-        execv(exe.c_str(), argv.data());
-        _exit(127);
-      }
-      pids_.push_back(pid);
-    }
-  }
-  ~AgentFleet() {
-    for (pid_t p : pids_) kill(p, SIGTERM);
-    for (pid_t p : pids_) {
-      int status = 0;
-      waitpid(p, &status, 0);
+      processes_.start(std::move(args));  // their "ready" lines go nowhere
     }
   }
   // Resident memory of the agent processes, per agent.
-  double rss_mb_per_agent(int agents) const {
-    double total = 0;
-    for (pid_t p : pids_) total += rss_mb(p);
-    return agents > 0 ? total / agents : 0.0;
-  }
+  double rss_mb_per_agent(int agents) const { return agents > 0 ? processes_.rss_mb_total() / agents : 0.0; }
 
  private:
-  std::vector<pid_t> pids_;
+  Processes processes_;
 };
 
 Row run_row(const FleetOptions& o, const std::string& vendor, const std::string& kind, int agents, int steps, double scale, int domain) {

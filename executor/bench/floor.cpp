@@ -3,9 +3,6 @@
 
 #include <fmt/core.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -18,6 +15,7 @@
 #include <vector>
 
 #include "parex/sim/lattice.hpp"
+#include "processes.hpp"
 
 namespace parex::bench {
 
@@ -52,40 +50,6 @@ bus::Call start(const std::string& agent, int step) {
   c.target_agent = agent;
   return c;
 }
-
-// The floor agents of one row, SIGTERMed and reaped when it goes.
-class FloorAgents {
- public:
-  FloorAgents(const std::string& exe, bus::Vendor vendor, int domain, int lease_ms, int width, double scale) {
-    std::fflush(nullptr);
-    for (int j = 0; j < width; ++j) {
-      std::vector<std::string> args{exe, "fleet-floor-agent", "--dds", bus::to_string(vendor), "--domain-id", std::to_string(domain),
-                                    "--lease", std::to_string(lease_ms), "--id", sim::lattice_agent_id(j), "--time-scale",
-                                    fmt::format("{}", scale)};
-      const pid_t pid = fork();
-      if (pid == 0) {
-        prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the benchmark
-        std::vector<char*> argv;
-        for (auto& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        std::freopen("/dev/null", "w", stdout);
-        execv(exe.c_str(), argv.data());
-        _exit(127);
-      }
-      pids_.push_back(pid);
-    }
-  }
-  ~FloorAgents() {
-    for (pid_t p : pids_) kill(p, SIGTERM);
-    for (pid_t p : pids_) {
-      int status = 0;
-      waitpid(p, &status, 0);
-    }
-  }
-
- private:
-  std::vector<pid_t> pids_;
-};
 
 }  // namespace
 
@@ -155,7 +119,11 @@ FloorResult run_floor(bus::Vendor vendor, int width, int depth, double time_scal
     if (!to.back()) throw std::runtime_error("no channel for " + sim::lattice_agent_id(j));
   }
   const auto spawned = Clock::now();
-  FloorAgents agents(self_exe, vendor, domain_id, lease_ms, width, time_scale);
+  Processes agents;
+  for (int j = 0; j < width; ++j) {
+    agents.start({self_exe, "fleet-floor-agent", "--dds", bus::to_string(vendor), "--domain-id", std::to_string(domain_id), "--lease",
+                  std::to_string(lease_ms), "--id", sim::lattice_agent_id(j), "--time-scale", fmt::format("{}", time_scale)});
+  }
 
   // Handshake: ping each agent's channel until it answers (a sample just after a match can be
   // lost, DDS-NOTES fact 8), within 120 s.

@@ -3,7 +3,6 @@
 
 #include <fmt/core.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +15,7 @@
 
 #include "parex/client/client.hpp"
 #include "parex/sim/lattice.hpp"
+#include "processes.hpp"
 #include "rss.hpp"
 
 namespace parex::bench {
@@ -23,44 +23,6 @@ namespace parex::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Child processes, SIGTERM'd and reaped when this goes; never outliving the benchmark.
-class Processes {
- public:
-  pid_t start(std::vector<std::string> args, const std::string& log = {}) {
-    std::fflush(nullptr);
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error("cannot fork");
-    if (pid == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGKILL);
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      std::freopen(log.empty() ? "/dev/null" : log.c_str(), "w", stdout);
-      std::freopen("/dev/null", "w", stderr);
-      execv(args[0].c_str(), argv.data());
-      _exit(127);
-    }
-    pids_.push_back(pid);
-    return pid;
-  }
-  // True (and forgotten: it is not signalled again) when `pid` has exited.
-  bool reaped(pid_t pid, int* status) {
-    if (waitpid(pid, status, WNOHANG) != pid) return false;
-    pids_.erase(std::remove(pids_.begin(), pids_.end(), pid), pids_.end());
-    return true;
-  }
-  ~Processes() {
-    for (pid_t p : pids_) kill(p, SIGTERM);
-    for (pid_t p : pids_) {
-      int status = 0;
-      waitpid(p, &status, 0);
-    }
-  }
-
- private:
-  std::vector<pid_t> pids_;
-};
 
 struct Row {
   std::string vendor;
