@@ -357,15 +357,19 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   }
 }
 
+double DdsDispatcher::left_of(const Assignment& a) const {
+  double left = a.call.expected_duration;
+  if (a.running_since) left -= std::chrono::duration<double>(Clock::now() - *a.running_since).count() / options_.time_scale;
+  return std::max(0.0, left);
+}
+
 double DdsDispatcher::predecessors_left(int step) const {
   double left = 0.0;
   if (step < 0 || static_cast<std::size_t>(step) >= after_.size()) return left;
   for (int p : after_[static_cast<std::size_t>(step)]) {
     auto it = assigned_.find(p);
     if (it == assigned_.end() || it->second.finished) continue;
-    double l = it->second.call.expected_duration;
-    if (it->second.running_since) l -= std::chrono::duration<double>(Clock::now() - *it->second.running_since).count() / options_.time_scale;
-    left = std::max(left, l);
+    left = std::max(left, left_of(it->second));
   }
   return left;
 }
@@ -464,9 +468,7 @@ double DdsDispatcher::known_backlog(const std::string& agent, bool with_reserved
   for (int step : it->second) {
     const Assignment& a = assigned_.at(step);
     if (a.reserved && !with_reserved) continue;
-    double left = a.call.expected_duration;
-    if (a.running_since) left -= std::chrono::duration<double>(Clock::now() - *a.running_since).count() / options_.time_scale;
-    total += std::max(0.0, left);
+    total += left_of(a);
   }
   return total / concurrency;
 }

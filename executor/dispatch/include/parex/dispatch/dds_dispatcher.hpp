@@ -85,9 +85,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // answered.
   int settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit);
   // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
-  // `after[s]`: the steps whose END must come before step s STARTs (the planning graph's); of
-  // equal offers, an award goes first to an agent that runs one of them, since it is free when
-  // the step is enabled (a step won ahead by an agent busy with other work waits for it).
+  // `after[s]`: the steps whose END must come before step s STARTs (the planning graph's). Won
+  // ahead, a step cannot start before they end, so an offer to be free sooner counts as one to
+  // be free then; and of equal offers the award goes first to an agent that runs one of them,
+  // which is free when the step is enabled (an agent busy with other work may not be).
   void begin(int steps, bool announce = true, std::vector<std::vector<int>> after = {});
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
@@ -261,6 +262,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::vector<std::vector<int>> after_;  // per step, the steps that must end before it starts (begin)
   bool runs_one_before(const std::string& agent, int step) const;
   double predecessors_left(int step) const;  // plan seconds until the last of after_[step] should end
+  double left_of(const Assignment& a) const;  // plan seconds of its expected duration still to go
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
   std::set<int> live_;                        // the steps of assigned_ not finished: what the loops per event walk
   std::set<double> timers_;                   // plan times
