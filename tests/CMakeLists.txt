@@ -19,6 +19,7 @@ add_executable(bus_tests
   executor/bus/validation_test.cpp
   executor/bus/partition_test.cpp
   executor/bus/daemon_wire_test.cpp
+  executor/bus/renew_test.cpp
   executor/dispatch/dispatcher_test.cpp)
 target_link_libraries(bus_tests PRIVATE parex_bus parex_dispatch parex_test_support)
 target_compile_definitions(bus_tests PRIVATE

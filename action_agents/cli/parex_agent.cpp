@@ -42,6 +42,12 @@ int main(int argc, char** argv) {
   app.add_option("--fail-on", fail_on, "steps that always fail, as capability patterns: 'move r depot home' (tests, replanning demos)")
       ->allow_extra_args(false);
   app.add_option("--crash-after", crash_after, "abort the process during its N-th action (tests)")->check(CLI::NonNegativeNumber);
+  int renew_every = 1000;
+  app.add_option("--renew-every", renew_every,
+                 "on Cyclone DDS, with nothing to do, renew the participant once the agent worked in this many runs since the last "
+                 "time (0.10.2 frees the keys a process wrote only with it); one --id only; 0: never")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--lease", lease_ms, "liveliness lease, milliseconds")->check(CLI::Range(50, 600000))->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -119,6 +125,11 @@ int main(int argc, char** argv) {
     bo.keep_runs = keep_runs;
     bo.security = security;
     bo.lease = std::chrono::milliseconds(lease_ms);
+    // A renewal makes every agent of the process look lost for a moment: only one that has its
+    // bus to itself renews it, when it is idle.
+    const bool renews = renew_every > 0 && planned.size() == 1;
+    bo.renewable = renews;
+    if (renews) planned.front().options.renew_every = renew_every;
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     Crew crew;
     for (auto& p : planned) crew.members.push_back(std::make_unique<agents::Agent>(*b, p.options, agents::simulated_performers(p.work)));

@@ -136,6 +136,7 @@ void Agent::bid(const bus::Call& c) {
 void Agent::remember_run(const std::string& run_id) {
   if (std::find(runs_.begin(), runs_.end(), run_id) != runs_.end()) return;
   runs_.push_back(run_id);
+  ++runs_since_renewal_;
   if (runs_.size() <= bus_.options().keep_runs) return;
   // The oldest run is forgotten (what was accepted and how it ended), unless work of it is
   // still here: then it stays until a later run comes (never run a step twice).
@@ -149,7 +150,7 @@ void Agent::remember_run(const std::string& run_id) {
 }
 
 AgentMemory Agent::memory() const {
-  return {runs_.size(), accepted_.size(), finished_.size(), status_->groups()};
+  return {runs_.size(), accepted_.size(), finished_.size(), status_->groups(), bus_.renewals()};
 }
 
 void Agent::accept(const bus::Call& c) {
@@ -321,7 +322,18 @@ void Agent::run() {
     }
     for (const auto& c : calls) on_call(c);
     poll_work();
+    renew_when_idle();
   }
+}
+
+void Agent::renew_when_idle() {
+  if (options_.renew_every <= 0 || runs_since_renewal_ < options_.renew_every || !work_.empty()) return;
+  {
+    std::lock_guard lock(mutex_);
+    if (!inbox_.empty()) return;  // a call came meanwhile: answer it first
+  }
+  runs_since_renewal_ = 0;
+  bus_.renew();  // calls that come meanwhile are lost; the executor calls again
 }
 
 // --- the simulated robot ---------------------------------------------------------------------

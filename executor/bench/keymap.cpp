@@ -12,12 +12,13 @@
 namespace parex::bench {
 
 int run_keymap(const KeymapOptions& o) {
-  auto make = [&] { return bus::make_bus(o.vendor, {o.domain_id, "parex-bench-keymap", std::chrono::milliseconds(1000), {}}); };
+  bus::BusOptions bo(o.domain_id, "parex-bench-keymap");
+  bo.renewable = o.renew_every > 0;
+  auto b = bus::make_bus(o.vendor, bo);
   auto group = [](const bus::ActionStatus& s) { return s.run_id; };
-  auto b = make();
   auto writer = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(*b, static_cast<std::size_t>(o.keep), group);
   fmt::print("keymap: {} runs of {} keyed parex/status samples (2 states each), {} runs kept, {}, {}\n", o.runs, o.steps, o.keep,
-             bus::to_string(o.vendor), o.renew_every > 0 ? fmt::format("participant re-made every {} runs", o.renew_every) : "one participant");
+             bus::to_string(o.vendor), o.renew_every > 0 ? fmt::format("bus renewed every {} runs", o.renew_every) : "one participant");
   fmt::print("{:>8} {:>9}\n", "runs", "RSS MB");
   double at_first = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -29,12 +30,8 @@ int run_keymap(const KeymapOptions& o) {
       std::fflush(stdout);
     }
     if (r == o.runs) break;
-    if (o.renew_every > 0 && r > 0 && r % o.renew_every == 0) {
-      writer.reset();  // entities before their participant
-      b.reset();
-      b = make();
-      writer = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(*b, static_cast<std::size_t>(o.keep), group);
-    }
+    // Bus::renew(): the participant is made again, the writers (and the runs they keep) stay.
+    if (o.renew_every > 0 && r > 0 && r % o.renew_every == 0) b->renew();
     const std::string run = fmt::format("{:08x}-0000-4000-8000-{:012d}", r, r);
     for (int s = 0; s < o.steps; ++s) {
       bus::ActionStatus st;

@@ -3,8 +3,9 @@
 // each) per run through a RotatingWriter that keeps `keep` runs, as the daemon and the agents do,
 // and prints its RSS. On Cyclone DDS 0.10.2 (Debian 12) each key ever written stays in the
 // domain's key map once the writer generation that held it is deleted (eclipse-cyclonedds#1487,
-// fixed upstream after 0.10.2); `--renew-every K` deletes and re-makes the participant, and with
-// it the domain, every K runs, which frees them.
+// fixed upstream after 0.10.2); `--renew-every K` calls Bus::renew() every K runs: the
+// participant, and with it the domain, is deleted and made again, which frees them, and the
+// writer keeps its runs.
 #pragma once
 
 #include "parex/bus/bus.hpp"

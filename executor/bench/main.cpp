@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
   keymap_cmd->add_option("--runs", keymap.runs, "runs")->check(CLI::Range(1, 10000000))->capture_default_str();
   keymap_cmd->add_option("--steps", keymap.steps, "keyed samples per run")->check(CLI::Range(1, 100000))->capture_default_str();
   keymap_cmd->add_option("--keep-runs", keymap.keep, "runs the rotating writer keeps")->check(CLI::Range(1, 1000000))->capture_default_str();
-  keymap_cmd->add_option("--renew-every", keymap.renew_every, "delete and re-make the participant every K runs (0: never)")
+  keymap_cmd->add_option("--renew-every", keymap.renew_every, "Bus::renew() every K runs: the participant deleted and made again, readers and writers kept (0: never)")
       ->check(CLI::Range(0, 10000000))
       ->capture_default_str();
   keymap_cmd->add_option("--every", keymap.print_every, "a row every this many runs")->check(CLI::Range(1, 10000000))->capture_default_str();

@@ -41,6 +41,7 @@ struct Flags {
   bool sim = false, quiet = false, serve = false, no_bid_ahead = false;
   std::string name, trace_dir;
   int max_runs = 1, check_threads = 2;
+  int renew_every = 1000;      // --serve on Cyclone DDS: runs between renewals of the bus
   double plan_timeout = 60.0;  // --serve: a request without a plan
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
@@ -187,6 +188,8 @@ std::unique_ptr<bus::Bus> make_bus(const Flags& f) {
   bo.keep_runs = f.keep_runs;
   bo.security = f.security;
   bo.lease = std::chrono::milliseconds(f.lease_ms);
+  // Only the daemon renews its bus (between runs); a one-shot executor ends first.
+  bo.renewable = f.serve && f.renew_every > 0;
   return bus::make_bus(bus::parse_vendor(f.vendor), bo);
 }
 
@@ -344,6 +347,7 @@ int serve(const Flags& f) {
   o.dispatch = dispatch_options(f);
   o.overrun = f.overrun;
   o.replan = replan_policy(f);
+  o.renew_every = f.renew_every;
   Monitor monitor(f);  // Groot2 follows the run started last
   if (monitor.wanted()) {
     o.on_run_start = [&monitor](int slot, const graph::PlanGraph& g, double scale) { monitor.follow(g, scale, slot); };
@@ -391,6 +395,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   daemon_group->add_option("--check-threads", f.check_threads, "requests checked at once, off the serving thread")
       ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  daemon_group->add_option("--renew-every", f.renew_every,
+                           "on Cyclone DDS, renew the participant between runs once this many have ended (0.10.2 frees the keys a process "
+                           "wrote only with it); 0: never")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   daemon_group->add_option("--trace-dir", f.trace_dir, "write each run's trace to DIR/RUN_ID.jsonl");
   app.add_option("--mode", f.mode, "bt (the behaviour tree), timestamp (plan times), sequential (plan order)")

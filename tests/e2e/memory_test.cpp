@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 
 #include "collector.hpp"
@@ -187,3 +188,112 @@ TEST(Facts, ATimedLiteralIsPublishedWhenItHappens) {
   EXPECT_TRUE(at_two) << "no knowledge base with the door open and the robot still resting was published";
   reader.reset();
 }
+
+// Cyclone DDS 0.10.2 frees the keys a process wrote only with its participant: the daemon (every
+// 3 runs) and the agent (every 2) renew their buses between runs (Bus::renew). Every run still
+// succeeds, the client never sees the daemon lost, and a late joiner (a client, parex-ctl) still
+// finds the newest runs: the renewed writers wrote them again. The client on either vendor.
+class Renewal : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
+  const std::string client_vendor = GetParam();
+  const int d = client_vendor == "fastdds" ? test::domain::kDaemonRenewFast : test::domain::kDaemonRenewCyclone;
+  bus::BusOptions renewable = keeping(d);
+  renewable.renewable = true;
+
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, renewable);
+  agents::AgentOptions ao;
+  ao.id = "a1";
+  ao.capabilities = {bus::parse_capability("work * * *")};
+  ao.time_scale = 0.001;
+  ao.renew_every = 2;
+  agents::SimulatedWork work;
+  work.durations = "fixed";
+  work.time_scale = 0.001;
+  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
+  std::thread agent_thread([&] { agent.run(); });
+
+  auto daemon_bus = bus::make_bus(bus::Vendor::cyclonedds, renewable);
+  daemon::DaemonOptions dopt;
+  dopt.name = "renewer";
+  dopt.wait_agents = 1;
+  dopt.time_scale = 0.001;
+  dopt.name_check = 200ms;
+  dopt.renew_every = 3;
+  daemon::Daemon daemon(*daemon_bus, dopt);
+  std::vector<std::string> logged;
+  std::mutex log_mutex;
+  daemon.on_log = [&](const std::string& line) {
+    std::lock_guard lock(log_mutex);
+    logged.push_back(line);
+  };
+  std::thread daemon_thread([&] { daemon.serve(); });
+  struct Joiner {
+    daemon::Daemon& d;
+    agents::Agent& a;
+    std::thread& dt;
+    std::thread& at;
+    void stop() {
+      if (dt.joinable()) {
+        d.stop();
+        dt.join();
+      }
+      if (at.joinable()) {
+        a.stop();
+        at.join();
+      }
+    }
+    ~Joiner() { stop(); }
+  } joiner{daemon, agent, daemon_thread, agent_thread};
+
+  const auto lattice = sim::make_lattice({2, 2, false});
+  const auto plan = client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
+                                                   lattice.plan);
+  std::vector<std::string> runs;
+  {
+    client::ClientOptions co;
+    co.vendor = bus::parse_vendor(client_vendor);
+    co.domain_id = d;
+    co.keep_runs = kKeep;
+    co.timeout = 20s;
+    client::Client c(co);
+    for (int i = 0; i < kRuns; ++i) {
+      try {
+        runs.push_back(c.submit(plan));
+        const auto end = c.wait(runs.back(), {}, 30s);
+        EXPECT_EQ(end.state, bus::PlanState::succeeded) << "run " << i << ": " << end.message;
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "run " << i << ": " << e.what();
+      }
+    }
+  }
+  ASSERT_EQ(runs.size(), static_cast<std::size_t>(kRuns));
+  // After the last renewal (at most 3 runs ago) the newest runs are still on parex/plan.
+  {
+    client::ClientOptions co;
+    co.vendor = bus::parse_vendor(client_vendor);
+    co.domain_id = d;
+    co.timeout = 20s;
+    client::Client late(co);
+    const auto seen = late.runs(1500ms);
+    bool newest = false;
+    for (const auto& p : seen) newest = newest || p.run_id == runs.back();
+    EXPECT_TRUE(newest) << "a late joiner does not see the newest run";
+    EXPECT_LE(seen.size(), kKeep);
+  }
+  {
+    std::string command = "exec " + test::kBin + "/parex-ctl --dds " + client_vendor + " --domain-id " + std::to_string(d) + " --timeout 5 status " +
+                          runs.back() + " 2>&1";
+    test::ChildProcess ctl("/bin/sh", {"-c", command});
+    const std::string said = ctl.read_all(30s);
+    EXPECT_EQ(ctl.wait_exit(10s).value_or(-1), 0) << said;
+    EXPECT_NE(said.find("SUCCEEDED"), std::string::npos) << said;
+  }
+  joiner.stop();
+  EXPECT_GE(daemon.memory().renewals, kRuns / 3 - 1);
+  EXPECT_GE(agent.memory().renewals, kRuns / 2 - 1);
+  std::lock_guard lock(log_mutex);
+  EXPECT_TRUE(std::any_of(logged.begin(), logged.end(), [](const std::string& l) { return l.find("bus renewed after") != std::string::npos; }));
+}
+
+INSTANTIATE_TEST_SUITE_P(ClientVendors, Renewal, ::testing::Values("cyclonedds", "fastdds"));

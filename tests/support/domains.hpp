@@ -78,6 +78,9 @@ inline constexpr int kAgentChannelRunBase = 139;  // +0 Fast DDS, +1 Cyclone DDS
 inline constexpr int kDispatcherLostStart = 141;
 inline constexpr int kVolatileLateJoinerBase = 142;  // +0..3: (writer vendor, reader vendor)
 inline constexpr int kDispatcherAfter = 146;
+inline constexpr int kRenewBase = 147;  // +0 Cyclone DDS peer, +1 Fast DDS peer
+inline constexpr int kDaemonRenewCyclone = 149;  // the client on Cyclone DDS
+inline constexpr int kDaemonRenewFast = 151;     // the client on Fast DDS
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86,
 // bench.fleet 99, bench.keymap 153.
 

@@ -2,9 +2,13 @@
 #include <filesystem>
 #include <dds/dds.h>
 
+#include <atomic>
+#include <condition_variable>
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <set>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -334,68 +338,162 @@ void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds
   }
 }
 
+// --- renewal ---------------------------------------------------------------------------------
+// Cyclone DDS 0.10.2 never frees the key map entry of an instance its writer history held
+// (eclipse-cyclonedds#1487, fixed upstream after 0.10.2): a daemon that writes run after run
+// grows. Deleting the process's last participant of the domain frees the domain and its key
+// map. Bus::renew() does that and makes every reader and writer again, in place: they outlive
+// their vendor entities.
+
+// A reader or writer of the bus: its vendor entity goes with the participant (detach) and is
+// made again on the next one (attach).
+class Renewable {
+ public:
+  virtual ~Renewable() = default;
+  virtual void attach() = 0;  // makes the vendor entity on the bus's participant; throws BusError
+  virtual void detach() = 0;  // the vendor entity is about to go with its participant
+};
+
+// What readers and writers are made on: the bus's participant of the moment.
+class Home {
+ public:
+  virtual ~Home() = default;
+  virtual const BusOptions& home_options() const = 0;
+  virtual dds_entity_t topic(const dds_topic_descriptor_t* desc, const char* name) = 0;
+  // The fleet's publisher (subscriber) for an empty list, else one in those partitions.
+  virtual dds_entity_t publisher(const std::vector<std::string>& partitions) = 0;
+  virtual dds_entity_t subscriber(const std::vector<std::string>& partitions) = 0;
+  virtual SenderCheck* senders() = 0;
+  // Enrolls an entity and attaches it, unless a renewal is under way: that attaches it when the
+  // new participant is up (an entity made by a DDS callback must not wait for the renewal,
+  // which waits for the callbacks).
+  virtual void enroll(Renewable* e) = 0;
+  // Before an entity is destroyed: waits for a renewal under way (no callback destroys one).
+  virtual void leave(Renewable* e) = 0;
+};
+
 // --- writer and reader --------------------------------------------------------------------
 
 template <class T>
-class CycloneWriter final : public Writer<T> {
+class CycloneWriter final : public Writer<T>, public Renewable {
  public:
-  // `depth`: another keep-last depth than the topic's (0: the topic's).
-  CycloneWriter(dds_entity_t publisher, dds_entity_t topic, std::chrono::milliseconds lease, int depth = 0) {
-    Qos qos;
-    TopicSpec spec = Topic<T>::spec;
-    if (depth > 0) spec.history_depth = depth;
-    apply_common(qos.q, spec, lease, true);
-    // DDS-NOTES fix 2: late joiners get only the durability-service depth of history.
-    dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, spec.history_depth,
-                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
-    writer_ = dds_create_writer(publisher, topic, qos.q, nullptr);
-    check(writer_, std::string("cannot create a writer on ") + Topic<T>::spec.name);
+  // `depth`: another keep-last depth than the topic's (0: the topic's). `partitions`: empty for
+  // the fleet's.
+  CycloneWriter(Home& home, std::vector<std::string> partitions, int depth = 0)
+      : home_(home), partitions_(std::move(partitions)), depth_(depth),
+        keeps_(home.home_options().renewable && Topic<T>::spec.durability == Durability::transient_local) {
+    home_.enroll(this);
   }
-  ~CycloneWriter() override { dds_delete(writer_); }
+  ~CycloneWriter() override {
+    home_.leave(this);
+    std::lock_guard lock(mutex_);
+    if (writer_) dds_delete(writer_);
+  }
 
   void write(const T& sample) override {
     validate(sample);
+    std::lock_guard lock(mutex_);
+    // What a renewal writes again: the last sample of each instance (the topic's history).
+    if (keeps_) kept_.insert_or_assign(instance_key(sample), sample);
+    if (writer_) {
+      write_now(sample);
+    } else if (!keeps_) {
+      held_.push_back(sample);  // written once the renewal has made the writer again
+    }
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    const dds_entity_t w = handle();
+    return w && dds_wait_for_acks(w, DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
+  }
+  int matched_readers() const override {
+    const dds_entity_t w = handle();
+    dds_publication_matched_status_t st{};
+    if (!w || dds_get_publication_matched_status(w, &st) < 0) return 0;
+    return static_cast<int>(st.current_count);
+  }
+
+  void attach() override {
+    Qos qos;
+    TopicSpec spec = Topic<T>::spec;
+    if (depth_ > 0) spec.history_depth = depth_;
+    apply_common(qos.q, spec, home_.home_options().lease, true);
+    // DDS-NOTES fix 2: late joiners get only the durability-service depth of history.
+    dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, spec.history_depth,
+                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+    const dds_entity_t w = dds_create_writer(home_.publisher(partitions_), home_.topic(Wire<T>::desc(), spec.name), qos.q, nullptr);
+    check(w, std::string("cannot create a writer on ") + spec.name);
+    std::lock_guard lock(mutex_);
+    writer_ = w;
+    for (const auto& [key, sample] : kept_) write_now(sample);
+    for (const auto& sample : held_) write_now(sample);
+    held_.clear();
+  }
+  void detach() override {
+    std::lock_guard lock(mutex_);
+    writer_ = 0;
+  }
+
+ private:
+  dds_entity_t handle() const {
+    std::lock_guard lock(mutex_);
+    return writer_;
+  }
+  void write_now(const T& sample) {
     Wire<T>::with_wire(sample, [&](const typename Wire<T>::type* w) {
       check(dds_write(writer_, w), std::string("write on ") + Topic<T>::spec.name);
     });
   }
-  bool wait_for_acks(std::chrono::milliseconds timeout) override {
-    return dds_wait_for_acks(writer_, DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
-  }
-  int matched_readers() const override {
-    dds_publication_matched_status_t st{};
-    dds_get_publication_matched_status(writer_, &st);
-    return static_cast<int>(st.current_count);
-  }
 
- private:
-  dds_entity_t writer_ = 0;
+  Home& home_;
+  const std::vector<std::string> partitions_;
+  const int depth_;
+  const bool keeps_;  // transient-local on a renewable bus
+  mutable std::mutex mutex_;
+  dds_entity_t writer_ = 0;       // 0 while detached
+  std::map<std::string, T> kept_; // by instance
+  std::vector<T> held_;           // volatile samples written while detached
 };
 
 template <class T>
-class CycloneReader final : public Reader<T> {
+class CycloneReader final : public Reader<T>, public Renewable {
  public:
-  CycloneReader(dds_entity_t subscriber, dds_entity_t topic, ReaderHandlers<T> handlers,
-                std::chrono::milliseconds lease, SenderCheck* senders)
-      : handlers_(std::move(handlers)), senders_(senders) {
+  CycloneReader(Home& home, std::vector<std::string> partitions, ReaderHandlers<T> handlers)
+      : home_(home), partitions_(std::move(partitions)), handlers_(std::move(handlers)), senders_(home.senders()) {
+    home_.enroll(this);
+  }
+  // dds_delete waits for listener callbacks in progress to finish.
+  ~CycloneReader() override {
+    home_.leave(this);
+    if (const dds_entity_t r = reader_.load()) dds_delete(r);
+  }
+
+  int matched_writers() const override {
+    const dds_entity_t r = reader_.load();
+    dds_subscription_matched_status_t st{};
+    if (!r || dds_get_subscription_matched_status(r, &st) < 0) return 0;
+    return static_cast<int>(st.current_count);
+  }
+
+  void attach() override {
+    {
+      // The writers of the old participant's domain are not this one's: their handles mean
+      // nothing here, and those still there are matched (and their history sent) again.
+      std::lock_guard lock(senders_mutex_);
+      senders_of_.clear();
+    }
+    losses_.clear();
     Qos qos;
-    apply_common(qos.q, Topic<T>::spec, lease, false);
+    apply_common(qos.q, Topic<T>::spec, home_.home_options().lease, false);
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &CycloneReader::on_data_available);
     dds_lset_liveliness_changed(listener, &CycloneReader::on_liveliness_changed);
-    if (senders) dds_lset_subscription_matched(listener, &CycloneReader::on_matched);
-    reader_ = dds_create_reader(subscriber, topic, qos.q, listener);
+    if (senders_) dds_lset_subscription_matched(listener, &CycloneReader::on_matched);
+    const dds_entity_t r = dds_create_reader(home_.subscriber(partitions_), home_.topic(Wire<T>::desc(), Topic<T>::spec.name), qos.q, listener);
     dds_delete_listener(listener);
-    check(reader_, std::string("cannot create a reader on ") + Topic<T>::spec.name);
+    check(r, std::string("cannot create a reader on ") + Topic<T>::spec.name);
+    reader_ = r;
   }
-  // dds_delete waits for listener callbacks in progress to finish.
-  ~CycloneReader() override { dds_delete(reader_); }
-
-  int matched_writers() const override {
-    dds_subscription_matched_status_t st{};
-    dds_get_subscription_matched_status(reader_, &st);
-    return static_cast<int>(st.current_count);
-  }
+  void detach() override { reader_ = 0; }
 
  private:
   static std::string handle_bytes(dds_instance_handle_t h) {
@@ -465,20 +563,21 @@ class CycloneReader final : public Reader<T> {
     return senders_->allows(Topic<T>::spec.name, agent, senders_of_.at(writer));
   }
 
+  Home& home_;
+  const std::vector<std::string> partitions_;
   ReaderHandlers<T> handlers_;
   SenderCheck* senders_;  // null on a plain domain
   std::mutex senders_mutex_;
   std::map<dds_instance_handle_t, GuidHead> senders_of_;
-  dds_entity_t reader_ = 0;
+  std::atomic<dds_entity_t> reader_{0};  // 0 while detached
   WriterLossTracker<T> losses_;
 };
 
 // --- participant ----------------------------------------------------------------------------
 
-class CycloneBus final : public Bus {
+class CycloneBus final : public Bus, public Home {
  public:
   explicit CycloneBus(const BusOptions& options) : options_(options) {
-    Qos pq;
     if (!options.security.empty()) {
       // DDS Security: authentication, access control and cryptography, from Debian's plugins.
       const SecurityFiles sf = security_files(options.security);
@@ -490,92 +589,153 @@ class CycloneBus final : public Bus {
         }
         return std::string(name);  // let the loader search
       };
-      dds_qset_prop(pq.q, "dds.sec.auth.library.path", lib("dds_security_auth").c_str());
-      dds_qset_prop(pq.q, "dds.sec.auth.library.init", "init_authentication");
-      dds_qset_prop(pq.q, "dds.sec.auth.library.finalize", "finalize_authentication");
-      dds_qset_prop(pq.q, "dds.sec.crypto.library.path", lib("dds_security_crypto").c_str());
-      dds_qset_prop(pq.q, "dds.sec.crypto.library.init", "init_crypto");
-      dds_qset_prop(pq.q, "dds.sec.crypto.library.finalize", "finalize_crypto");
-      dds_qset_prop(pq.q, "dds.sec.access.library.path", lib("dds_security_ac").c_str());
-      dds_qset_prop(pq.q, "dds.sec.access.library.init", "init_access_control");
-      dds_qset_prop(pq.q, "dds.sec.access.library.finalize", "finalize_access_control");
-      dds_qset_prop(pq.q, "dds.sec.auth.identity_ca", sf.identity_ca.c_str());
-      dds_qset_prop(pq.q, "dds.sec.auth.identity_certificate", sf.certificate.c_str());
-      dds_qset_prop(pq.q, "dds.sec.auth.private_key", sf.private_key.c_str());
-      dds_qset_prop(pq.q, "dds.sec.access.permissions_ca", sf.permissions_ca.c_str());
-      dds_qset_prop(pq.q, "dds.sec.access.governance", sf.governance.c_str());
-      dds_qset_prop(pq.q, "dds.sec.access.permissions", sf.permissions.c_str());
+      dds_qos_t* q = participant_qos_.q;
+      dds_qset_prop(q, "dds.sec.auth.library.path", lib("dds_security_auth").c_str());
+      dds_qset_prop(q, "dds.sec.auth.library.init", "init_authentication");
+      dds_qset_prop(q, "dds.sec.auth.library.finalize", "finalize_authentication");
+      dds_qset_prop(q, "dds.sec.crypto.library.path", lib("dds_security_crypto").c_str());
+      dds_qset_prop(q, "dds.sec.crypto.library.init", "init_crypto");
+      dds_qset_prop(q, "dds.sec.crypto.library.finalize", "finalize_crypto");
+      dds_qset_prop(q, "dds.sec.access.library.path", lib("dds_security_ac").c_str());
+      dds_qset_prop(q, "dds.sec.access.library.init", "init_access_control");
+      dds_qset_prop(q, "dds.sec.access.library.finalize", "finalize_access_control");
+      dds_qset_prop(q, "dds.sec.auth.identity_ca", sf.identity_ca.c_str());
+      dds_qset_prop(q, "dds.sec.auth.identity_certificate", sf.certificate.c_str());
+      dds_qset_prop(q, "dds.sec.auth.private_key", sf.private_key.c_str());
+      dds_qset_prop(q, "dds.sec.access.permissions_ca", sf.permissions_ca.c_str());
+      dds_qset_prop(q, "dds.sec.access.governance", sf.governance.c_str());
+      dds_qset_prop(q, "dds.sec.access.permissions", sf.permissions.c_str());
       senders_ = std::make_unique<SenderCheck>();
     }
-    participant_ = dds_create_participant(static_cast<dds_domainid_t>(options.domain_id), pq.q, nullptr);
-    check(participant_, "cannot create a participant on domain " + std::to_string(options.domain_id) +
-                            (options.security.empty() ? "" : " with the credentials of " + options.security + " (Cyclone DDS logs why above)"));
-    try {
-      Qos qos;
-      if (!options.partition.empty()) dds_qset_partition1(qos.q, options.partition.c_str());
-      publisher_ = dds_create_publisher(participant_, qos.q, nullptr);
-      check(publisher_, "cannot create a publisher");
-      subscriber_ = dds_create_subscriber(participant_, qos.q, nullptr);
-      check(subscriber_, "cannot create a subscriber");
-    } catch (...) {
-      dds_delete(participant_);
-      throw;
-    }
-    // Topics are made when first used: under DDS Security, Cyclone DDS refuses to create a
-    // topic the participant's permissions neither publish nor subscribe to.
+    make_participant();
   }
   ~CycloneBus() override { dds_delete(participant_); }
 
   Vendor vendor() const override { return Vendor::cyclonedds; }
   const BusOptions& options() const override { return options_; }
 
+  bool renew() override {
+    if (!options_.renewable) return false;
+    dds_entity_t old = 0;
+    {
+      std::lock_guard lock(enrolled_mutex_);
+      renewing_ = true;
+      for (Renewable* e : enrolled_) e->detach();
+      old = participant_;
+      std::lock_guard places(places_mutex_);
+      participant_ = publisher_ = subscriber_ = 0;
+      topics_.clear();
+      publishers_.clear();
+      subscribers_.clear();
+    }
+    // Deletes every reader and writer of it (waiting for their callbacks in progress) and, it
+    // being the process's last participant of the domain, the domain and its key map.
+    dds_delete(old);
+    std::lock_guard lock(enrolled_mutex_);
+    try {
+      make_participant();
+      for (Renewable* e : enrolled_) e->attach();
+    } catch (...) {
+      renewing_ = false;  // what is not attached stays silent; the error says why
+      renewed_.notify_all();
+      throw;
+    }
+    renewing_ = false;
+    ++renewals_;
+    renewed_.notify_all();
+    return true;
+  }
+  int renewals() const override {
+    std::lock_guard lock(enrolled_mutex_);
+    return renewals_;
+  }
+
  protected:
-  std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) override { return writer<Call>(0); }
-  std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) override { return writer<Bid>(1); }
-  std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) override { return writer<ActionStatus>(2); }
-  std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) override { return writer<AgentInfo>(3); }
-  std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) override { return writer<PlanStatus>(4); }
-  std::unique_ptr<Writer<PlanRequest>> make_writer(Tag<PlanRequest>) override { return writer<PlanRequest>(5); }
-  std::unique_ptr<Writer<RequestReply>> make_writer(Tag<RequestReply>) override { return writer<RequestReply>(6); }
-  std::unique_ptr<Writer<RunControl>> make_writer(Tag<RunControl>) override { return writer<RunControl>(7); }
-  std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(8); }
-  std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(9); }
-  std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(0, std::move(h)); }
+  std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) override { return writer<Call>(); }
+  std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) override { return writer<Bid>(); }
+  std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) override { return writer<ActionStatus>(); }
+  std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) override { return writer<AgentInfo>(); }
+  std::unique_ptr<Writer<PlanStatus>> make_writer(Tag<PlanStatus>) override { return writer<PlanStatus>(); }
+  std::unique_ptr<Writer<PlanRequest>> make_writer(Tag<PlanRequest>) override { return writer<PlanRequest>(); }
+  std::unique_ptr<Writer<RequestReply>> make_writer(Tag<RequestReply>) override { return writer<RequestReply>(); }
+  std::unique_ptr<Writer<RunControl>> make_writer(Tag<RunControl>) override { return writer<RunControl>(); }
+  std::unique_ptr<Writer<DaemonInfo>> make_writer(Tag<DaemonInfo>) override { return writer<DaemonInfo>(); }
+  std::unique_ptr<Writer<KnowledgeState>> make_writer(Tag<KnowledgeState>) override { return writer<KnowledgeState>(); }
+  std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call> h) override { return reader<Call>(std::move(h)); }
   std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) override {
-    return std::make_unique<CycloneWriter<Call>>(in_partitions(publishers_, partitions, dds_create_publisher), topic<Call>(0), options_.lease,
-                                                 Topic<Call>::channel_depth);
+    return std::make_unique<CycloneWriter<Call>>(*this, partitions, Topic<Call>::channel_depth);
   }
   std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call> h, const std::vector<std::string>& partitions) override {
-    return std::make_unique<CycloneReader<Call>>(in_partitions(subscribers_, partitions, dds_create_subscriber), topic<Call>(0), std::move(h),
-                                                 options_.lease, senders_.get());
+    return std::make_unique<CycloneReader<Call>>(*this, partitions, std::move(h));
   }
-  std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(1, std::move(h)); }
-  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(2, std::move(h)); }
-  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(3, std::move(h)); }
-  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(4, std::move(h)); }
-  std::unique_ptr<Reader<PlanRequest>> make_reader(Tag<PlanRequest>, ReaderHandlers<PlanRequest> h) override { return reader<PlanRequest>(5, std::move(h)); }
-  std::unique_ptr<Reader<RequestReply>> make_reader(Tag<RequestReply>, ReaderHandlers<RequestReply> h) override { return reader<RequestReply>(6, std::move(h)); }
-  std::unique_ptr<Reader<RunControl>> make_reader(Tag<RunControl>, ReaderHandlers<RunControl> h) override { return reader<RunControl>(7, std::move(h)); }
-  std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo> h) override { return reader<DaemonInfo>(8, std::move(h)); }
-  std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState> h) override { return reader<KnowledgeState>(9, std::move(h)); }
+  std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
+  std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(std::move(h)); }
+  std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(std::move(h)); }
+  std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(std::move(h)); }
+  std::unique_ptr<Reader<PlanRequest>> make_reader(Tag<PlanRequest>, ReaderHandlers<PlanRequest> h) override { return reader<PlanRequest>(std::move(h)); }
+  std::unique_ptr<Reader<RequestReply>> make_reader(Tag<RequestReply>, ReaderHandlers<RequestReply> h) override { return reader<RequestReply>(std::move(h)); }
+  std::unique_ptr<Reader<RunControl>> make_reader(Tag<RunControl>, ReaderHandlers<RunControl> h) override { return reader<RunControl>(std::move(h)); }
+  std::unique_ptr<Reader<DaemonInfo>> make_reader(Tag<DaemonInfo>, ReaderHandlers<DaemonInfo> h) override { return reader<DaemonInfo>(std::move(h)); }
+  std::unique_ptr<Reader<KnowledgeState>> make_reader(Tag<KnowledgeState>, ReaderHandlers<KnowledgeState> h) override { return reader<KnowledgeState>(std::move(h)); }
 
  private:
-  dds_entity_t make_topic(const dds_topic_descriptor_t* desc, const char* name) {
-    const dds_entity_t t = dds_create_topic(participant_, desc, name, nullptr, nullptr);
-    check(t, std::string("cannot create topic ") + name);
+  // Home
+  const BusOptions& home_options() const override { return options_; }
+  SenderCheck* senders() override { return senders_.get(); }
+  // Topics are made when first used: under DDS Security, Cyclone DDS refuses to create a
+  // topic the participant's permissions neither publish nor subscribe to.
+  dds_entity_t topic(const dds_topic_descriptor_t* desc, const char* name) override {
+    std::lock_guard lock(places_mutex_);
+    auto& t = topics_[name];
+    if (!t) {
+      t = dds_create_topic(participant_, desc, name, nullptr, nullptr);
+      if (t < 0) {
+        const dds_return_t rc = t;
+        t = 0;
+        check(rc, std::string("cannot create topic ") + name);
+      }
+    }
     return t;
   }
-  template <class T>
-  dds_entity_t topic(int index) {
-    std::lock_guard lock(topics_mutex_);
-    if (!topics_[index]) topics_[index] = make_topic(Wire<T>::desc(), Topic<T>::spec.name);
-    return topics_[index];
+  dds_entity_t publisher(const std::vector<std::string>& partitions) override {
+    return partitions.empty() ? publisher_ : in_partitions(publishers_, partitions, dds_create_publisher);
+  }
+  dds_entity_t subscriber(const std::vector<std::string>& partitions) override {
+    return partitions.empty() ? subscriber_ : in_partitions(subscribers_, partitions, dds_create_subscriber);
+  }
+  void enroll(Renewable* e) override {
+    std::lock_guard lock(enrolled_mutex_);
+    if (!renewing_) e->attach();  // throws before it is enrolled
+    enrolled_.insert(e);
+  }
+  void leave(Renewable* e) override {
+    std::unique_lock lock(enrolled_mutex_);
+    renewed_.wait(lock, [&] { return !renewing_; });
+    enrolled_.erase(e);
+  }
+
+  void make_participant() {
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(options_.domain_id), participant_qos_.q, nullptr);
+    check(participant_, "cannot create a participant on domain " + std::to_string(options_.domain_id) +
+                            (options_.security.empty() ? "" : " with the credentials of " + options_.security + " (Cyclone DDS logs why above)"));
+    try {
+      Qos qos;
+      if (!options_.partition.empty()) dds_qset_partition1(qos.q, options_.partition.c_str());
+      publisher_ = dds_create_publisher(participant_, qos.q, nullptr);
+      check(publisher_, "cannot create a publisher");
+      subscriber_ = dds_create_subscriber(participant_, qos.q, nullptr);
+      check(subscriber_, "cannot create a subscriber");
+    } catch (...) {
+      dds_delete(participant_);
+      participant_ = 0;
+      throw;
+    }
   }
   // A publisher (subscriber) in other partitions than the fleet's, made once per list: an
   // agent's channel (Bus::call_writer_to). Deleted with the participant.
   dds_entity_t in_partitions(std::map<std::vector<std::string>, dds_entity_t>& made, const std::vector<std::string>& partitions,
                              dds_entity_t (*make)(dds_entity_t, const dds_qos_t*, const dds_listener_t*)) {
-    std::lock_guard lock(topics_mutex_);
+    std::lock_guard lock(places_mutex_);
     if (auto it = made.find(partitions); it != made.end()) return it->second;
     std::vector<const char*> names;
     for (const auto& p : partitions) names.push_back(p.c_str());
@@ -588,23 +748,31 @@ class CycloneBus final : public Bus {
   }
 
   template <class T>
-  std::unique_ptr<Writer<T>> writer(int index) {
-    return std::make_unique<CycloneWriter<T>>(publisher_, topic<T>(index), options_.lease);
+  std::unique_ptr<Writer<T>> writer() {
+    return std::make_unique<CycloneWriter<T>>(*this, std::vector<std::string>{});
   }
   template <class T>
-  std::unique_ptr<Reader<T>> reader(int index, ReaderHandlers<T> handlers) {
-    return std::make_unique<CycloneReader<T>>(subscriber_, topic<T>(index), std::move(handlers), options_.lease, senders_.get());
+  std::unique_ptr<Reader<T>> reader(ReaderHandlers<T> handlers) {
+    return std::make_unique<CycloneReader<T>>(*this, std::vector<std::string>{}, std::move(handlers));
   }
 
   BusOptions options_;
+  Qos participant_qos_;  // kept for a renewal
   std::unique_ptr<SenderCheck> senders_;
+  // The participant and what is made on it; renew() replaces them under both locks.
+  std::mutex places_mutex_;
   dds_entity_t participant_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t subscriber_ = 0;
-  std::mutex topics_mutex_;
-  dds_entity_t topics_[10] = {};
+  std::map<std::string, dds_entity_t> topics_;
   std::map<std::vector<std::string>, dds_entity_t> publishers_;
   std::map<std::vector<std::string>, dds_entity_t> subscribers_;
+  // Every reader and writer made on this bus, alive.
+  mutable std::mutex enrolled_mutex_;
+  std::condition_variable renewed_;
+  std::set<Renewable*> enrolled_;
+  bool renewing_ = false;
+  int renewals_ = 0;
 };
 
 }  // namespace

@@ -38,6 +38,13 @@ class WriterLossTracker {
     return lost;
   }
 
+  // Forgets every writer (the reader was made again: their handles mean nothing now).
+  void clear() {
+    std::lock_guard lock(mutex_);
+    by_writer_.clear();
+    owner_.clear();
+  }
+
  private:
   std::mutex mutex_;
   std::map<std::string, std::map<std::string, T>> by_writer_;

@@ -48,6 +48,7 @@ bool terminal(bus::PlanState s) {
 struct DaemonSeen {
   bus::DaemonInfo info;
   bool alive = true;
+  std::chrono::steady_clock::time_point lost_at;  // when alive last became false
 };
 
 }  // namespace
@@ -83,10 +84,14 @@ class Client::Impl {
     requests_ = bus_->writer<bus::PlanRequest>();
     controls_ = bus_->writer<bus::RunControl>();
     daemon_reader_ = bus_->reader<bus::DaemonInfo>({[this](const bus::DaemonInfo& d) {
-                                                      update([&] { daemons_[d.name] = {d, true}; });
+                                                      update([&] { daemons_[d.name] = {d, true, {}}; });
                                                     },
                                                     [this](const bus::DaemonInfo& d) {
-                                                      update([&] { daemons_[d.name].alive = false; });
+                                                      update([&] {
+                                                        auto& seen = daemons_[d.name];
+                                                        if (seen.alive) seen.lost_at = Clock::now();
+                                                        seen.alive = false;
+                                                      });
                                                     }});
     // Readers of per-run topics are made again now and then (bus::RotatingReader): Fast DDS
     // readers otherwise keep every run's instances. Repeats that brings are harmless here.
@@ -242,10 +247,10 @@ class Client::Impl {
       }
       if (owner.empty()) owner = owner_of(run_id);
       if (!owner.empty()) {
-        auto d = daemons_.find(owner);
-        if (d != daemons_.end() && !d->second.alive) {
+        if (lost_for_good(owner)) {
           watching_.clear();
-          throw ClientError(fmt::format("daemon {} was lost (its liveliness lease expired) while run {} was {}", owner, run_id,
+          throw ClientError(fmt::format("daemon {} was lost (its liveliness lease expired, and it was not back within {:.1f} s) while run {} was {}",
+                                        owner, options_.daemon_grace.count() / 1000.0, run_id,
                                         it == plans_.end() ? "unknown" : bus::to_string(it->second.state)));
         }
       }
@@ -298,6 +303,12 @@ class Client::Impl {
   void pause(std::unique_lock<std::mutex>& lock, std::chrono::milliseconds d) {
     const auto until = Clock::now() + d;
     cv_.wait_until(lock, until, [&] { return Clock::now() >= until; });
+  }
+
+  // Lost, and not announced again within the grace (a renewing daemon is back sooner).
+  bool lost_for_good(const std::string& name) const {
+    auto d = daemons_.find(name);
+    return d != daemons_.end() && !d->second.alive && Clock::now() - d->second.lost_at >= options_.daemon_grace;
   }
 
   int live_count() const {
@@ -382,8 +393,9 @@ class Client::Impl {
       lock.lock();
       const auto next = std::min(deadline, Clock::now() + pause);
       if (cv_.wait_until(lock, next, [&] { return replies_.count(request_id) > 0; })) return replies_.at(request_id);
-      if (daemons_.count(daemon) && !daemons_.at(daemon).alive) {
-        throw ClientError(fmt::format("daemon {} was lost before it answered request {}", daemon, request_id));
+      if (lost_for_good(daemon)) {
+        throw ClientError(fmt::format("daemon {} was lost before it answered request {} (and was not back within {:.1f} s)", daemon,
+                                      request_id, options_.daemon_grace.count() / 1000.0));
       }
       if (Clock::now() >= deadline) {
         throw ClientError(fmt::format("daemon {} did not answer request {} within {:.1f} s", daemon, request_id,

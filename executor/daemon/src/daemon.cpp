@@ -102,7 +102,7 @@ class Daemon::Impl {
   }
 
   DaemonMemory memory() const {
-    return {book_.size(), finished_.size(), plans_->groups(), facts_->groups(), replies_writer_->groups()};
+    return {book_.size(), finished_.size(), plans_->groups(), facts_->groups(), replies_writer_->groups(), bus_.renewals()};
   }
 
   void stop() {
@@ -130,6 +130,7 @@ class Daemon::Impl {
       for (auto& i : items) handle(std::move(i), stopping);
       if (stopping) break;
       check_deadlines();
+      renew_when_idle();
       schedule();
       for (auto& s : slots_) {
         if (!s->job) s->dispatcher->drain();
@@ -390,6 +391,7 @@ class Daemon::Impl {
   }
 
   void schedule() {
+    if (renewal_due()) return;  // the runs under way end first, then the bus is renewed
     while (!queue_.empty()) {
       std::size_t running = 0;
       bool all_concurrent = true;
@@ -515,6 +517,24 @@ class Daemon::Impl {
     publish_info();
   }
 
+  // Every renew_every runs the bus is renewed (see DaemonOptions::renew_every): once due, no run
+  // starts until those under way have ended. Requests are still checked meanwhile (off the bus);
+  // one that arrives during the renewal itself is lost here, and its client writes it again.
+  bool renewal_due() const {
+    return options_.renew_every > 0 && bus_.options().renewable && runs_finished_ - renewed_at_ >= options_.renew_every;
+  }
+  void renew_when_idle() {
+    if (!renewal_due()) return;
+    for (const auto& s : slots_) {
+      if (s->job) return;
+    }
+    renewed_at_ = runs_finished_;
+    const auto t0 = Clock::now();
+    if (!bus_.renew()) return;
+    log(fmt::format("bus renewed after {} runs in {:.0f} ms: participant made again (Cyclone DDS frees the keys written only with it)",
+                    runs_finished_, std::chrono::duration<double, std::milli>(Clock::now() - t0).count()));
+  }
+
   void shutdown() {
     for (const auto& j : queue_) {
       publish_plan(j.run_id, bus::PlanState::cancelled, static_cast<int>(j.checked.loaded->ground.steps.size()),
@@ -577,6 +597,7 @@ class Daemon::Impl {
   bus::RecentMap<std::string, bus::RequestReply> book_;
   bus::RecentMap<std::string, bus::PlanState> finished_;
   int runs_finished_ = 0;
+  int renewed_at_ = 0;  // runs_finished_ at the last renewal
 };
 
 Daemon::Daemon(bus::Bus& bus, DaemonOptions options) : impl_(std::make_unique<Impl>(*this, bus, std::move(options))) {}

@@ -240,6 +240,12 @@ void DdsDispatcher::reset(DispatchOptions options) {
   ready_.clear();
   reports_.clear();
   call_counter_ = 0;
+  // The bus was renewed since the last run (Bus::renew): each channel's writer is new to its
+  // agent's reader, however many readers it matches.
+  if (const int r = bus_.renewals(); r != renewals_) {
+    renewals_ = r;
+    for (auto& [id, d] : direct_) d.ask_again(options_.first_resend);
+  }
   std::lock_guard lock(inbox_mutex_);
   interrupted_.reset();
 }

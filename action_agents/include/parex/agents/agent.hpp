@@ -62,6 +62,11 @@ struct AgentOptions {
   // A reservation (a step won ahead of its start) not renewed by the executor for this long is
   // given back (reported CANCELLED): an executor that died must not leave work held forever.
   std::chrono::milliseconds hold_timeout{30000};
+  // With nothing to do, once it worked in this many runs since the last time, the agent renews
+  // its bus (Bus::renew: Cyclone DDS 0.10.2 frees the keys a process wrote only with its
+  // participant). The executor sees it lost and back within a moment. Only for a bus that
+  // serves this agent alone, and is renewable; 0: never.
+  int renew_every = 0;
 };
 
 // What an agent holds for the runs it worked in (tests assert these stay at keep_runs).
@@ -70,6 +75,7 @@ struct AgentMemory {
   std::size_t accepted = 0;    // steps accepted in them (never run twice)
   std::size_t finished = 0;    // their outcomes (a repeated assignment gets the same report)
   std::size_t status_runs = 0; // runs on its parex/status writer
+  int renewals = 0;            // times its bus was renewed
 };
 
 class Agent {
@@ -126,6 +132,8 @@ class Agent {
   std::map<std::pair<std::string, int>, Outcome> finished_;  // what became of them
   std::deque<std::string> runs_;  // the runs of accepted_ and finished_, oldest first (keep_runs)
   void remember_run(const std::string& run_id);
+  void renew_when_idle();
+  int runs_since_renewal_ = 0;
   int started_ = 0;
   int completed_ = 0;
 };

@@ -39,6 +39,9 @@ struct BusOptions {
   // Long-lived processes (daemon, agents, spy, clients) keep the newest this many runs on
   // every keyed transient-local topic they write and in every per-run map (bus/recent.hpp).
   std::size_t keep_runs = 100;
+  // Bus::renew() may be called: transient-local writers keep the last sample of each instance,
+  // to write it again on the new participant.
+  bool renewable = false;
 };
 
 // The files of a participant's credentials, as file: URIs the vendors' plugins take: the
@@ -85,6 +88,17 @@ class Bus {
   virtual ~Bus() = default;
   virtual Vendor vendor() const = 0;
   virtual const BusOptions& options() const = 0;
+
+  // Deletes the participant and makes it again, and with it, in place, every reader and writer
+  // made from this bus. Cyclone DDS 0.10.2 frees the key map of a domain only with the process's
+  // last participant of it (eclipse-cyclonedds#1487): a process that writes new keys for days
+  // grows without this. For a moment the process is gone from the domain: peers see its writers
+  // lost and then meet them again. Transient-local writers write the last sample of each
+  // instance again; what is written meanwhile is written once the writer is back; readers get
+  // their peers' history again (repeats). Call it between runs, from a thread that is not a DDS
+  // callback. Needs BusOptions::renewable; false when nothing was done (Fast DDS needs none).
+  virtual bool renew() { return false; }
+  virtual int renewals() const { return 0; }  // renew()s done
 
   template <class T>
   std::unique_ptr<Writer<T>> writer() {

@@ -85,12 +85,6 @@ class RecentMap {
   std::deque<K> gone_order_;
 };
 
-// The instance a sample of a keyed topic updates (its key fields, as one string).
-inline std::string instance_key(const ActionStatus& s) { return s.run_id + "\n" + std::to_string(s.step_id); }
-inline std::string instance_key(const PlanStatus& s) { return s.run_id; }
-inline std::string instance_key(const KnowledgeState& s) { return s.run_id; }
-inline std::string instance_key(const RequestReply& s) { return s.request_id; }
-
 // A writer of a keyed, transient-local topic whose history is bounded by the runs (or
 // requests) it holds, not by the samples of one: every sample belongs to a group (its run
 // id), and the writer holds at most `keep` groups. It writes through one of two generations of

@@ -60,6 +60,9 @@ struct ClientOptions {
   std::string name;                         // how the daemon's log names us; empty: program@host:pid
   std::string security;                     // DDS Security credentials DIR/NAME (parex-keys); empty: none
   std::size_t keep_runs = 100;              // runs, replies and knowledge bases remembered (the newest)
+  // A daemon that is lost and announced again within this long was renewing its participant
+  // (parex-executor --renew-every): it is lost for good only after that.
+  std::chrono::milliseconds daemon_grace{5000};
 };
 
 // What wait() reports while a run goes on: the run's progress, or one step's new state.

@@ -49,6 +49,11 @@ struct DaemonOptions {
   // namesake_wait; one still alive after that makes serve() refuse.
   std::chrono::milliseconds name_check{1500};
   std::chrono::milliseconds namesake_wait{10000};
+  // Once this many runs have ended since the last time, and no run is queued, running or being
+  // checked, the daemon renews its bus (Bus::renew: Cyclone DDS 0.10.2 frees the keys a process
+  // wrote only with its participant). Clients waiting on it see it gone for a moment; the runs
+  // it keeps are written again. Needs a renewable bus; 0: never.
+  int renew_every = 1000;
 };
 
 // The daemon cannot serve (its name is taken in this partition).
@@ -90,6 +95,7 @@ struct DaemonMemory {
   std::size_t plan_runs = 0;      // runs on parex/plan
   std::size_t fact_runs = 0;      // runs on parex/facts
   std::size_t reply_requests = 0; // requests on parex/reply
+  int renewals = 0;               // times the bus was renewed (Bus::renew)
 };
 
 class Daemon {

@@ -242,6 +242,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::unique_ptr<bus::Writer<bus::Call>> calls_;
   std::map<std::string, Direct> direct_;  // by agent id
   std::string direct_ping_;               // the call id prefix of this dispatcher's channel pings
+  int renewals_ = 0;                      // the bus's renewals when the channels were last asked
   // The newest runs' step states (the bus's keep_runs), for late joiners and a resume.
   std::unique_ptr<bus::RotatingWriter<bus::ActionStatus>> status_;
   std::mutex inbox_mutex_;
