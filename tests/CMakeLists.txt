@@ -147,7 +147,7 @@ set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LAB
 add_test(NAME bench.keymap_runs
          COMMAND sh -c "$<TARGET_FILE:parex-bench> keymap --runs 300 --every 100 --renew-every 100 --domain-id 153 && $<TARGET_FILE:parex-bench> keymap --dds fastdds --runs 300 --every 100 --domain-id 153")
 set_tests_properties(bench.keymap_runs PROPERTIES TIMEOUT 120 LABELS dds
-  PASS_REGULAR_EXPRESSION "cyclonedds, participant re-made every 100 runs.*growth after the first 100 runs.*fastdds, one participant.*growth after the first 100 runs"
+  PASS_REGULAR_EXPRESSION "cyclonedds, bus renewed every 100 runs.*growth after the first 100 runs.*fastdds, one participant.*growth after the first 100 runs"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
 # The secure pairs (same vendor only: across vendors they do not authenticate reliably).

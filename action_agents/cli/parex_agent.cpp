@@ -13,6 +13,7 @@
 
 #include "parex/agents/agent.hpp"
 #include "parex/agents/fleet.hpp"
+#include "parex/cli/heap.hpp"
 #include "parex/cli/signals.hpp"
 
 int main(int argc, char** argv) {
@@ -130,6 +131,7 @@ int main(int argc, char** argv) {
     const bool renews = renew_every > 0 && planned.size() == 1;
     bo.renewable = renews;
     if (renews) planned.front().options.renew_every = renew_every;
+    if (renews && vendor == "cyclonedds") cli::few_malloc_arenas();
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     Crew crew;
     for (auto& p : planned) crew.members.push_back(std::make_unique<agents::Agent>(*b, p.options, agents::simulated_performers(p.work)));

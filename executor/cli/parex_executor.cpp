@@ -17,6 +17,7 @@
 #include "parex/bt/groot.hpp"
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
+#include "parex/cli/heap.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/daemon/daemon.hpp"
 #include "parex/dispatch/dds_dispatcher.hpp"
@@ -328,6 +329,7 @@ int serve(const Flags& f) {
     if (count > 1) _exit(1);
     active.with([](daemon::Daemon& d) { d.stop(); });
   });
+  if (f.renew_every > 0 && f.vendor == "cyclonedds") cli::few_malloc_arenas();
   daemon::DaemonOptions o;
   if (f.name.empty()) {
     char host[65] = {};

@@ -1,6 +1,7 @@
 // The Cyclone DDS 0.10 backend of the bus (C API). The only file that includes Cyclone headers.
 #include <filesystem>
 #include <dds/dds.h>
+#include <malloc.h>
 
 #include <atomic>
 #include <condition_variable>
@@ -643,6 +644,9 @@ class CycloneBus final : public Bus, public Home {
     renewing_ = false;
     ++renewals_;
     renewed_.notify_all();
+    // The old domain's memory is free now, spread over the malloc arenas of the threads that
+    // used it (Cyclone DDS's own, which are gone): give back what the heap need not hold.
+    malloc_trim(0);
     return true;
   }
   int renewals() const override {
