@@ -116,6 +116,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_flag("!--no-direct-calls", fleet.direct_calls, "write every call to the whole fleet (no agent channels), to compare");
+  fleet_cmd->add_option("--max-bidders", fleet.max_bidders, "agents asked for bids on a step many can do (0: every capable agent), to compare")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
   fleet_cmd->add_flag("--floor", fleet.floor,
                       "also run each lattice with nothing of parex's dispatch: one START to each step's agent and one SUCCEEDED back "

@@ -81,7 +81,8 @@ inline constexpr int kDispatcherAfter = 146;
 inline constexpr int kRenewBase = 147;  // +0 Cyclone DDS peer, +1 Fast DDS peer
 inline constexpr int kDaemonRenewCyclone = 149;  // the client on Cyclone DDS
 inline constexpr int kDaemonRenewFast = 151;     // the client on Fast DDS
+inline constexpr int kDispatcherFewBidders = 154;
 // tests/CMakeLists.txt: bench.dds_rtt uses 90, bench.dispatch 69, bench.dispatch_secure 123, bench.daemon 86,
-// bench.fleet 99, bench.keymap 153.
+// bench.fleet 99, bench.keymap 153. parex-bench fleet's default is 150, soak's 152.
 
 }  // namespace parex::test::domain

@@ -277,6 +277,38 @@ std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& 
   return out;
 }
 
+std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable) {
+  const auto k = static_cast<std::size_t>(std::max(0, options_.max_bidders));
+  if (k == 0 || capable.size() <= k) return capable;
+  std::vector<std::string> ready;
+  for (const auto& id : capable) {
+    if (direct_ready(id)) ready.push_back(id);
+  }
+  if (ready.size() < k) return capable;  // the others' channels are not in step yet: ask the fleet
+  std::map<std::string, int> asked;  // open calls each agent is asked in
+  for (const auto& [id, w] : windows_) {
+    for (const auto& a : w.expected) ++asked[a];
+  }
+  struct Rank {
+    bool before;
+    int load;
+  };
+  std::map<std::string, Rank> rank;
+  for (const auto& id : ready) {
+    const auto [running, held] = load(id);
+    rank[id] = {runs_one_before(id, call.step), running + held + asked[id]};
+  }
+  std::partial_sort(ready.begin(), ready.begin() + static_cast<std::ptrdiff_t>(k), ready.end(), [&](const std::string& a, const std::string& b) {
+    const Rank& ra = rank.at(a);
+    const Rank& rb = rank.at(b);
+    if (ra.before != rb.before) return ra.before;
+    if (ra.load != rb.load) return ra.load < rb.load;
+    return natural_less(a, b);
+  });
+  ready.resize(k);
+  return ready;
+}
+
 void DdsDispatcher::start(const bt::StepCall& call) {
   for (auto& [id, w] : windows_) {
     if (w.call.step == call.step && w.reserve) {
@@ -332,7 +364,10 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.attempt = attempt;
   w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
-  for (const auto& id : capable_live_agents(call)) w.expected.insert(id);
+  const std::vector<std::string> capable = capable_live_agents(call);
+  const std::vector<std::string> asked = attempt == 0 ? choose_bidders(call, capable) : capable;
+  w.chosen = asked.size() < capable.size();
+  w.expected.insert(asked.begin(), asked.end());
   bus::Call c;
   c.run_id = options_.run_id;
   c.step_id = call.step;
@@ -350,8 +385,8 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   // its channel, and the others never see it. Every live agent can: once, to the fleet.
   int live = 0;
   for (const auto& [id, a] : agents_) live += a.alive && a.state != bus::AgentState::offline;
-  w.direct = !w.expected.empty() && static_cast<int>(w.expected.size()) < live &&
-             std::all_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) { return direct_ready(a); });
+  w.direct = w.chosen || (!w.expected.empty() && static_cast<int>(w.expected.size()) < live &&
+                          std::all_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) { return direct_ready(a); }));
   const auto& [id, window] = *windows_.emplace(w.call_id, std::move(w)).first;
   if (!window.direct) {
     calls_->write(c);
@@ -598,7 +633,9 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
   // Agents discovered since the call went out count too, and so does the bidder, whose
   // announcement may not have reached us yet (it answers: it is there, and it can).
-  for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
+  if (!it->second.chosen) {
+    for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
+  }
   it->second.expected.insert(bid.agent_id);
   bool all = !it->second.expected.empty();
   for (const auto& id : it->second.expected) all = all && it->second.bids.count(id);
@@ -725,6 +762,12 @@ bool DdsDispatcher::route_for(int step, const std::string& agent) {
   return direct_ready(agent);
 }
 
+int DdsDispatcher::ready_channels() const {
+  int n = 0;
+  for (const auto& [id, d] : direct_) n += d.ready;
+  return n;
+}
+
 bool DdsDispatcher::direct_ready(const std::string& agent) {
   auto it = direct_.find(agent);
   if (!options_.direct_calls || it == direct_.end() || !it->second.ready) return false;
@@ -839,12 +882,24 @@ void DdsDispatcher::check_deadlines() {
     // a call of ours has not bid: its reader may not have been matched when the call went out.
     // An agent that answered before gets every call (reliable, matched): its bid is on the way,
     // and repeating the call to every agent would only flood them.
-    for (const auto& a : capable_live_agents(w.call)) w.expected.insert(a);
+    if (!w.chosen) {
+      for (const auto& a : capable_live_agents(w.call)) w.expected.insert(a);
+    }
     const bool missing = w.expected.empty() || std::any_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) {
                            auto ag = agents_.find(a);
                            return !w.bids.count(a) && (ag == agents_.end() || !ag->second.answered);
                          });
-    if (missing) calls_->write(w.message);
+    if (missing && w.chosen) {
+      // Only to the few asked, on their channels: to the fleet, every capable agent would bid.
+      for (const auto& a : w.expected) {
+        if (w.bids.count(a) || !direct_.count(a)) continue;
+        bus::Call c = w.message;
+        c.target_agent = a;
+        direct_.at(a).writer->write(c);
+      }
+    } else if (missing) {
+      calls_->write(w.message);
+    }
     w.resend_every = std::min(w.resend_every * 2, std::chrono::duration_cast<std::chrono::milliseconds>(options_.bid_timeout));
     w.next_resend = t + w.resend_every;
   }

@@ -6,8 +6,11 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <memory>
 #include <optional>
+#include <set>
 #include <thread>
+#include <vector>
 
 #include "collector.hpp"
 #include "domains.hpp"
@@ -440,4 +443,78 @@ TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
   dispatcher.prepare({2, "move", {"r", "b", "e"}, 2.0});  // ahead: step 0 still runs
   EXPECT_EQ(wait_for_holder(2), "a2") << "won ahead by an agent that is busy with a step it does not wait for";
   reader.reset();
+}
+
+// Six agents can do every step and max_bidders is 2: each call for bids reaches two of them,
+// on their channels, and the others never see it; six calls at once are asked of different
+// pairs (the open calls count as load), and the six steps go to six different agents.
+TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
+  const int d = test::domain::kDispatcherFewBidders;
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-few-0001-aaaa";
+  o.bid_timeout = 2000ms;
+  o.silence = 30000ms;
+  o.max_bidders = 2;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  const std::vector<std::string> ids{"a1", "a2", "a3", "a4", "a5", "a6"};
+  std::mutex m;
+  std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
+  std::map<int, std::string> holder;
+  std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
+  for (const auto& id : ids) {
+    readers.push_back(agent_bus->call_reader_for(
+        {[&, id](const bus::Call& c) {
+           if (!c.target_agent.empty() && c.target_agent != id) return;
+           if (c.kind == bus::CallKind::call_for_bids) {
+             if (c.step_id >= 0) {
+               std::lock_guard l(m);
+               saw[c.step_id].insert(id);
+             }
+             bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
+             return;
+           }
+           if (c.kind != bus::CallKind::assign) return;
+           bus::ActionStatus s;
+           s.run_id = c.run_id;
+           s.step_id = c.step_id;
+           s.call_id = c.call_id;
+           s.agent_id = id;
+           s.state = bus::ActionState::running;
+           status->write(s);  // runs, and never ends within the test
+           std::lock_guard l(m);
+           holder.emplace(c.step_id, id);
+         },
+         {}},
+        {id}));
+  }
+  for (const auto& id : ids) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  ASSERT_TRUE(dispatcher.wait_for_agents(6, 30s));
+  const auto ready_by = std::chrono::steady_clock::now() + 20s;
+  while (dispatcher.ready_channels() < 6 && std::chrono::steady_clock::now() < ready_by) dispatcher.wait_for_agents(6, 1s);
+  ASSERT_EQ(dispatcher.ready_channels(), 6) << "the agents' channels never answered their pings";
+
+  dispatcher.begin(6);
+  for (int step = 0; step < 6; ++step) dispatcher.start({step, "move", {"r", "x" + std::to_string(step), "y"}, 2.0});
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  for (;;) {
+    {
+      std::lock_guard l(m);
+      if (holder.size() == 6) break;
+    }
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "not every step was assigned";
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_FALSE(e && e->kind == bt::StepEvent::Kind::failed) << e->message;
+  }
+  std::lock_guard l(m);
+  std::set<std::string> holders;
+  for (const auto& [step, agent] : holder) holders.insert(agent);
+  EXPECT_EQ(holders.size(), 6u) << "two steps went to one agent while another was idle";
+  for (int step = 0; step < 6; ++step) EXPECT_EQ(saw[step].size(), 2u) << "step " << step << "'s call reached " << saw[step].size() << " agents";
+  readers.clear();
 }

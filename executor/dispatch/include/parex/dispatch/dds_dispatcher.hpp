@@ -49,6 +49,12 @@ struct DispatchOptions {
   // answered a ping there, so the other agents' participants never receive them. Off: every
   // call goes to the whole fleet, as before (for comparison in benchmarks).
   bool direct_calls = true;
+  // A step that more agents can do is called for bids from this many of them only, each on its
+  // channel: first those that run one of the step's predecessors, then the least loaded (what
+  // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
+  // others never see the call; a retry asks them all. With 100 interchangeable agents, one
+  // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
+  int max_bidders = 4;
 };
 
 struct AgentView {
@@ -101,6 +107,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   const std::string& run_id() const { return options_.run_id; }
   // The agents seen so far, by id (a copy: keep it in a variable before iterating).
   std::vector<AgentView> agents() const;
+  // Agents whose channel answered a ping: calls to them (and calls for bids few are asked) go there.
+  int ready_channels() const;
   std::function<void(const DispatchNote&)> on_note;
   // Resuming a run: what agents reported on the status topic (transient-local) for each step
   // of this run, the most advanced sample per step, after listening for `listen`.
@@ -145,6 +153,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool reserve = false;          // an auction ahead of the step's start
     bool start_requested = false;  // ... and the step was started before it closed
     bool direct = false;           // written to each expected agent's channel, not to the fleet
+    bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
   };
   struct Assignment {
     bt::StepCall call;
@@ -234,6 +243,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
+  // The max_bidders of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of
+  // them when they are not more, or when not so many have a channel ready.
+  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable);
   std::string new_call_id();
   void emit(bt::StepEvent e);
 
