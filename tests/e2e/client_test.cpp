@@ -226,8 +226,15 @@ TEST(ClientLibrary, ASmallRequestIsAnsweredWhileALargeOneIsStillBeingChecked) {
   const std::string small_run = small.submit(bidding_plan(1, false));
   submitter.join();
   ASSERT_EQ(large_run.size(), 36u);
-  small.cancel(small_run);
-  big.cancel(large_run);
+  // No agent serves this daemon: a run that started may have failed already (the large check
+  // takes long under the sanitizers), and then there is nothing to cancel.
+  for (auto [c, run] : {std::pair{&small, small_run}, std::pair{&big, large_run}}) {
+    try {
+      c->cancel(run);
+    } catch (const client::Rejected& e) {
+      EXPECT_NE(std::string(e.what()).find("already ended"), std::string::npos) << e.what();
+    }
+  }
   request_reader.reset();
   ::kill(daemon->pid(), SIGTERM);
   const std::string log = daemon->read_all(30s);
