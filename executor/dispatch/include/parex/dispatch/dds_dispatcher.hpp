@@ -54,7 +54,7 @@ struct DispatchOptions {
   // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
   // others never see the call; a retry asks them all. With 100 interchangeable agents, one
   // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
-  int max_bidders = 4;
+  int max_bidders = 8;
 };
 
 struct AgentView {
