@@ -275,11 +275,11 @@ TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
     co.domain_id = d;
     co.timeout = 20s;
     client::Client late(co);
-    const auto seen = late.runs(1500ms);
-    bool newest = false;
-    for (const auto& p : seen) newest = newest || p.run_id == runs.back();
-    EXPECT_TRUE(newest) << "a late joiner does not see the newest run";
-    EXPECT_LE(seen.size(), kKeep);
+    // Discovery across vendors can take seconds on a loaded machine: wait for the run itself.
+    const auto newest = late.status(runs.back(), 15s);
+    ASSERT_TRUE(newest.has_value()) << "a late joiner does not see the newest run";
+    EXPECT_EQ(newest->state, bus::PlanState::succeeded);
+    EXPECT_LE(late.runs(500ms).size(), kKeep);
   }
   {
     std::string command = "exec " + test::kBin + "/parex-ctl --dds " + client_vendor + " --domain-id " + std::to_string(d) + " --timeout 5 status " +

@@ -53,8 +53,10 @@ struct DispatchOptions {
   // channel: first those that run one of the step's predecessors, then the least loaded (what
   // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
   // others never see the call; a retry asks them all. With 100 interchangeable agents, one
-  // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
-  int max_bidders = 8;
+  // call to all is 100 bids, and a layer of 100 calls 10,000. 0 (the default): every capable
+  // agent (with 20 agents, 8 was no better within noise, and a test of fair awards on a 20-wide
+  // lattice saw 18 agents of 20 take a layer).
+  int max_bidders = 0;
 };
 
 struct AgentView {
