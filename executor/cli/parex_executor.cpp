@@ -190,8 +190,9 @@ std::unique_ptr<bus::Bus> make_bus(const Flags& f) {
   bo.keep_runs = f.keep_runs;
   bo.security = f.security;
   bo.lease = std::chrono::milliseconds(f.lease_ms);
-  // Only the daemon renews its bus (between runs); a one-shot executor ends first.
-  bo.renewable = f.serve && f.renew_every > 0;
+  // Only the daemon renews its bus (between runs); a one-shot executor ends first. Fast DDS
+  // needs no renewal (and a daemon due for one would wait for its runs to end for nothing).
+  bo.renewable = f.serve && f.renew_every > 0 && bus::parse_vendor(f.vendor) == bus::Vendor::cyclonedds;
   return bus::make_bus(bus::parse_vendor(f.vendor), bo);
 }
 

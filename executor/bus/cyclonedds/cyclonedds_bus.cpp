@@ -620,6 +620,7 @@ class CycloneBus final : public Bus, public Home {
     dds_entity_t old = 0;
     {
       std::lock_guard lock(enrolled_mutex_);
+      if (renewing_) return false;  // another thread is renewing it now
       renewing_ = true;
       for (Renewable* e : enrolled_) e->detach();
       old = participant_;
