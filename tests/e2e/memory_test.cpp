@@ -33,6 +33,32 @@ bus::BusOptions keeping(int domain) {
   return o;
 }
 
+// A 2 x 2 lattice: four steps, each run a few milliseconds.
+client::Submission small_lattice() {
+  const auto lattice = sim::make_lattice({2, 2, false});
+  return client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
+                                        lattice.plan);
+}
+
+// The in-process daemon and agent of a test, stopped and joined whatever fails (no std::terminate).
+struct Joiner {
+  daemon::Daemon& d;
+  agents::Agent& a;
+  std::thread& dt;
+  std::thread& at;
+  void stop() {
+    if (dt.joinable()) {
+      d.stop();
+      dt.join();
+    }
+    if (at.joinable()) {
+      a.stop();
+      at.join();
+    }
+  }
+  ~Joiner() { stop(); }
+};
+
 }  // namespace
 
 class KeepRuns : public ::testing::TestWithParam<std::string> {};
@@ -70,28 +96,9 @@ TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
     most.reply_requests = std::max(most.reply_requests, m.reply_requests);
   };
   std::thread daemon_thread([&] { daemon.serve(); });
-  // Whatever fails below, the threads are stopped and joined (no std::terminate).
-  struct Joiner {
-    daemon::Daemon& d;
-    agents::Agent& a;
-    std::thread& dt;
-    std::thread& at;
-    void stop() {
-      if (dt.joinable()) {
-        d.stop();
-        dt.join();
-      }
-      if (at.joinable()) {
-        a.stop();
-        at.join();
-      }
-    }
-    ~Joiner() { stop(); }
-  } joiner{daemon, agent, daemon_thread, agent_thread};
+  Joiner joiner{daemon, agent, daemon_thread, agent_thread};
 
-  const auto lattice = sim::make_lattice({2, 2, false});
-  const auto plan = client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
-                                                   lattice.plan);
+  const auto plan = small_lattice();
   std::vector<std::string> runs;
   {
     client::ClientOptions co;
@@ -228,27 +235,9 @@ TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
     logged.push_back(line);
   };
   std::thread daemon_thread([&] { daemon.serve(); });
-  struct Joiner {
-    daemon::Daemon& d;
-    agents::Agent& a;
-    std::thread& dt;
-    std::thread& at;
-    void stop() {
-      if (dt.joinable()) {
-        d.stop();
-        dt.join();
-      }
-      if (at.joinable()) {
-        a.stop();
-        at.join();
-      }
-    }
-    ~Joiner() { stop(); }
-  } joiner{daemon, agent, daemon_thread, agent_thread};
+  Joiner joiner{daemon, agent, daemon_thread, agent_thread};
 
-  const auto lattice = sim::make_lattice({2, 2, false});
-  const auto plan = client::Submission::from_texts("lattice-domain.pddl", lattice.domain, "lattice-problem.pddl", lattice.problem, "lattice.plan",
-                                                   lattice.plan);
+  const auto plan = small_lattice();
   std::vector<std::string> runs;
   {
     client::ClientOptions co;
