@@ -1,7 +1,7 @@
 # Tests mirror the source tree; DDS tests use dds_env.cpp as main (loopback profiles).
 include(GoogleTest)
 
-add_library(parex_test_support STATIC support/child_process.cpp support/netns.cpp)
+add_library(parex_test_support STATIC support/child_process.cpp support/domains.cpp support/netns.cpp)
 target_compile_definitions(parex_test_support PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(parex_test_support PUBLIC support)
 target_link_libraries(parex_test_support PUBLIC parex_bus GTest::gtest parex_warnings)
@@ -145,18 +145,18 @@ set_tests_properties(bench.fleet_runs_a_small_lattice PROPERTIES TIMEOUT 180 LAB
 
 # parex-bench keymap, small, both vendors (Cyclone DDS with the domain re-made): no figures asserted.
 add_test(NAME bench.keymap_runs
-         COMMAND sh -c "$<TARGET_FILE:parex-bench> keymap --runs 300 --every 100 --renew-every 100 --domain-id 153 && $<TARGET_FILE:parex-bench> keymap --dds fastdds --runs 300 --every 100 --domain-id 153")
+         COMMAND sh -c "$<TARGET_FILE:parex-bench> keymap --runs 300 --every 100 --renew-every 100 --domain-id 88 && $<TARGET_FILE:parex-bench> keymap --dds fastdds --runs 300 --every 100 --domain-id 88")
 set_tests_properties(bench.keymap_runs PROPERTIES TIMEOUT 120 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds, bus renewed every 100 runs.*growth after the first 100 runs.*fastdds, one participant.*growth after the first 100 runs"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
 # The secure pairs (same vendor only: across vendors they do not authenticate reliably).
 add_test(NAME bench.dispatch_secure_runs
-         COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 123 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
+         COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 85 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
 set_tests_properties(bench.dispatch_secure_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> cyclonedds +[0-9.]+ ms.*fastdds -> cyclonedds +secure across vendors"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
-add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 69)
+add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 84)
 set_tests_properties(bench.dispatch_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")

@@ -8,7 +8,7 @@
 namespace parex::bench {
 
 struct RttOptions {
-  int domain_id = 77;
+  int domain_id = 82;
   int round_trips = 1000;
   int warmup = 100;
   std::string self_exe;  // this program, started again as the echo process

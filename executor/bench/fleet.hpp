@@ -16,7 +16,7 @@ struct FleetOptions {
   std::vector<std::string> kinds{"interchangeable", "robot-bound"};
   std::vector<std::string> vendors{"fastdds", "cyclonedds"};
   std::vector<double> time_scales{0.1};
-  int domain_id = 150;  // clear of the test suite's domains (tests/support/domains.hpp)
+  int domain_id = 96;  // below 101 (ephemeral ports) and clear of the test suite's domains; the fleet profile also uses 97's ports
   int lease_ms = 1000;  // liveliness lease of the executor and the agents
   int agents_per_process = 1;  // >1: parex-agent --id repeated, agents sharing a participant
   std::string out_dir = ".";

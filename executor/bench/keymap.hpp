@@ -19,7 +19,7 @@ struct KeymapOptions {
   int keep = 100;
   int renew_every = 0;  // 0: never
   int print_every = 1000;
-  int domain_id = 153;  // clear of the test suite's domains (tests/support/domains.hpp)
+  int domain_id = 92;  // below 101 (ephemeral ports) and clear of the test suite's domains (tests/support/domains.hpp)
 };
 
 int run_keymap(const KeymapOptions& options);

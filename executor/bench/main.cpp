@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   rtt_cmd->add_option("--security", rtt.security, "DDS Security on both sides: credentials DIR/NAME of role executor (parex-keys)");
 
   std::string echo_vendor = "fastdds";
-  int echo_domain = 77;
+  int echo_domain = 82;
   auto* echo_cmd = app.add_subcommand("dds-echo", "(internal) the echo side of dds-rtt; exits when stdin closes");
   echo_cmd->group("");
   echo_cmd->add_option("--dds", echo_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   sciroc_cmd->add_option("--scenario", sciroc.scenario_dir, "folder with domain.pddl, problem-N.pddl, plan-N.plan")->check(CLI::ExistingDirectory);
 
   int dispatch_samples = 200;
-  int dispatch_domain = 78;
+  int dispatch_domain = 83;
   auto* dispatch_cmd = app.add_subcommand("dispatch", "call for bids -> RUNNING latency through the dispatcher and an agent process, "
                                                       "all vendor pairs, beside the raw round trip");
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
                            "DDS Security: a fleet's credentials folder (parex-keys init DIR); DIR/bench-executor and DIR/bench-agent are made if missing")
       ->check(CLI::ExistingDirectory);
 
-  int daemon_samples = 50, daemon_domain = 77, daemon_robots = 4, daemon_behind = 10000;
+  int daemon_samples = 50, daemon_domain = 87, daemon_robots = 4, daemon_behind = 10000;
   auto* daemon_cmd = app.add_subcommand("daemon", "request -> first dispatch through a serving executor (client library -> daemon -> "
                                                   "first call for bids on the wire), all vendor pairs");
   daemon_cmd->add_option("--samples", daemon_samples, "requests per pair")->check(CLI::Range(5, 100000))->capture_default_str();
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   std::string floor_vendor = "fastdds", floor_id;
-  int floor_domain = 150, floor_lease = 1000;
+  int floor_domain = 96, floor_lease = 1000;
   double floor_scale = 0.1;
   auto* floor_cmd = app.add_subcommand("fleet-floor-agent", "(internal) a floor agent of fleet --floor; exits on SIGTERM");
   floor_cmd->group("");

@@ -17,7 +17,7 @@ struct SoakOptions {
   double time_scale = 0.001;  // wall seconds per plan second
   int every = 1000;       // a row every this many runs
   int keep_runs = 0;      // --keep-runs of the daemon, the agents and the client; 0: their default
-  int domain_id = 152;    // clear of the test suite's domains
+  int domain_id = 94;  // below 101 (ephemeral ports) and clear of the test suite's domains
   std::string out_dir = ".";
   std::string bin_dir;    // where parex-executor and parex-agent are
   std::string daemon_log; // the daemon's log lines (one per run: first dispatch, makespan) go here

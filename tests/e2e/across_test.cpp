@@ -49,7 +49,7 @@ std::vector<std::string> executor_args(int d, const fs::path& trace, double agen
 
 TEST(DiscoveryServer, ParticipantsMeetOnlyThroughTheServerAndARunOutlivesIt) {
   if (!fs::exists("/usr/bin/fast-discovery-server")) GTEST_SKIP() << "no fast-discovery-server (Debian: fastdds-tools, which scripts/setup installs)";
-  const int d = test::domain::kDiscoveryServer;
+  const int d = test::domain::id();
   const fs::path trace = fs::temp_directory_path() / ("parex-ds-" + std::to_string(::getpid()) + ".jsonl");
   std::vector<std::unique_ptr<test::ChildProcess>> agents;
   for (const char* id : {"robot1", "robot2", "robot3", "diners"}) {

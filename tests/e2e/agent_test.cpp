@@ -26,7 +26,7 @@ struct Seen {
 }  // namespace
 
 TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
-  const int d = test::domain::kAgentQueue;
+  const int d = test::domain::id();
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   agents::AgentOptions ao;
   ao.id = "queue-agent";

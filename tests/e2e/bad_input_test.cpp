@@ -60,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCall{"ctl_submit_missing_file", "parex-ctl", {"submit", kSciRoc + "/domain.pddl", "/nonexistent.pddl", kSciRoc + "/plan-3.plan"}, "/nonexistent.pddl"},
         BadCall{"ctl_bad_deadline", "parex-ctl", {"submit", "--deadline", "-3", kSciRoc + "/domain.pddl", kSciRoc + "/problem-3.pddl", kSciRoc + "/plan-3.plan"}, "--deadline"},
         BadCall{"ctl_cancel_without_run", "parex-ctl", {"cancel"}, "RUN"},
-        BadCall{"ctl_no_daemon_answers", "parex-ctl", {"--dds", "cyclonedds", "--domain-id", std::to_string(test::domain::kCtlNoDaemon), "--timeout", "1", "list"}, "no parex-executor --serve answered on cyclonedds domain 88"},
+        BadCall{"ctl_no_daemon_answers", "parex-ctl", {"--dds", "cyclonedds", "--domain-id", std::to_string(test::domain::id()), "--timeout", "1", "list"}, "no parex-executor --serve answered on cyclonedds domain "},
         BadCall{"agent_no_id", "parex-agent", {"--can", "move * * *"}, "--id"},
         BadCall{"agent_no_capability", "parex-agent", {"--id", "r"}, "can do nothing"},
         BadCall{"agent_bad_probability", "parex-agent", {"--id", "r", "--can", "x", "--fail-prob", "2"}, "--fail-prob"},

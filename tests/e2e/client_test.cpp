@@ -59,7 +59,7 @@ client::ClientOptions at(bus::Vendor vendor, int domain, std::chrono::millisecon
 // --max-runs 2: two requests that allow it run at once; one that does not waits for both.
 // wait() reports the step's states and the run's progress on the caller's thread.
 TEST(ClientLibrary, ConcurrentRequestsOverlapAnExclusiveOneWaitsAndFeedbackArrives) {
-  const int d = test::domain::kDaemonClientLibrary;
+  const int d = test::domain::id();
   // each step takes 2 s: long enough for the second request to start while the first runs,
   // even on a loaded machine
   auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id", std::to_string(d), "--time-scale",
@@ -104,7 +104,7 @@ TEST(ClientLibrary, ConcurrentRequestsOverlapAnExclusiveOneWaitsAndFeedbackArriv
 }
 
 TEST(ClientLibrary, NoDaemonIsAClearErrorWithinTheTimeout) {
-  client::Client c(at(bus::Vendor::cyclonedds, test::domain::kClientNoDaemon, 1500ms));
+  client::Client c(at(bus::Vendor::cyclonedds, test::domain::id(), 1500ms));
   const auto t0 = std::chrono::steady_clock::now();
   try {
     c.submit(bidding_plan(0.5, false));
@@ -123,7 +123,7 @@ class DaemonLoss : public ::testing::TestWithParam<bus::Vendor> {};
 TEST_P(DaemonLoss, WaitEndsWithAnErrorWhenTheDaemonIsLost) {
   const bus::Vendor vendor = GetParam();
   const std::string name = bus::to_string(vendor);
-  const int d = test::domain::kDaemonLossBase + (vendor == bus::Vendor::fastdds ? 1 : 0);
+  const int d = test::domain::id(vendor == bus::Vendor::fastdds ? 1 : 0);
   auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--dds", name, "--domain-id",
                            std::to_string(d), "--time-scale", "20"});
   auto daemon = start_daemon(name, d, {"--lease", "500", "--wait-agents", "1"});
@@ -154,7 +154,7 @@ INSTANTIATE_TEST_SUITE_P(Vendors, DaemonLoss, ::testing::Values(bus::Vendor::cyc
 // The same request written three times on the wire (as a client re-sends it when a reply is
 // slow) is answered three times with one run id and run once.
 TEST(ClientLibrary, ARequestRepeatedOnTheWireRunsOnce) {
-  const int d = test::domain::kDaemonDuplicates;
+  const int d = test::domain::id();
   auto zeta = test::agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id", std::to_string(d), "--time-scale", "0.05"});
   auto daemon = start_daemon("fastdds", d, {"--wait-agents", "1"});
   auto b = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
@@ -204,7 +204,7 @@ TEST(ClientLibrary, ARequestRepeatedOnTheWireRunsOnce) {
 // request sent while it is being checked is answered first: the checks run off the serving
 // thread. The daemon accepts (and logs) requests in the order their checks end.
 TEST(ClientLibrary, ASmallRequestIsAnsweredWhileALargeOneIsStillBeingChecked) {
-  const int d = test::domain::kDaemonLargeAhead;
+  const int d = test::domain::id();
   auto daemon = start_daemon("cyclonedds", d, {});
   sim::Lattice l;
   l.width = 20;

@@ -138,7 +138,7 @@ std::unique_ptr<ChildProcess> zeta(const std::string& vendor, int domain) {
 // before was accepted): all succeed, one at a time in submission order, each with its own run
 // id and trace. Daemon on Cyclone DDS; agents and parex-ctl on Fast DDS.
 TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
-  const int d = test::domain::kDaemonQueue;
+  const int d = test::domain::id();
   const fs::path traces = temp_dir("queue");
   auto agents = test::sciroc_agents("fastdds", d, 0.05);
   DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.05", "--trace-dir", traces.string(), "--wait-agents", "4"});
@@ -212,7 +212,7 @@ TEST(Daemon, ThreePlansBackToBackRunInOrderEachWithItsOwnRunAndTrace) {
 // fixed durations, so its first move (8 s) is still running when the cancel arrives, even on a
 // loaded machine under the sanitizers (with drawn durations it once finished first in CI).
 TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
-  const int d = test::domain::kDaemonCancel;
+  const int d = test::domain::id();
   const fs::path traces = temp_dir("cancel");
   auto b = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   test::Collector<bus::ActionStatus> statuses;
@@ -251,7 +251,7 @@ TEST(Daemon, CancelMidPlanCancelsRunningStepsAtTheAgentsAndTheNextRequestRuns) {
 // PDDL, an unknown action, a plan that does not hold (VAL's check), a text over --max-text;
 // then a run that fails (no capable agent), and still the next request runs.
 TEST(Daemon, MalformedRequestsAreRejectedWithTheirLocationAndTheDaemonKeepsServing) {
-  const int d = test::domain::kDaemonBadInput;
+  const int d = test::domain::id();
   const fs::path dir = temp_dir("bad");
   auto fast = zeta("fastdds", d);
   DaemonProcess daemon("fastdds", d, {"--max-text", "20000", "--wait-agents", "1", "--bid-timeout", "0.3", "--bid-retries", "0"});
@@ -301,7 +301,7 @@ TEST(Daemon, MalformedRequestsAreRejectedWithTheirLocationAndTheDaemonKeepsServi
 
 // Two daemons in different partitions of one domain never see each other's requests.
 TEST(Daemon, DaemonsInDifferentPartitionsNeverSeeEachOthersRequests) {
-  const int d = test::domain::kDaemonPartitions;
+  const int d = test::domain::id();
   DaemonProcess alpha("cyclonedds", d, {"--partition", "fleet-a", "--name", "alpha"});
   DaemonProcess beta("fastdds", d, {"--partition", "fleet-b", "--name", "beta"});
   const std::string id = std::to_string(d);
@@ -329,7 +329,7 @@ TEST(Daemon, DaemonsInDifferentPartitionsNeverSeeEachOthersRequests) {
 // `parex-ctl facts` after a run shows every goal fact true: the knowledge base as the daemon
 // published it on parex/facts after the last happening.
 TEST(Daemon, FactsAfterARunShowTheGoalFactsTrue) {
-  const int d = test::domain::kDaemonFacts;
+  const int d = test::domain::id();
   auto agents = test::sciroc_agents("cyclonedds", d, 0.05);
   DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.05", "--wait-agents", "4"});
   const std::string id = std::to_string(d);
@@ -376,7 +376,7 @@ TEST(Daemon, FactsAfterARunShowTheGoalFactsTrue) {
 // SIGTERM with one run going and one queued: the running step is cancelled at its agent, both
 // runs end CANCELLED on parex/plan, the daemon exits 0.
 TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
-  const int d = test::domain::kDaemonSigterm;
+  const int d = test::domain::id();
   const fs::path traces = temp_dir("sigterm");
   auto b = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
   test::Collector<bus::PlanStatus> plans;
@@ -411,7 +411,7 @@ TEST(Daemon, SigtermCancelsTheRunningStepsAnswersQueuedRunsAndExitsZero) {
 // A second daemon of the same name in the same partition would accept every request too (and
 // run it twice): it refuses to start, exit 2, naming the first one.
 TEST(Daemon, ASecondDaemonOfTheSameNameRefusesToServe) {
-  const int d = test::domain::kDaemonNamesake;
+  const int d = test::domain::id();
   DaemonProcess first("cyclonedds", d, {"--name", "kitchen"});
   ChildProcess second("/bin/sh", {"-c", "exec \"$0\" \"$@\" 2>&1", kBin + "/parex-executor", "--serve", "--name", "kitchen", "--domain-id",
                                   std::to_string(d)});
@@ -427,7 +427,7 @@ class DaemonRestart : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DaemonRestart, ADaemonKilledAndStartedAgainAtOnceServesTheNextRequest) {
   const std::string vendor = GetParam();
-  const int d = vendor == "fastdds" ? test::domain::kDaemonRestartFast : test::domain::kDaemonRestartCyclone;
+  const int d = test::domain::id();
   const std::string id = std::to_string(d);
   auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", vendor, "--domain-id", id, "--time-scale",
                              "0.02", "--durations", "fixed"});
@@ -451,7 +451,7 @@ INSTANTIATE_TEST_SUITE_P(Vendors, DaemonRestart, ::testing::Values("fastdds", "c
 // A run that has not ended by its deadline is cancelled: its running step at the agent, the
 // run CANCELLED, the message naming the deadline.
 TEST(Daemon, ARunPastItsDeadlineIsCancelled) {
-  const int d = test::domain::kDaemonDeadline;
+  const int d = test::domain::id();
   auto robot1 = test::agent({"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", "cyclonedds", "--domain-id",
                              std::to_string(d), "--time-scale", "2"});
   DaemonProcess daemon("cyclonedds", d, {"--time-scale", "2", "--wait-agents", "1"});
@@ -465,7 +465,7 @@ TEST(Daemon, ARunPastItsDeadlineIsCancelled) {
 // A request with a domain and a problem and no plan: the daemon plans it first (embedded
 // planner, on a checker thread) and runs the plan; an unsolvable one is rejected, saying so.
 TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
-  const int d = test::domain::kDaemonPlans;
+  const int d = test::domain::id();
   auto agents = test::sciroc_agents("cyclonedds", d, 0.02, {"--durations", "fixed"});
   DaemonProcess daemon("cyclonedds", d, {"--time-scale", "0.02", "--wait-agents", "4"});
   const std::string id = std::to_string(d);
@@ -490,7 +490,7 @@ TEST(Daemon, ARequestWithoutAPlanIsPlannedFirstAndRun) {
 }
 
 TEST(Daemon, WithReplanAFailedRunIsPlannedAgainAndTheClientFollowsIt) {
-  const int d = test::domain::kDaemonReplans;
+  const int d = test::domain::id();
   const std::string id = std::to_string(d);
   // The road home -> depot is closed: the daemon's own plan takes it, fails, and is planned again.
   ChildProcess agent(kBin + "/parex-agent", {"--id", "zeta", "--can", "move r * *", "--fail-on", "move r home depot", "--domain-id", id,

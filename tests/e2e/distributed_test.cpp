@@ -91,15 +91,15 @@ void sciroc_end_to_end(const std::string& executor_vendor, const std::string& ag
 
 }  // namespace
 
-TEST(Distributed, SciRocThreeRobotsOnFastDds) { sciroc_end_to_end("fastdds", "fastdds", test::domain::kE2eFast); }
-TEST(Distributed, ExecutorOnFastDdsAgentsOnCycloneDds) { sciroc_end_to_end("fastdds", "cyclonedds", test::domain::kE2eFastCyclone); }
-TEST(Distributed, ExecutorOnCycloneDdsAgentsOnFastDds) { sciroc_end_to_end("cyclonedds", "fastdds", test::domain::kE2eCycloneFast); }
+TEST(Distributed, SciRocThreeRobotsOnFastDds) { sciroc_end_to_end("fastdds", "fastdds", test::domain::id()); }
+TEST(Distributed, ExecutorOnFastDdsAgentsOnCycloneDds) { sciroc_end_to_end("fastdds", "cyclonedds", test::domain::id()); }
+TEST(Distributed, ExecutorOnCycloneDdsAgentsOnFastDds) { sciroc_end_to_end("cyclonedds", "fastdds", test::domain::id()); }
 
 // Several agents in one parex-agent process (--id repeated) share its DDS participant: the
 // SciRoc fleet as one Cyclone DDS process, the executor on Fast DDS. Every agent works, every
 // step runs once on an agent that matches it, and SIGTERM stops them all.
 TEST(Distributed, AFleetInOneAgentProcess) {
-  const int d = test::domain::kAgentsInOneProcess;
+  const int d = test::domain::id();
   test::ChildProcess crew(kBin + "/parex-agent", {"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "robot2", "robot3", "diners",
                                                   "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05"});
   const auto trace = temp_file("trace-one-process.jsonl");
@@ -123,7 +123,7 @@ TEST(Distributed, AFleetInOneAgentProcess) {
 }
 
 TEST(Bidding, TheLowerCostWinsNotTheSmallerId) {
-  const int d = test::domain::kBidding;
+  const int d = test::domain::id();
   auto fast = agent({"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id", std::to_string(d), "--time-scale", "0.05"});
   auto slow = agent({"--fleet", (kBidding / "slow.yaml").string(), "--id", "alpha", "--domain-id", std::to_string(d), "--time-scale", "0.05"});
   const auto trace = temp_file("bidding.jsonl");
@@ -148,7 +148,7 @@ TEST(Bidding, TheLowerCostWinsNotTheSmallerId) {
 }
 
 TEST(Bidding, WithNoCapableAgentTheStepFailsAfterTheBoundedRetries) {
-  const int d = test::domain::kNoBids;
+  const int d = test::domain::id();
   auto other = agent({"--id", "painter", "--can", "paint * *", "--domain-id", std::to_string(d)});
   const auto r = executor({(kBidding / "domain.pddl").string(), (kBidding / "problem.pddl").string(), (kBidding / "plan.plan").string(),
                            "--domain-id", std::to_string(d), "--wait-agents", "1", "--agent-timeout", "30", "--bid-timeout", "0.3",
@@ -160,7 +160,7 @@ TEST(Bidding, WithNoCapableAgentTheStepFailsAfterTheBoundedRetries) {
 }
 
 TEST(Failure, AnAgentThatFailsItsStepFailsThePlanNamingTheStep) {
-  const int d = test::domain::kAgentFails;
+  const int d = test::domain::id();
   auto fleet = sciroc_agents("fastdds", d, 0.05, {"--fail-prob", "1"});
   const auto r = executor({(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
                            "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "4", "--agent-timeout", "30", "-q"});
@@ -170,7 +170,7 @@ TEST(Failure, AnAgentThatFailsItsStepFailsThePlanNamingTheStep) {
 }
 
 TEST(Spy, OnceJsonDuringARunListsTheAgentsAndTheRunningSteps) {
-  const int d = test::domain::kSpy;
+  const int d = test::domain::id();
   auto fleet = sciroc_agents("fastdds", d, 0.3);
   test::ChildProcess exec(kBin + "/parex-executor",
                           {(kSciRoc / "domain.pddl").string(), (kSciRoc / "problem-3.pddl").string(), (kSciRoc / "plan-3.plan").string(),
@@ -194,7 +194,7 @@ TEST(Spy, OnceJsonDuringARunListsTheAgentsAndTheRunningSteps) {
 // A test publisher duplicates and replays an assignment to a real agent process: the step
 // runs once (one SUCCEEDED on the status topic).
 TEST(AtMostOnce, DuplicatedAndReplayedAssignmentsRunTheStepOnce) {
-  const int d = test::domain::kDuplicates;
+  const int d = test::domain::id();
   auto worker = agent({"--id", "worker-at-most-once", "--can", "move * * *", "--domain-id", std::to_string(d), "--durations", "fixed",
                        "--time-scale", "0.1"});
   auto b = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});

@@ -33,7 +33,7 @@ fs::path temp_file(const std::string& name) { return fs::temp_directory_path() /
 // Expected: the executor notices within the lease, calls for bids again, the other agent runs
 // the step; the plan completes and the step ended exactly once.
 TEST(AgentLoss, KilledAgentMidStepIsReplacedByRebidding) {
-  const int d = test::domain::kAgentLossRebid;
+  const int d = test::domain::id();
   test::ChildProcess doomed(kBin + "/parex-agent", {"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id",
                                                     std::to_string(d), "--time-scale", "0.5", "--crash-after", "1", "--lease", "300"});
   test::ChildProcess backup(kBin + "/parex-agent", {"--fleet", (kBidding / "slow.yaml").string(), "--id", "alpha", "--domain-id",
@@ -65,7 +65,7 @@ TEST(AgentLoss, KilledAgentMidStepIsReplacedByRebidding) {
 // Fault: the only capable agent dies mid-step, --on-agent-loss fail.
 // Expected: exit 1 within the lease plus a bounded margin, naming the agent and the step.
 TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
-  const int d = test::domain::kAgentLossFail;
+  const int d = test::domain::id();
   test::ChildProcess doomed(kBin + "/parex-agent", {"--fleet", (kBidding / "fast.yaml").string(), "--id", "zeta", "--domain-id",
                                                     std::to_string(d), "--time-scale", "1", "--crash-after", "1", "--lease", "300"});
   test::ChildProcess exec(kBin + "/parex-executor",
@@ -80,7 +80,7 @@ TEST(AgentLoss, WithFailPolicyThePlanFailsNamingAgentAndStep) {
 // Fault: SIGINT to the executor mid-run. Expected: running steps are cancelled at the agents,
 // the trace is written (with the cancel events) and the executor exits 1 with a summary.
 TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
-  const int d = test::domain::kCancel;
+  const int d = test::domain::id();
   auto fleet = test::sciroc_agents("fastdds", d, 0.2);
   const auto trace = temp_file("cancel.jsonl");
   test::ChildProcess exec(kBin + "/parex-executor",
@@ -105,7 +105,7 @@ TEST(Cancel, SigintCancelsRunningStepsAndExitsOne) {
 // Expected: the plan completes; no step ran twice — checked on the agents' own tallies, which
 // must add up to the plan's 26 steps exactly.
 TEST(ExecutorCrash, ResumeCompletesThePlanWithNoStepRunTwice) {
-  const int d = test::domain::kResume;
+  const int d = test::domain::id();
   auto fleet = test::sciroc_agents("fastdds", d, 0.2);
   const std::string common = (kSciRoc / "domain.pddl").string() + " " + (kSciRoc / "problem-3.pddl").string() + " " +
                              (kSciRoc / "plan-3.plan").string() + " --domain-id " + std::to_string(d) +
@@ -142,7 +142,7 @@ class TooFewAgents : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(TooFewAgents, ExecutorExitsOneNamingTheAgentsSeen) {
   const std::string vendor = GetParam();
-  const int d = vendor == "fastdds" ? test::domain::kTooFewAgentsFast : test::domain::kTooFewAgentsCyclone;
+  const int d = test::domain::id();
   auto fleet = test::sciroc_agents(vendor, d, 0.1);
   fleet[2]->kill_hard();  // robot3: gone before the executor's first ping
   const std::string cmd = kBin + "/parex-executor " + (kSciRoc / "domain.pddl").string() + " " + (kSciRoc / "problem-3.pddl").string() +

@@ -65,7 +65,7 @@ Lattice write_lattice(const sim::Lattice& l, const std::string& name) {
 // is the plan's critical path at planned durations (to the printed digit): the bidding, the
 // wire and the queueing are overhead, never work.
 TEST(WorkingTime, WithFixedDurationsTheBoundIsThePlansCriticalPath) {
-  const int d = test::domain::kFixedBound;
+  const int d = test::domain::id();
   auto fleet = test::sciroc_agents("fastdds", d, 0.05, {"--durations", "fixed"});
   const auto dom = (kSciRoc / "domain.pddl").string(), prob = (kSciRoc / "problem-3.pddl").string(), plan = (kSciRoc / "plan-3.plan").string();
   const auto trace = temp_path("fixed.jsonl");
@@ -97,7 +97,7 @@ class FirstCall : public ::testing::TestWithParam<std::pair<std::string, std::st
 
 TEST_P(FirstCall, NoStepWaitsForItsAssignment) {
   const auto [exec_vendor, agent_vendor] = GetParam();
-  const int d = test::domain::kFirstCallBase + (exec_vendor == "cyclonedds") * 2 + (agent_vendor == "cyclonedds");
+  const int d = test::domain::id((exec_vendor == "cyclonedds") * 2 + (agent_vendor == "cyclonedds"));
   const double scale = 0.05;
   auto fleet = test::sciroc_agents(agent_vendor, d, scale, {"--durations", "fixed"});
   std::this_thread::sleep_for(3s);  // the agents are up and announced before the executor starts
@@ -146,7 +146,7 @@ INSTANTIATE_TEST_SUITE_P(VendorPairs, FirstCall,
 // has already finished may rightly win a second step of the same layer. Auctions at enabling
 // only (--no-bid-ahead): the awards of calls that close together are what this pins.
 TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
-  const int d = test::domain::kFairAwards;
+  const int d = test::domain::id();
   const sim::Lattice l{20, 3, false};
   const std::string scale = "1";
   const auto files = write_lattice(l, "fair");
@@ -186,7 +186,7 @@ class AgentChannels : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AgentChannels, ARobotsStepsAreCalledOnItsChannelNotToTheWholeFleet) {
   const std::string vendor = GetParam();
-  const int d = test::domain::kAgentChannelRunBase + (vendor == "cyclonedds");
+  const int d = test::domain::id(vendor == "cyclonedds");
   const sim::Lattice l{2, 30, true};
   const auto files = write_lattice(l, "channels-" + vendor);
   auto watch = bus::make_bus(bus::parse_vendor(vendor), {d, "", 1000ms});

@@ -102,7 +102,7 @@ int rank(int status) { return status == 0 ? 0 : status == 1 ? 1 : status >= 10 ?
 }  // namespace
 
 TEST(Groot2, AClientSeesTheTreeAndStatusesMovingForwardToSuccess) {
-  const int d = test::domain::kGroot2;
+  const int d = test::domain::id();
   const int port = test::free_tcp_port(true);
   ASSERT_GT(port, 0);
   auto agents = test::sciroc_agents("cyclonedds", d, 0.1, {"--durations", "fixed"});
@@ -207,7 +207,7 @@ TEST(Groot2, TheBtlogOfARunHoldsItsTreeAndTheTracesTransitions) {
 }
 
 TEST(Groot2, TheDaemonShowsTheRunItStartedLast) {
-  const int d = test::domain::kGroot2Daemon;
+  const int d = test::domain::id();
   const int port = test::free_tcp_port(true);
   ASSERT_GT(port, 0);
   auto agents = test::sciroc_agents("cyclonedds", d, 0.05, {"--durations", "fixed"});

@@ -66,7 +66,7 @@ class KeepRuns : public ::testing::TestWithParam<std::string> {};
 TEST_P(KeepRuns, MapsAndTopicsHoldTheNewestRunsOnly) {
   const std::string vendor_name = GetParam();
   const bus::Vendor vendor = bus::parse_vendor(vendor_name);
-  const int d = vendor == bus::Vendor::fastdds ? test::domain::kKeepRunsFast : test::domain::kKeepRunsCyclone;
+  const int d = test::domain::id();
 
   auto agent_bus = bus::make_bus(vendor, keeping(d));
   agents::AgentOptions ao;
@@ -170,7 +170,7 @@ INSTANTIATE_TEST_SUITE_P(Vendors, KeepRuns, ::testing::Values("fastdds", "cyclon
 // opens at plan time 2 while the only step rests from 0 to 6, and parex/facts says so at 2,
 // before the run ends, not at the step's END.
 TEST(Facts, ATimedLiteralIsPublishedWhenItHappens) {
-  const int d = test::domain::kTimedLiteral;
+  const int d = test::domain::id();
   const auto data = std::filesystem::path(PAREX_SOURCE_DIR) / "tests" / "data" / "til";
   auto watch_bus = bus::make_bus(bus::Vendor::cyclonedds, bus::BusOptions(d));
   test::Collector<bus::KnowledgeState> facts;
@@ -204,7 +204,7 @@ class Renewal : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
   const std::string client_vendor = GetParam();
-  const int d = client_vendor == "fastdds" ? test::domain::kDaemonRenewFast : test::domain::kDaemonRenewCyclone;
+  const int d = test::domain::id();
   bus::BusOptions renewable = keeping(d);
   renewable.renewable = true;
 

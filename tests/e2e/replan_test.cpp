@@ -47,7 +47,7 @@ std::vector<std::string> executor_args(int domain, const fs::path& trace, std::v
 }  // namespace
 
 TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
-  const int d = test::domain::kReplan;
+  const int d = test::domain::id();
   auto agent = courier(d, {"move r home depot"});
   const auto trace = temp_file("around.jsonl");
   test::ChildProcess exec(kBin + "/parex-executor", executor_args(d, trace, {"--replan"}));
@@ -84,7 +84,7 @@ TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
 }
 
 TEST(Replan, WithoutReplanOrPastMaxReplansTheFailureEndsTheRun) {
-  const int d = test::domain::kReplanLimit;
+  const int d = test::domain::id();
   // Both roads out of home are closed: the replan's plan fails too, and --max-replans 1 stops there.
   auto agent = courier(d, {"move r home depot", "move r home yard"});
   const auto trace = temp_file("limit.jsonl");
@@ -106,7 +106,7 @@ TEST(Replan, WithoutReplanOrPastMaxReplansTheFailureEndsTheRun) {
 }
 
 TEST(Replan, WhatAnotherRobotIsDoingFinishesAndIsNotDoneAgain) {
-  const int d = test::domain::kReplanFinishes;
+  const int d = test::domain::id();
   // r's road to the depot fails after 1 plan s; s is on its 4 s way to the yard meanwhile.
   auto zeta = courier(d, {"move r home depot"});
   test::ChildProcess eta(kBin + "/parex-agent", {"--id", "eta", "--can", "move s * *", "--domain-id", std::to_string(d), "--time-scale",

@@ -45,7 +45,7 @@ const fs::path& keys() {
   static const fs::path dir = [] {
     const fs::path d = temp("keys");
     fs::remove_all(d);
-    EXPECT_EQ(run("parex-keys", {"init", d.string(), "--domains", "100-130"}), 0);
+    EXPECT_EQ(run("parex-keys", {"init", d.string(), "--domains", std::to_string(test::domain::kFirstPooled) + "-" + std::to_string(test::domain::kLastPooled)}), 0);
     for (const char* n : {"exec", "robot1", "robot2", "robot3", "diners", "ctl", "rogue"}) {
       const std::string role = std::string(n) == "exec" ? "executor" : std::string(n) == "ctl" ? "client" : "agent";
       EXPECT_EQ(run("parex-keys", {"add", d.string(), n, "--role", role}), 0) << n;
@@ -108,7 +108,7 @@ TEST(Keys, AnExpiredCertificateIsRefusedWithItsDate) {
   ASSERT_EQ(std::system(reissue.c_str()), 0) << reissue;  // not after = a day before not before
   for (const char* vendor : {"fastdds", "cyclonedds"}) {
     std::string out;
-    EXPECT_EQ(run_logged("parex-agent", {"--id", "stale", "--can", "noop", "--dds", vendor, "--domain-id", std::to_string(test::domain::kSecureFast),
+    EXPECT_EQ(run_logged("parex-agent", {"--id", "stale", "--can", "noop", "--dds", vendor, "--domain-id", std::to_string(test::domain::id()),
                                          "--security", me.string()},
                          &out),
               2)
@@ -121,7 +121,7 @@ class SecureRun : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SecureRun, ASciRocRunCompletesAndIntrudersNeverTakeAStep) {
   const std::string vendor = GetParam();
-  const int d = vendor == "fastdds" ? test::domain::kSecureFast : test::domain::kSecureCyclone;
+  const int d = test::domain::id();
   // An intruder of another CA, and one with no credentials: both offer to do every step.
   const fs::path other = temp("other-ca-" + vendor);
   fs::remove_all(other);
@@ -176,7 +176,7 @@ class SecureImpostor : public ::testing::TestWithParam<std::string> {};
 // robot1's report, after its full working time, and the executor says once what it dropped.
 TEST_P(SecureImpostor, AnEnrolledAgentUnderAnotherAgentsIdChangesNothing) {
   const std::string vendor = GetParam();
-  const int d = vendor == "fastdds" ? test::domain::kImpostorFast : test::domain::kImpostorCyclone;
+  const int d = test::domain::id();
   test::ChildProcess impostor(kBin + "/parex-agent", {"--fleet", (kSciRoc / "fleet.yaml").string(), "--id", "robot1", "--dds", vendor, "--domain-id",
                                                       std::to_string(d), "--time-scale", "0.001", "--durations", "fixed", "--security",
                                                       (keys() / "rogue").string()});
@@ -203,7 +203,7 @@ TEST_P(SecureImpostor, AnEnrolledAgentUnderAnotherAgentsIdChangesNothing) {
 INSTANTIATE_TEST_SUITE_P(Vendors, SecureImpostor, ::testing::Values("fastdds", "cyclonedds"));
 
 TEST(SecureDaemon, AClientMaySubmitAndCancelAnAgentMayNot) {
-  const int d = test::domain::kSecureDaemon;
+  const int d = test::domain::id();
   auto agents = secure_agents("cyclonedds", d, "0.5");  // a run of about 14 s: time to cancel it
   test::ChildProcess daemon(kBin + "/parex-executor", {"--serve", "--dds", "cyclonedds", "--domain-id", std::to_string(d), "--time-scale", "0.05",
                                                         "--wait-agents", "4", "--security", (keys() / "exec").string()});
@@ -262,8 +262,8 @@ TEST(SecureWire, NoPlanTextInClearOnASecureDomainAndSomeOnAPlainOne) {
     fs::remove(pcap);
     return bytes;
   };
-  const std::string plain = capture(test::domain::kPlainWire, false);
-  const std::string secure = capture(test::domain::kSecureWire, true);
+  const std::string plain = capture(test::domain::id(), false);
+  const std::string secure = capture(test::domain::id(1), true);
   EXPECT_GT(secure.size(), 10000u);  // the run was captured
   EXPECT_NE(plain.find("prepare_order"), std::string::npos);
   EXPECT_EQ(secure.find("prepare_order"), std::string::npos);

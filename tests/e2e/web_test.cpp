@@ -57,7 +57,7 @@ int count(const std::string& text, const std::string& what) {
 
 TEST(WebView, ShowsTheFleetAndTheRunAsItGoes) {
   if (test::chromium().empty()) GTEST_SKIP() << "no chromium here (scripts/setup installs Debian's chromium): the page is not loaded in a browser";
-  const int d = test::domain::kWebView;
+  const int d = test::domain::id();
   const int port = test::free_tcp_port();
   const fs::path shots = fs::path(PAREX_BIN_DIR) / ".." / "screenshots";
   fs::create_directories(shots);

@@ -37,10 +37,10 @@ TEST_P(CrossProcess, EveryTopicArrivesIntactFromAWriterProcess) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, CrossProcess,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kCrossVendorBase + 0},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kCrossVendorBase + 1},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kCrossVendorBase + 2},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kCrossVendorBase + 3}),
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(0)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(1)},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(2)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(3)}),
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });

@@ -116,16 +116,16 @@ void round_trip(bus::Vendor writer_vendor, bus::Vendor reader_vendor, int domain
 }  // namespace
 
 TEST(DaemonWire, FastDdsCarriesEveryFieldOfTheDaemonTopics) {
-  round_trip(bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kDaemonWireBase);
+  round_trip(bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id());
 }
 TEST(DaemonWire, CycloneDdsCarriesEveryFieldOfTheDaemonTopics) {
-  round_trip(bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kDaemonWireBase + 1);
+  round_trip(bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1));
 }
 TEST(DaemonWire, FastDdsToCycloneDdsCarriesEveryFieldOfTheDaemonTopics) {
-  round_trip(bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kDaemonWireBase + 2);
+  round_trip(bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2));
 }
 TEST(DaemonWire, CycloneDdsToFastDdsCarriesEveryFieldOfTheDaemonTopics) {
-  round_trip(bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kDaemonWireBase + 3);
+  round_trip(bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3));
 }
 
 TEST(DaemonWire, OversizeTextsAndIdsAreRefusedBeforeWriting) {

@@ -64,10 +64,10 @@ TEST_P(LateJoiner, GetsTheLatestSampleOfEachOf200KeysAndNothingOlder) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, LateJoiner,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kLateJoinerBase + 0},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kLateJoinerBase + 1},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kLateJoinerBase + 2},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kLateJoinerBase + 3}),
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });
@@ -115,10 +115,10 @@ TEST_P(VolatileLateJoiner, ACallReaderThatJoinsLateGetsNoCallWrittenBeforeIt) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, VolatileLateJoiner,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kVolatileLateJoinerBase + 0},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kVolatileLateJoinerBase + 1},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kVolatileLateJoinerBase + 2},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kVolatileLateJoinerBase + 3}),
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });
@@ -128,7 +128,7 @@ INSTANTIATE_TEST_SUITE_P(
 // runs beyond the bound are gone. Without the copy of a spanning run into the new generation,
 // its early steps left with the generation that held them.
 TEST(RotatingWriter, ALongRunKeepsItsEarlyStepsWhileShortRunsComeAndGo) {
-  const int d = test::domain::kRotatingLongRun;
+  const int d = test::domain::id();
   auto writer_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   bus::RotatingWriter<bus::ActionStatus> w(*writer_bus, 4, [](const bus::ActionStatus& s) { return s.run_id; });
   auto status = [](const std::string& run, int step, bus::ActionState state) {

@@ -54,7 +54,7 @@ TEST_P(Liveliness, KilledAgentWriterIsReportedLostWithinLeasePlusMargin) {
 }
 
 TEST(LivelinessAlive, AWriterThatKeepsRunningIsNotReportedLost) {
-  const int domain = test::domain::kLivelinessBase + 4;
+  const int domain = test::domain::id(4);
   auto reader_bus = bus::make_bus(bus::Vendor::cyclonedds, {domain, "", kLease});
   test::Collector<bus::AgentInfo> agents;
   auto reader = reader_bus->reader<bus::AgentInfo>(agents.handlers());
@@ -67,10 +67,10 @@ TEST(LivelinessAlive, AWriterThatKeepsRunningIsNotReportedLost) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Liveliness,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kLivelinessBase + 0},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::kLivelinessBase + 1},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kLivelinessBase + 2},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kLivelinessBase + 3}),
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(0)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(1)},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(2)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(3)}),
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
     });

@@ -10,7 +10,7 @@ using namespace parex;
 using namespace std::chrono_literals;
 
 TEST(BusPartitions, FleetsInDifferentPartitionsNeverMeet) {
-  const int domain = test::domain::kPartitions;
+  const int domain = test::domain::id();
   auto fleet_a = bus::make_bus(bus::Vendor::cyclonedds, {domain, "fleet-a", 1000ms});
   auto fleet_b = bus::make_bus(bus::Vendor::fastdds, {domain, "fleet-b", 1000ms});
   auto writer_a = bus::make_bus(bus::Vendor::fastdds, {domain, "fleet-a", 1000ms});
@@ -113,12 +113,12 @@ TEST_P(AgentChannel, ACallToOneAgentReachesOnlyThatAgent) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, AgentChannel,
-    ::testing::Values(ChannelCombo{bus::Vendor::fastdds, bus::Vendor::fastdds, "", test::domain::kAgentChannelBase + 0},
-                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, "", test::domain::kAgentChannelBase + 1},
-                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "", test::domain::kAgentChannelBase + 2},
-                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "", test::domain::kAgentChannelBase + 3},
-                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "kitchen", test::domain::kAgentChannelBase + 4},
-                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "kitchen", test::domain::kAgentChannelBase + 5}),
+    ::testing::Values(ChannelCombo{bus::Vendor::fastdds, bus::Vendor::fastdds, "", test::domain::id(0)},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, "", test::domain::id(1)},
+                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "", test::domain::id(2)},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "", test::domain::id(3)},
+                      ChannelCombo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, "kitchen", test::domain::id(4)},
+                      ChannelCombo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, "kitchen", test::domain::id(5)}),
     [](const auto& info) {
       return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader) +
              (info.param.partition.empty() ? "" : "_in_a_partition");

@@ -18,7 +18,7 @@ namespace {
 
 class Renew : public ::testing::TestWithParam<bus::Vendor> {};
 
-int domain_for(bus::Vendor peer) { return test::domain::kRenewBase + (peer == bus::Vendor::fastdds ? 1 : 0); }
+int domain_for(bus::Vendor peer) { return test::domain::id(peer == bus::Vendor::fastdds ? 1 : 0); }
 
 bus::ActionStatus status(int step, bus::ActionState state = bus::ActionState::succeeded) {
   return {"11111111-0000-4000-8000-000000000001", step, "c" + std::to_string(step), state, "r1", 1.0, 0.0, 0.0, 0.0, ""};
@@ -43,7 +43,7 @@ bool wait_matched(const R& r, int n, std::chrono::milliseconds timeout) {
 }  // namespace
 
 TEST(RenewFast, FastDdsNeedsNoRenewalAndSaysSo) {
-  bus::BusOptions o(test::domain::kRenewBase + 1);
+  bus::BusOptions o(test::domain::id(1));
   o.renewable = true;
   auto b = bus::make_bus(bus::Vendor::fastdds, o);
   EXPECT_FALSE(b->renew());

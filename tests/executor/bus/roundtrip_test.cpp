@@ -49,13 +49,13 @@ void round_trip(bus::Vendor writer_vendor, bus::Vendor reader_vendor, int domain
 }  // namespace
 
 TEST(BusRoundTrip, FastDdsCarriesEveryFieldOfEveryTopic) {
-  round_trip(bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::kRoundTripFast);
+  round_trip(bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id());
 }
 
 TEST(BusRoundTrip, CycloneDdsCarriesEveryFieldOfEveryTopic) {
-  round_trip(bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::kRoundTripCyclone);
+  round_trip(bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id());
 }
 
 TEST(BusRoundTrip, BothVendorsInOneProcessInteroperate) {
-  round_trip(bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::kRoundTripInProcessMixed);
+  round_trip(bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id());
 }

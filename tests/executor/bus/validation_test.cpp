@@ -23,7 +23,7 @@ TEST(BusValidation, DomainIdOutOfRangeIsRefused) {
 
 TEST(BusValidation, OversizeKeyIsRefusedOnBothVendors) {
   for (auto vendor : {bus::Vendor::fastdds, bus::Vendor::cyclonedds}) {
-    auto b = bus::make_bus(vendor, {test::domain::kBoundsCheck, "", 1000ms, {}});
+    auto b = bus::make_bus(vendor, {test::domain::id(), "", 1000ms, {}});
     auto w = b->writer<bus::ActionStatus>();
     bus::ActionStatus s;
     s.run_id = std::string(300, 'k');  // over 255 would crash Fast DDS readers (DDS-NOTES fix 6)

@@ -20,7 +20,7 @@ using namespace parex;
 using namespace std::chrono_literals;
 
 TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
-  const int d = test::domain::kDispatcherUnit;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   const std::string run = "9c1d2e3f-aaaa-4bbb-8ccc-0123456789ab";
@@ -120,7 +120,7 @@ TEST(DdsDispatcher, StrayDuplicateAndReplayedStatusSamplesCauseOneDoneEvent) {
 // the same step is out (the first window has closed). The late bid counts in the step's open
 // window, and the step is assigned to it instead of failing after the last retry.
 TEST(DdsDispatcher, ABidThatComesAfterItsWindowClosedCountsInTheStepsNextWindow) {
-  const int d = test::domain::kDispatcherLateBid;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   const std::string run = "7a1d2e3f-bbbb-4bbb-8ccc-0123456789ab";
@@ -175,7 +175,7 @@ TEST(DdsDispatcher, ABidThatComesAfterItsWindowClosedCountsInTheStepsNextWindow)
 // A dispatcher reused for run after run keeps the newest keep_runs runs' step states on
 // parex/status: a late joiner sees those and nothing older.
 TEST(DdsDispatcher, ALateJoinerSeesOnlyTheNewestRunsSteps) {
-  const int d = test::domain::kDispatcherReuse;
+  const int d = test::domain::id();
   bus::BusOptions bo(d, "", 1000ms);
   bo.keep_runs = 2;
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, bo);
@@ -205,7 +205,7 @@ TEST(DdsDispatcher, ALateJoinerSeesOnlyTheNewestRunsSteps) {
 // as it answers a ping: a daemon must not stop hearing its fleet after one hiccup. (A soak of
 // 3,000 runs ended that way: every later run "fewer than 4 agent(s) answered".)
 TEST(DdsDispatcher, AnAgentLostToSilenceIsReadyAgainOnceItAnswersAPing) {
-  const int d = test::domain::kDispatcherRevive;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o;
@@ -264,7 +264,7 @@ TEST(DdsDispatcher, AnAgentLostToSilenceIsReadyAgainOnceItAnswersAPing) {
 // gets back, must not pass for the agent's acknowledgement (it did: the resends never went out,
 // and only the 30 s silence below would have ended the wait).
 TEST(DdsDispatcher, AnAssignmentTheAgentNeverAcknowledgesIsSentAgainThenFails) {
-  const int d = test::domain::kDispatcherUnacked;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o;
@@ -311,7 +311,7 @@ TEST(DdsDispatcher, AnAssignmentTheAgentNeverAcknowledgesIsSentAgainThenFails) {
 // step (its reservation was acknowledged long before). The start is sent again until the agent
 // says it came: this scripted agent ignores the first start, and the step runs on the second.
 TEST(DdsDispatcher, ALostStartOfAReservedStepIsSentAgain) {
-  const int d = test::domain::kDispatcherLostStart;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o;
@@ -382,7 +382,7 @@ TEST(DdsDispatcher, ALostStartOfAReservedStepIsSentAgain) {
 // when the step is enabled. Here a1 and a2 offer the same for step 2, which waits for step 0
 // (a2 runs it) and not for step 1 (a1 runs it): a2 gets it, though a1 comes first in id order.
 TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
-  const int d = test::domain::kDispatcherAfter;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o;
@@ -449,7 +449,7 @@ TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
 // on their channels, and the others never see it; six calls at once are asked of different
 // pairs (the open calls count as load), and the six steps go to six different agents.
 TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
-  const int d = test::domain::kDispatcherFewBidders;
+  const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o;
