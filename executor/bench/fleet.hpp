@@ -23,7 +23,7 @@ struct FleetOptions {
   std::string bin_dir;  // where parex-agent is
   bool bid_ahead = true;
   bool direct_calls = true;  // calls to one agent on its channel (DispatchOptions::direct_calls)
-  int max_bidders = 0;       // DispatchOptions::max_bidders (0: every capable agent)
+  int max_bidders = 8;       // DispatchOptions::max_bidders (0: every capable agent)
   std::string trace_dir;     // a trace per row there (VENDOR-KIND-AGENTS-STEPS.jsonl), when set
   bool floor = false;        // also a "floor" row per lattice: the host's limit (floor.hpp)
   std::string self_exe;      // parex-bench, for the floor agents

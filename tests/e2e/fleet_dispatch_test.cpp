@@ -144,7 +144,9 @@ INSTANTIATE_TEST_SUITE_P(VendorPairs, FirstCall,
 // time here, so that a layer's auctions all end within one step's duration even on a
 // loaded 2-core machine (21 processes woken by every call); with shorter steps an agent that
 // has already finished may rightly win a second step of the same layer. Auctions at enabling
-// only (--no-bid-ahead): the awards of calls that close together are what this pins.
+// only (--no-bid-ahead): the awards of calls that close together are what this pins. Each call
+// asks eight of the twenty (the default --max-bidders); an award whose eight were all taken by
+// the awards before it asks all twenty again.
 TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const int d = test::domain::id();
   const sim::Lattice l{20, 3, false};

@@ -399,7 +399,10 @@ class CycloneWriter final : public Writer<T>, public Renewable {
     if (writer_) {
       write_now(sample);
     } else if (!keeps_) {
-      held_.push_back(sample);  // written once the renewal has made the writer again
+      // Written once the renewal has made the writer again. Bounded: a renewal that failed
+      // leaves the writer detached for good, and a volatile topic's oldest samples go first.
+      if (held_.size() >= kMostHeld) held_.erase(held_.begin());
+      held_.push_back(sample);
     }
   }
   bool wait_for_acks(std::chrono::milliseconds timeout) override {
@@ -444,6 +447,8 @@ class CycloneWriter final : public Writer<T>, public Renewable {
       check(dds_write(writer_, w), std::string("write on ") + Topic<T>::spec.name);
     });
   }
+
+  static constexpr std::size_t kMostHeld = 4096;
 
   Home& home_;
   const std::vector<std::string> partitions_;

@@ -357,7 +357,7 @@ void DdsDispatcher::cancel_reservations() {
   for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? windows_.erase(w) : std::next(w);
 }
 
-void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve) {
+void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, bool everyone) {
   BidWindow w;
   w.call = call;
   w.call_id = new_call_id();
@@ -365,7 +365,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
   const std::vector<std::string> capable = capable_live_agents(call);
-  const std::vector<std::string> asked = attempt == 0 ? choose_bidders(call, capable) : capable;
+  const std::vector<std::string> asked = attempt == 0 && !everyone ? choose_bidders(call, capable) : capable;
   w.chosen = asked.size() < capable.size();
   w.expected.insert(asked.begin(), asked.end());
   bus::Call c;
@@ -380,7 +380,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.message = c;
   w.resend_every = options_.first_resend;
   w.next_resend = Clock::now() + w.resend_every;
-  if (attempt == 0 && on_note) on_note({"call", call.step, "", 0.0, now()});
+  if (attempt == 0 && !everyone && on_note) on_note({"call", call.step, "", 0.0, now()});
   // Only some of the fleet can answer (a robot's own action): the call goes to each of them on
   // its channel, and the others never see it. Every live agent can: once, to the fleet.
   int live = 0;
@@ -421,6 +421,14 @@ bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
   if (it == outstanding_.end()) return false;
   for (int p : after_[static_cast<std::size_t>(step)]) {
     if (it->second.count(p)) return true;
+  }
+  return false;
+}
+
+bool DdsDispatcher::idle_and_not_asked(const BidWindow& w) const {
+  for (const auto& id : capable_live_agents(w.call)) {
+    if (w.expected.count(id) || w.bids.count(id)) continue;
+    if (load(id) == std::pair<int, int>{0, 0}) return true;
   }
   return false;
 }
@@ -713,6 +721,13 @@ void DdsDispatcher::award(const BidWindow& w) {
       best_before = before;
       best_load = l;
     }
+  }
+  // The few asked (max_bidders) were all taken meanwhile, by the awards of calls that closed
+  // before this one: the best would start only after work it already has, while a capable agent
+  // that was not asked has none. The whole fleet is asked, once (that window is not `chosen`).
+  if (w.chosen && known_backlog(*best, ahead) > enabled_in + 1e-9 && idle_and_not_asked(w)) {
+    call_for_bids(w.call, w.attempt, ahead, true);
+    return;
   }
   Assignment a;
   a.call = w.call;

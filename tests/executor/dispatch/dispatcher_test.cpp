@@ -518,3 +518,89 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
   for (int step = 0; step < 6; ++step) EXPECT_EQ(saw[step].size(), 2u) << "step " << step << "'s call reached " << saw[step].size() << " agents";
   readers.clear();
 }
+
+// Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
+// called at once: step 1 of a2 and a3, step 2 of a1 and a2 (the open call counts as a2's
+// load, as a1's step does). Step 1 closes first and goes to a2, so both that step 2 asked are
+// busy while a3, not asked, is idle: step 2 is called again of all three and goes to a3.
+TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfTheWholeFleet) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o;
+  o.run_id = "run-wide-0001-aaaa";
+  o.bid_timeout = 3000ms;
+  o.silence = 30000ms;
+  o.max_bidders = 2;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  auto bids = agent_bus->writer<bus::Bid>();
+  auto status = agent_bus->writer<bus::ActionStatus>();
+  const std::vector<std::string> ids{"a1", "a2", "a3"};
+  std::mutex m;
+  std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
+  std::map<int, std::string> holder;
+  std::set<std::string> slowed;  // agents whose first bid for step 2 came late (step 1 closes first)
+  std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
+  for (const auto& id : ids) {
+    readers.push_back(agent_bus->call_reader_for(
+        {[&, id](const bus::Call& c) {
+           if (!c.target_agent.empty() && c.target_agent != id) return;
+           if (c.kind == bus::CallKind::call_for_bids) {
+             bool slow = false;
+             if (c.step_id >= 0) {
+               std::lock_guard l(m);
+               saw[c.step_id].insert(id);
+               slow = c.step_id == 2 && slowed.insert(id).second;
+             }
+             if (slow) std::this_thread::sleep_for(300ms);
+             bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
+             return;
+           }
+           if (c.kind != bus::CallKind::assign) return;
+           bus::ActionStatus s;
+           s.run_id = c.run_id;
+           s.step_id = c.step_id;
+           s.call_id = c.call_id;
+           s.agent_id = id;
+           s.state = bus::ActionState::running;
+           status->write(s);  // runs, and never ends within the test
+           std::lock_guard l(m);
+           holder.emplace(c.step_id, id);
+         },
+         {}},
+        {id}));
+  }
+  for (const auto& id : ids) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  ASSERT_TRUE(dispatcher.wait_for_agents(3, 30s));
+  const auto ready_by = std::chrono::steady_clock::now() + 20s;
+  while (dispatcher.ready_channels() < 3 && std::chrono::steady_clock::now() < ready_by) dispatcher.wait_for_agents(3, 1s);
+  ASSERT_EQ(dispatcher.ready_channels(), 3) << "the agents' channels never answered their pings";
+
+  auto wait_for_holders = [&](std::size_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    for (;;) {
+      {
+        std::lock_guard l(m);
+        if (holder.size() >= n) return true;
+      }
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      dispatcher.wake_at(dispatcher.now() + 0.05);
+      auto e = dispatcher.wait();
+      if (e && e->kind == bt::StepEvent::Kind::failed) return false;
+    }
+  };
+  dispatcher.begin(3);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(1));
+  dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
+  dispatcher.start({2, "move", {"r", "x2", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(3)) << "not every step was assigned";
+  std::lock_guard l(m);
+  EXPECT_EQ(holder[0], "a1");
+  EXPECT_EQ(holder[1], "a2");
+  EXPECT_EQ(holder[2], "a3") << "step 2 went to an agent that was busy while a3 was idle";
+  EXPECT_EQ(saw[1], (std::set<std::string>{"a2", "a3"}));
+  EXPECT_EQ(saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of the whole fleet";
+  readers.clear();
+}

@@ -52,11 +52,11 @@ struct DispatchOptions {
   // A step that more agents can do is called for bids from this many of them only, each on its
   // channel: first those that run one of the step's predecessors, then the least loaded (what
   // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
-  // others never see the call; a retry asks them all. With 100 interchangeable agents, one
-  // call to all is 100 bids, and a layer of 100 calls 10,000. 0 (the default): every capable
-  // agent (with 20 agents, 8 was no better within noise, and a test of fair awards on a 20-wide
-  // lattice saw 18 agents of 20 take a layer).
-  int max_bidders = 0;
+  // others never see the call; a retry asks them all, and so does an award whose best bidder
+  // would wait behind work it has while a capable agent that was not asked has none. With 100
+  // interchangeable agents, one call to all is 100 bids, and a layer of 100 calls 10,000.
+  // 0: every capable agent.
+  int max_bidders = 8;
 };
 
 struct AgentView {
@@ -201,7 +201,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bool process_until(std::chrono::steady_clock::time_point until);
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
-  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false);
+  // `everyone`: every capable agent is asked, whatever max_bidders says.
+  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, bool everyone = false);
+  // A capable agent with no work that `w` did not ask (max_bidders left it out).
+  bool idle_and_not_asked(const BidWindow& w) const;
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
