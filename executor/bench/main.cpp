@@ -119,6 +119,9 @@ int main(int argc, char** argv) {
   fleet_cmd->add_option("--max-bidders", fleet.max_bidders, "agents asked for bids on a step many can do (0: every capable agent), to compare")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
+  fleet_cmd->add_option("--ask-all-up-to", fleet.ask_all_up_to, "a step that at most this many can do is called of all of them, to compare")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
   fleet_cmd->add_flag("--floor", fleet.floor,
                       "also run each lattice with nothing of parex's dispatch: one START to each step's agent and one SUCCEEDED back "

@@ -44,6 +44,7 @@ struct Flags {
   int max_runs = 1, check_threads = 2;
   int renew_every = 1000;      // --serve on Cyclone DDS: runs between renewals of the bus
   int max_bidders = 8;
+  int ask_all_up_to = 32;
   double plan_timeout = 60.0;  // --serve: a request without a plan
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;
@@ -203,6 +204,7 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   o.bid_retries = f.bid_retries;
   o.bid_ahead = !f.no_bid_ahead;
   o.max_bidders = f.max_bidders;
+  o.ask_all_up_to = f.ask_all_up_to;
   o.silence = std::chrono::milliseconds(f.lease_ms + 1000);
   o.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   return o;
@@ -457,8 +459,11 @@ int main(int argc, char** argv) {
   dds->add_flag("--no-bid-ahead", f.no_bid_ahead, "auction each step only when it is enabled (default: ahead, once its START waits only on work under way)");
   dds->add_option("--max-bidders", f.max_bidders,
                   "agents asked for bids on a step that more can do, on their channels: those that run a predecessor, then the least "
-                  "loaded (a retry asks all); 0: every capable agent")
+                  "loaded (a retry asks all; idle agents not asked are asked when all those asked were taken); 0: every capable agent")
       ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  dds->add_option("--ask-all-up-to", f.ask_all_up_to, "a step that at most this many agents can do is called of all of them (--max-bidders is for bigger fleets)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   dds->add_option("--bid-retries", f.bid_retries, "calls for bids after the first before a step fails")->check(CLI::Range(0, 100))->capture_default_str();
   auto* sim = app.add_option_group("Simulation", "in-process execution in virtual time");

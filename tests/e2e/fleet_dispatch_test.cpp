@@ -145,8 +145,8 @@ INSTANTIATE_TEST_SUITE_P(VendorPairs, FirstCall,
 // loaded 2-core machine (21 processes woken by every call); with shorter steps an agent that
 // has already finished may rightly win a second step of the same layer. Auctions at enabling
 // only (--no-bid-ahead): the awards of calls that close together are what this pins. Each call
-// asks eight of the twenty (the default --max-bidders); an award whose eight were all taken by
-// the awards before it asks all twenty again.
+// asks eight of the twenty (--max-bidders 8, --ask-all-up-to 0: as in a fleet of more than 32);
+// an award whose eight were all taken by the awards before it asks idle ones that were not asked.
 TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const int d = test::domain::id();
   const sim::Lattice l{20, 3, false};
@@ -164,7 +164,7 @@ TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const auto trace = temp_path("fair.jsonl");
   test::ChildProcess exec(kBin + "/parex-executor", {files.domain.string(), files.problem.string(), files.plan.string(), "--domain-id",
                                                      std::to_string(d), "--time-scale", scale, "--wait-agents", "20", "--agent-timeout",
-                                                     "60", "--trace", trace.string(), "--no-bid-ahead", "-q"});
+                                                     "60", "--trace", trace.string(), "--no-bid-ahead", "--ask-all-up-to", "0", "-q"});
   const std::string out = exec.read_all(120s);
   ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
   std::map<int, std::set<std::string>> agents_of_layer;

@@ -277,9 +277,10 @@ std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& 
   return out;
 }
 
-std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable) {
+std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool again) {
   const auto k = static_cast<std::size_t>(std::max(0, options_.max_bidders));
-  if (k == 0 || capable.size() <= k) return capable;
+  const auto all_up_to = again ? k : std::max(k, static_cast<std::size_t>(std::max(0, options_.ask_all_up_to)));
+  if (k == 0 || capable.size() <= all_up_to) return capable;
   std::vector<std::string> ready;
   for (const auto& id : capable) {
     if (direct_ready(id)) ready.push_back(id);
@@ -357,7 +358,7 @@ void DdsDispatcher::cancel_reservations() {
   for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? windows_.erase(w) : std::next(w);
 }
 
-void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, bool everyone) {
+void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among) {
   BidWindow w;
   w.call = call;
   w.call_id = new_call_id();
@@ -365,7 +366,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
   const std::vector<std::string> capable = capable_live_agents(call);
-  const std::vector<std::string> asked = attempt == 0 && !everyone ? choose_bidders(call, capable) : capable;
+  const std::vector<std::string> asked = attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable) : choose_bidders(call, among, true));
   w.chosen = asked.size() < capable.size();
   w.expected.insert(asked.begin(), asked.end());
   bus::Call c;
@@ -380,7 +381,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.message = c;
   w.resend_every = options_.first_resend;
   w.next_resend = Clock::now() + w.resend_every;
-  if (attempt == 0 && !everyone && on_note) on_note({"call", call.step, "", 0.0, now()});
+  if (attempt == 0 && among.empty() && on_note) on_note({"call", call.step, "", 0.0, now()});
   // Only some of the fleet can answer (a robot's own action): the call goes to each of them on
   // its channel, and the others never see it. Every live agent can: once, to the fleet.
   int live = 0;
@@ -425,12 +426,13 @@ bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
   return false;
 }
 
-bool DdsDispatcher::idle_and_not_asked(const BidWindow& w) const {
+std::vector<std::string> DdsDispatcher::idle_and_not_asked(const BidWindow& w) {
+  std::vector<std::string> out;
   for (const auto& id : capable_live_agents(w.call)) {
     if (w.expected.count(id) || w.bids.count(id)) continue;
-    if (load(id) == std::pair<int, int>{0, 0}) return true;
+    if (load(id) == std::pair<int, int>{0, 0} && direct_ready(id)) out.push_back(id);
   }
-  return false;
+  return out;
 }
 
 std::pair<int, int> DdsDispatcher::load(const std::string& agent) const {
@@ -723,11 +725,14 @@ void DdsDispatcher::award(const BidWindow& w) {
     }
   }
   // The few asked (max_bidders) were all taken meanwhile, by the awards of calls that closed
-  // before this one: the best would start only after work it already has, while a capable agent
-  // that was not asked has none. The whole fleet is asked, once (that window is not `chosen`).
-  if (w.chosen && known_backlog(*best, ahead) > enabled_in + 1e-9 && idle_and_not_asked(w)) {
-    call_for_bids(w.call, w.attempt, ahead, true);
-    return;
+  // before this one: the best would start only after work it already has, while capable agents
+  // that were not asked have none. A few of those are asked. (Each such round needs an idle
+  // agent that the round before did not ask: they run out, so the rounds end.)
+  if (w.chosen && known_backlog(*best, ahead) > enabled_in + 1e-9) {
+    if (const auto idle = idle_and_not_asked(w); !idle.empty()) {
+      call_for_bids(w.call, w.attempt, ahead, idle);
+      return;
+    }
   }
   Assignment a;
   a.call = w.call;

@@ -457,6 +457,7 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
   o.bid_timeout = 2000ms;
   o.silence = 30000ms;
   o.max_bidders = 2;
+  o.ask_all_up_to = 0;
   dispatch::DdsDispatcher dispatcher(*exec_bus, o);
   auto info = agent_bus->writer<bus::AgentInfo>();
   auto bids = agent_bus->writer<bus::Bid>();
@@ -522,7 +523,7 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
 // Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
 // called at once: step 1 of a2 and a3, step 2 of a1 and a2 (the open call counts as a2's
 // load, as a1's step does). Step 1 closes first and goes to a2, so both that step 2 asked are
-// busy while a3, not asked, is idle: step 2 is called again of all three and goes to a3.
+// busy while a3, not asked, is idle: step 2 is called again, of a3, and goes to it.
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfTheWholeFleet) {
   const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
@@ -532,6 +533,7 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfTheWholeFleet) {
   o.bid_timeout = 3000ms;
   o.silence = 30000ms;
   o.max_bidders = 2;
+  o.ask_all_up_to = 0;
   dispatch::DdsDispatcher dispatcher(*exec_bus, o);
   auto info = agent_bus->writer<bus::AgentInfo>();
   auto bids = agent_bus->writer<bus::Bid>();
@@ -601,6 +603,6 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfTheWholeFleet) {
   EXPECT_EQ(holder[1], "a2");
   EXPECT_EQ(holder[2], "a3") << "step 2 went to an agent that was busy while a3 was idle";
   EXPECT_EQ(saw[1], (std::set<std::string>{"a2", "a3"}));
-  EXPECT_EQ(saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of the whole fleet";
+  EXPECT_EQ(saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a3";
   readers.clear();
 }

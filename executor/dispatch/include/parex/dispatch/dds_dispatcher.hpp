@@ -52,11 +52,15 @@ struct DispatchOptions {
   // A step that more agents can do is called for bids from this many of them only, each on its
   // channel: first those that run one of the step's predecessors, then the least loaded (what
   // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
-  // others never see the call; a retry asks them all, and so does an award whose best bidder
-  // would wait behind work it has while a capable agent that was not asked has none. With 100
+  // others never see the call; a retry asks them all. An award whose best bidder would wait
+  // behind work it has, while capable agents that were not asked have none, asks those. With 100
   // interchangeable agents, one call to all is 100 bids, and a layer of 100 calls 10,000.
   // 0: every capable agent.
   int max_bidders = 8;
+  // ... but a step that at most this many can do is called of all of them: on 20 agents, asking
+  // 8 took 1.09-1.13 x the critical path against 1.05-1.10 asking all (the second rounds cost
+  // more than twenty bids do); on 100, 1.41-2.33 against 4.24-4.63 and failures (README).
+  int ask_all_up_to = 32;
 };
 
 struct AgentView {
@@ -201,10 +205,11 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bool process_until(std::chrono::steady_clock::time_point until);
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
-  // `everyone`: every capable agent is asked, whatever max_bidders says.
-  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, bool everyone = false);
-  // A capable agent with no work that `w` did not ask (max_bidders left it out).
-  bool idle_and_not_asked(const BidWindow& w) const;
+  // `among`, when not empty: the agents to choose the bidders from, not every capable one.
+  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {});
+  // The capable agents with no work that `w` did not ask (max_bidders left them out), of those
+  // whose channels are in step.
+  std::vector<std::string> idle_and_not_asked(const BidWindow& w);
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
@@ -249,8 +254,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
   // The max_bidders of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of
-  // them when they are not more, or when not so many have a channel ready.
-  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable);
+  // them when they are not more (nor more than ask_all_up_to, unless `again`: a second round
+  // of a step's auction), or when not so many have a channel ready.
+  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool again = false);
   std::string new_call_id();
   void emit(bt::StepEvent e);
 
