@@ -122,7 +122,7 @@ add_executable(e2e_tests support/dds_env.cpp e2e/distributed_test.cpp e2e/fault_
   e2e/daemon_test.cpp e2e/client_test.cpp e2e/fleet_dispatch_test.cpp e2e/replan_test.cpp e2e/groot_test.cpp e2e/web_test.cpp e2e/security_test.cpp e2e/across_test.cpp e2e/memory_test.cpp
   e2e/agent_test.cpp)
 find_package(cppzmq REQUIRED)
-target_link_libraries(e2e_tests PRIVATE parex_daemon parex_client parex_agents parex_sim parex_bt parex_bus parex_test_support nlohmann_json::nlohmann_json
+target_link_libraries(e2e_tests PRIVATE parex_daemon parex_client parex_agents parex_sim parex_bt parex_bus parex_test_support parex_cli nlohmann_json::nlohmann_json
   cppzmq tinyxml2::tinyxml2)
 target_compile_definitions(e2e_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(e2e_tests parex-agent parex-executor parex-ctl parex-spy parex-plan parex-bench parex-keys)

@@ -13,6 +13,7 @@
 
 #include "parex/agents/agent.hpp"
 #include "parex/agents/fleet.hpp"
+#include "parex/cli/domain_ports.hpp"
 #include "parex/cli/heap.hpp"
 #include "parex/cli/signals.hpp"
 
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  cli::warn_if_ephemeral_ports("parex-agent", domain);
   try {
     std::optional<agents::Fleet> fleet;
     if (!fleet_path.empty()) fleet = agents::load_fleet(fleet_path);

@@ -17,6 +17,7 @@
 #include "parex/bt/groot.hpp"
 #include "parex/bt/runtime.hpp"
 #include "parex/bt/trace.hpp"
+#include "parex/cli/domain_ports.hpp"
 #include "parex/cli/heap.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/daemon/daemon.hpp"
@@ -478,6 +479,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  if (!f.sim) cli::warn_if_ephemeral_ports("parex-executor", f.domain_id);
   if (replan_opt->count() && f.replan.empty()) f.replan = "builtin";
   if (!f.replan.empty() && f.sim) {
     fmt::print(stderr, "parex-executor: error: --replan works with runs over DDS (one-shot or --serve), not with --sim yet\n");

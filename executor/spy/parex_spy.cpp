@@ -20,6 +20,7 @@
 #include "parex/bt/groot.hpp"
 #include "parex/bus/bus.hpp"
 #include "parex/bus/recent.hpp"
+#include "parex/cli/domain_ports.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
@@ -380,6 +381,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  cli::warn_if_ephemeral_ports("parex-spy", domain);
   try {
     std::atomic<bool> stop{false};
     cli::SignalWaiter signals([&](int) { stop = true; });

@@ -6,6 +6,7 @@
 
 #include "child_process.hpp"
 #include "domains.hpp"
+#include "parex/cli/domain_ports.hpp"
 
 using namespace std::chrono_literals;
 using namespace parex;
@@ -88,4 +89,18 @@ TEST(Help, EveryCommandHasHelp) {
     EXPECT_EQ(p.wait_exit(5s).value_or(-1), 0) << program;
     EXPECT_NE(out.find("Usage"), std::string::npos) << program << ": " << out;
   }
+}
+
+// Domain ids whose ports (7400 + 250 D and the 249 after) reach Linux's ephemeral ports are
+// warned of at start: 100 is the last clear one of the default range, 101 the first not.
+TEST(DomainPorts, AnIdWhosePortsAreEphemeralIsWarnedOf) {
+  EXPECT_EQ(cli::ephemeral_ports_warning(0, 32768, 60999), "");
+  EXPECT_EQ(cli::ephemeral_ports_warning(100, 32768, 60999), "");
+  EXPECT_EQ(cli::ephemeral_ports_warning(test::domain::kLastPooled, 32768, 60999), "");
+  EXPECT_NE(cli::ephemeral_ports_warning(101, 32768, 60999).find("ports 32650-32899"), std::string::npos);
+  EXPECT_NE(cli::ephemeral_ports_warning(110, 32768, 60999).find("ids up to 100 avoid it"), std::string::npos);
+  EXPECT_EQ(cli::ephemeral_ports_warning(215, 32768, 60999), "");  // above the range (from 61150)
+  EXPECT_NE(cli::ephemeral_ports_warning(214, 32768, 60999), "");
+  EXPECT_EQ(cli::ephemeral_ports_warning(110, 40000, 60999), "");  // a host with another range
+  EXPECT_NE(cli::ephemeral_ports_warning(131, 40000, 60999).find("ids up to 129 avoid it"), std::string::npos);
 }

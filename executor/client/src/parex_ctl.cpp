@@ -11,6 +11,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "parex/cli/domain_ports.hpp"
 #include "parex/cli/signals.hpp"
 #include "parex/client/client.hpp"
 #include "parex/pddl/loader.hpp"
@@ -305,6 +306,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  cli::warn_if_ephemeral_ports("parex-ctl", f.domain_id);
   // Without a plan the daemon plans before it answers (up to its --plan-timeout, 60 s by
   // default): the answer is awaited that long unless --timeout says otherwise.
   if (sub->parsed() && f.plan.empty() && app.count("--timeout") == 0) f.timeout = 75.0;
