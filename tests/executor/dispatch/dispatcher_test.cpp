@@ -445,6 +445,93 @@ TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
   reader.reset();
 }
 
+namespace {
+
+// Agents on `bus`, each with its channel, that can do every move: they bid 1.0 at once (or, for
+// a step in `slow_steps`, 300 ms late the first time each is asked) and run what they are
+// assigned until the test ends. What each call reached and who holds each step is recorded.
+struct ScriptedFleet {
+  ScriptedFleet(bus::Bus& bus, const std::vector<std::string>& ids, std::set<int> slow_steps = {})
+      : info(bus.writer<bus::AgentInfo>()), bids(bus.writer<bus::Bid>()), status(bus.writer<bus::ActionStatus>()), slow(std::move(slow_steps)) {
+    for (const auto& id : ids) {
+      readers.push_back(bus.call_reader_for({[this, id](const bus::Call& c) { on_call(id, c); }, {}}, {id}));
+    }
+    for (const auto& id : ids) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
+  }
+  ~ScriptedFleet() { readers.clear(); }
+
+  void on_call(const std::string& id, const bus::Call& c) {
+    if (!c.target_agent.empty() && c.target_agent != id) return;
+    if (c.kind == bus::CallKind::call_for_bids) {
+      bool late = false;
+      if (c.step_id >= 0) {
+        std::lock_guard l(m);
+        saw[c.step_id].insert(id);
+        late = slow.count(c.step_id) && slowed.insert({c.step_id, id}).second;
+      }
+      if (late) std::this_thread::sleep_for(300ms);
+      bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
+      return;
+    }
+    if (c.kind != bus::CallKind::assign) return;
+    bus::ActionStatus s;
+    s.run_id = c.run_id;
+    s.step_id = c.step_id;
+    s.call_id = c.call_id;
+    s.agent_id = id;
+    s.state = bus::ActionState::running;
+    status->write(s);  // runs, and never ends within the test
+    std::lock_guard l(m);
+    holder.emplace(c.step_id, id);
+  }
+  std::size_t holders() {
+    std::lock_guard l(m);
+    return holder.size();
+  }
+
+  std::unique_ptr<bus::Writer<bus::AgentInfo>> info;
+  std::unique_ptr<bus::Writer<bus::Bid>> bids;
+  std::unique_ptr<bus::Writer<bus::ActionStatus>> status;
+  const std::set<int> slow;
+  std::mutex m;
+  std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
+  std::map<int, std::string> holder;
+  std::set<std::pair<int, std::string>> slowed;
+  std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
+};
+
+// Ticks `dispatcher` until `fleet` holds `n` steps (false: 20 s passed, or a step failed).
+bool wait_for_holders(dispatch::DdsDispatcher& dispatcher, ScriptedFleet& fleet, std::size_t n) {
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (fleet.holders() < n) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    if (e && e->kind == bt::StepEvent::Kind::failed) return false;
+  }
+  return true;
+}
+
+// Waits until the dispatcher knows the `n` agents and their channels are in step.
+void wait_for_channels(dispatch::DdsDispatcher& dispatcher, int n) {
+  ASSERT_TRUE(dispatcher.wait_for_agents(n, 30s));
+  const auto ready_by = std::chrono::steady_clock::now() + 20s;
+  while (dispatcher.ready_channels() < n && std::chrono::steady_clock::now() < ready_by) dispatcher.wait_for_agents(n, 1s);
+  ASSERT_EQ(dispatcher.ready_channels(), n) << "the agents' channels never answered their pings";
+}
+
+dispatch::DispatchOptions few_bidders(const std::string& run_id) {
+  dispatch::DispatchOptions o;
+  o.run_id = run_id;
+  o.bid_timeout = 3000ms;
+  o.silence = 30000ms;
+  o.max_bidders = 2;
+  o.ask_all_up_to = 0;
+  return o;
+}
+
+}  // namespace
+
 // Six agents can do every step and max_bidders is 2: each call for bids reaches two of them,
 // on their channels, and the others never see it; six calls at once are asked of different
 // pairs (the open calls count as load), and the six steps go to six different agents.
@@ -452,157 +539,45 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
   const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  dispatch::DispatchOptions o;
-  o.run_id = "run-few-0001-aaaa";
-  o.bid_timeout = 2000ms;
-  o.silence = 30000ms;
-  o.max_bidders = 2;
-  o.ask_all_up_to = 0;
-  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  auto info = agent_bus->writer<bus::AgentInfo>();
-  auto bids = agent_bus->writer<bus::Bid>();
-  auto status = agent_bus->writer<bus::ActionStatus>();
-  const std::vector<std::string> ids{"a1", "a2", "a3", "a4", "a5", "a6"};
-  std::mutex m;
-  std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
-  std::map<int, std::string> holder;
-  std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
-  for (const auto& id : ids) {
-    readers.push_back(agent_bus->call_reader_for(
-        {[&, id](const bus::Call& c) {
-           if (!c.target_agent.empty() && c.target_agent != id) return;
-           if (c.kind == bus::CallKind::call_for_bids) {
-             if (c.step_id >= 0) {
-               std::lock_guard l(m);
-               saw[c.step_id].insert(id);
-             }
-             bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
-             return;
-           }
-           if (c.kind != bus::CallKind::assign) return;
-           bus::ActionStatus s;
-           s.run_id = c.run_id;
-           s.step_id = c.step_id;
-           s.call_id = c.call_id;
-           s.agent_id = id;
-           s.state = bus::ActionState::running;
-           status->write(s);  // runs, and never ends within the test
-           std::lock_guard l(m);
-           holder.emplace(c.step_id, id);
-         },
-         {}},
-        {id}));
-  }
-  for (const auto& id : ids) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
-  ASSERT_TRUE(dispatcher.wait_for_agents(6, 30s));
-  const auto ready_by = std::chrono::steady_clock::now() + 20s;
-  while (dispatcher.ready_channels() < 6 && std::chrono::steady_clock::now() < ready_by) dispatcher.wait_for_agents(6, 1s);
-  ASSERT_EQ(dispatcher.ready_channels(), 6) << "the agents' channels never answered their pings";
+  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-few-0001-aaaa"));
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3", "a4", "a5", "a6"});
+  wait_for_channels(dispatcher, 6);
+  if (HasFatalFailure()) return;
 
   dispatcher.begin(6);
   for (int step = 0; step < 6; ++step) dispatcher.start({step, "move", {"r", "x" + std::to_string(step), "y"}, 2.0});
-  const auto deadline = std::chrono::steady_clock::now() + 20s;
-  for (;;) {
-    {
-      std::lock_guard l(m);
-      if (holder.size() == 6) break;
-    }
-    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "not every step was assigned";
-    dispatcher.wake_at(dispatcher.now() + 0.05);
-    auto e = dispatcher.wait();
-    ASSERT_FALSE(e && e->kind == bt::StepEvent::Kind::failed) << e->message;
-  }
-  std::lock_guard l(m);
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 6)) << "not every step was assigned";
+  std::lock_guard l(fleet.m);
   std::set<std::string> holders;
-  for (const auto& [step, agent] : holder) holders.insert(agent);
+  for (const auto& [step, agent] : fleet.holder) holders.insert(agent);
   EXPECT_EQ(holders.size(), 6u) << "two steps went to one agent while another was idle";
-  for (int step = 0; step < 6; ++step) EXPECT_EQ(saw[step].size(), 2u) << "step " << step << "'s call reached " << saw[step].size() << " agents";
-  readers.clear();
+  for (int step = 0; step < 6; ++step) EXPECT_EQ(fleet.saw[step].size(), 2u) << "step " << step << "'s call reached " << fleet.saw[step].size() << " agents";
 }
 
 // Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
 // called at once: step 1 of a2 and a3, step 2 of a1 and a2 (the open call counts as a2's
-// load, as a1's step does). Step 1 closes first and goes to a2, so both that step 2 asked are
-// busy while a3, not asked, is idle: step 2 is called again, of a3, and goes to it.
-TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfTheWholeFleet) {
+// load, as a1's step does). Step 1 closes first and goes to a2 (step 2's bids come late), so
+// both that step 2 asked are busy while a3, not asked, is idle: step 2 is called again, of a3,
+// and goes to it.
+TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnIdleAgentNotAsked) {
   const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  dispatch::DispatchOptions o;
-  o.run_id = "run-wide-0001-aaaa";
-  o.bid_timeout = 3000ms;
-  o.silence = 30000ms;
-  o.max_bidders = 2;
-  o.ask_all_up_to = 0;
-  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  auto info = agent_bus->writer<bus::AgentInfo>();
-  auto bids = agent_bus->writer<bus::Bid>();
-  auto status = agent_bus->writer<bus::ActionStatus>();
-  const std::vector<std::string> ids{"a1", "a2", "a3"};
-  std::mutex m;
-  std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
-  std::map<int, std::string> holder;
-  std::set<std::string> slowed;  // agents whose first bid for step 2 came late (step 1 closes first)
-  std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
-  for (const auto& id : ids) {
-    readers.push_back(agent_bus->call_reader_for(
-        {[&, id](const bus::Call& c) {
-           if (!c.target_agent.empty() && c.target_agent != id) return;
-           if (c.kind == bus::CallKind::call_for_bids) {
-             bool slow = false;
-             if (c.step_id >= 0) {
-               std::lock_guard l(m);
-               saw[c.step_id].insert(id);
-               slow = c.step_id == 2 && slowed.insert(id).second;
-             }
-             if (slow) std::this_thread::sleep_for(300ms);
-             bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
-             return;
-           }
-           if (c.kind != bus::CallKind::assign) return;
-           bus::ActionStatus s;
-           s.run_id = c.run_id;
-           s.step_id = c.step_id;
-           s.call_id = c.call_id;
-           s.agent_id = id;
-           s.state = bus::ActionState::running;
-           status->write(s);  // runs, and never ends within the test
-           std::lock_guard l(m);
-           holder.emplace(c.step_id, id);
-         },
-         {}},
-        {id}));
-  }
-  for (const auto& id : ids) info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::idle, "", -1});
-  ASSERT_TRUE(dispatcher.wait_for_agents(3, 30s));
-  const auto ready_by = std::chrono::steady_clock::now() + 20s;
-  while (dispatcher.ready_channels() < 3 && std::chrono::steady_clock::now() < ready_by) dispatcher.wait_for_agents(3, 1s);
-  ASSERT_EQ(dispatcher.ready_channels(), 3) << "the agents' channels never answered their pings";
+  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-wide-0001-aaaa"));
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"}, {2});
+  wait_for_channels(dispatcher, 3);
+  if (HasFatalFailure()) return;
 
-  auto wait_for_holders = [&](std::size_t n) {
-    const auto deadline = std::chrono::steady_clock::now() + 20s;
-    for (;;) {
-      {
-        std::lock_guard l(m);
-        if (holder.size() >= n) return true;
-      }
-      if (std::chrono::steady_clock::now() > deadline) return false;
-      dispatcher.wake_at(dispatcher.now() + 0.05);
-      auto e = dispatcher.wait();
-      if (e && e->kind == bt::StepEvent::Kind::failed) return false;
-    }
-  };
   dispatcher.begin(3);
   dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
-  ASSERT_TRUE(wait_for_holders(1));
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
   dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
   dispatcher.start({2, "move", {"r", "x2", "y"}, 100.0});
-  ASSERT_TRUE(wait_for_holders(3)) << "not every step was assigned";
-  std::lock_guard l(m);
-  EXPECT_EQ(holder[0], "a1");
-  EXPECT_EQ(holder[1], "a2");
-  EXPECT_EQ(holder[2], "a3") << "step 2 went to an agent that was busy while a3 was idle";
-  EXPECT_EQ(saw[1], (std::set<std::string>{"a2", "a3"}));
-  EXPECT_EQ(saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a3";
-  readers.clear();
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 3)) << "not every step was assigned";
+  std::lock_guard l(fleet.m);
+  EXPECT_EQ(fleet.holder[0], "a1");
+  EXPECT_EQ(fleet.holder[1], "a2");
+  EXPECT_EQ(fleet.holder[2], "a3") << "step 2 went to an agent that was busy while a3 was idle";
+  EXPECT_EQ(fleet.saw[1], (std::set<std::string>{"a2", "a3"}));
+  EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a3";
 }
