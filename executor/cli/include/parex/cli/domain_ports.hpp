@@ -14,6 +14,7 @@ namespace parex::cli {
 // picks a port that a participant of another domain announces to (RTPS: 7400 + 250 D and the 249
 // after it), that participant's announcements reach it, and Fast DDS and Cyclone DDS then
 // discover each other across the two domains (measured; DDSI tells domains apart by port only).
+
 // The warning for `domain_id` given the host's ephemeral range [low, high]; empty when clear.
 inline std::string ephemeral_ports_warning(int domain_id, int low, int high) {
   const int first = 7400 + 250 * domain_id, last = first + 249;
