@@ -27,7 +27,7 @@ std::string lock_dir() {
 // O_CLOEXEC), so a block is free again only once every process that may use it is gone.
 bool try_block(const std::string& dir, int block) {
   const std::string path = dir + "/block-" + std::to_string(kFirstPooled + block * kBlockSize);
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0666);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT, 0666);  // flock needs no write access: any user can take it
   if (fd < 0) return false;
   if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return true;
   ::close(fd);
