@@ -152,11 +152,11 @@ set_tests_properties(bench.keymap_runs PROPERTIES TIMEOUT 120 LABELS dds
 
 # The secure pairs (same vendor only: across vendors they do not authenticate reliably).
 add_test(NAME bench.dispatch_secure_runs
-         COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 85 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
+         COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 85 --rtt-domain-id 91 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
 set_tests_properties(bench.dispatch_secure_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> cyclonedds +[0-9.]+ ms.*fastdds -> cyclonedds +secure across vendors"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
-add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 84)
+add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 84 --rtt-domain-id 89)
 set_tests_properties(bench.dispatch_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")

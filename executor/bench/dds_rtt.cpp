@@ -114,37 +114,56 @@ int run_echo(bus::Vendor vendor, int domain_id, const std::string& security) {
   return 0;
 }
 
-RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options) {
-  auto b = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms, options.security});
+struct Pinger::State {
+  std::unique_ptr<bus::Bus> bus;
   Mailbox pongs;
-  auto writer = b->writer<bus::ActionStatus>();
-  auto reader = b->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
-                                                 if (s.run_id == kRun && s.step_id == 1) pongs.put(s.progress);
-                                               },
-                                               {}});
-  EchoChild child(options.self_exe, echo, options.domain_id, options.security);
-
-  // Discovery and synchronisation: ping until the first answer (bounded).
+  std::unique_ptr<bus::Writer<bus::ActionStatus>> writer;
+  std::unique_ptr<bus::Reader<bus::ActionStatus>> reader;
+  std::unique_ptr<EchoChild> child;
   double seq = -1;
+};
+
+Pinger::Pinger(bus::Vendor ping, bus::Vendor echo, const RttOptions& options) : s_(std::make_unique<State>()) {
+  s_->bus = bus::make_bus(ping, {options.domain_id, "parex-bench-rtt", 1000ms, options.security});
+  s_->writer = s_->bus->writer<bus::ActionStatus>();
+  s_->reader = s_->bus->reader<bus::ActionStatus>({[this](const bus::ActionStatus& s) {
+                                                     if (s.run_id == kRun && s.step_id == 1) s_->pongs.put(s.progress);
+                                                   },
+                                                   {}});
+  s_->child = std::make_unique<EchoChild>(options.self_exe, echo, options.domain_id, options.security);
+  // Discovery and synchronisation: ping until the first answer (bounded).
   const auto deadline = std::chrono::steady_clock::now() + 30s;
   for (;;) {
     if (std::chrono::steady_clock::now() > deadline) throw std::runtime_error("dds-rtt: the echo process never answered");
-    writer->write(sample(0, seq));
-    if (auto got = pongs.take(100ms); got && *got == seq) break;
+    s_->writer->write(sample(0, s_->seq));
+    if (auto got = s_->pongs.take(100ms); got && *got == s_->seq) break;
   }
+}
+
+Pinger::~Pinger() {
+  s_->reader.reset();  // no callback into a half-destroyed state
+  s_->child.reset();
+}
+
+double Pinger::round_trip_us() {
+  const double seq = ++s_->seq;
+  const auto t0 = std::chrono::steady_clock::now();
+  s_->writer->write(sample(0, seq));
+  for (;;) {
+    auto got = s_->pongs.take(2s);
+    if (!got) throw std::runtime_error("dds-rtt: a ping got no answer within 2 s");
+    if (*got == seq) break;  // older answers (from the sync phase) are skipped
+  }
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options) {
+  Pinger pinger(ping, echo, options);
   std::vector<double> rtts;
   rtts.reserve(static_cast<std::size_t>(options.round_trips));
   for (int i = 0; i < options.warmup + options.round_trips; ++i) {
-    seq = i;
-    const auto t0 = std::chrono::steady_clock::now();
-    writer->write(sample(0, seq));
-    for (;;) {
-      auto got = pongs.take(2s);
-      if (!got) throw std::runtime_error("dds-rtt: a ping got no answer within 2 s");
-      if (*got == seq) break;  // older answers (from the sync phase) are skipped
-    }
-    const auto dt = std::chrono::steady_clock::now() - t0;
-    if (i >= options.warmup) rtts.push_back(std::chrono::duration<double, std::micro>(dt).count());
+    const double dt = pinger.round_trip_us();
+    if (i >= options.warmup) rtts.push_back(dt);
   }
   std::sort(rtts.begin(), rtts.end());
   RttResult r{ping, echo, 0, 0, static_cast<int>(rtts.size())};

@@ -1,6 +1,7 @@
 // parex-bench dds-rtt: ping-pong of a status sample between two processes, per vendor pair.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "parex/bus/bus.hpp"
@@ -23,7 +24,22 @@ struct RttResult {
   int samples = 0;
 };
 
-// Runs one pair: this process pings with `ping`, a child process echoes with `echo`.
+// One pair, kept up: this process pings with `ping`, a child process echoes with `echo`. Made
+// once both sides answer (bounded: 30 s); each round_trip_us() is one timed ping-pong.
+class Pinger {
+ public:
+  Pinger(bus::Vendor ping, bus::Vendor echo, const RttOptions& options);
+  ~Pinger();
+  Pinger(const Pinger&) = delete;
+  Pinger& operator=(const Pinger&) = delete;
+  double round_trip_us();
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// Runs one pair: options.warmup untimed round trips, then options.round_trips timed.
 RttResult measure_rtt(bus::Vendor ping, bus::Vendor echo, const RttOptions& options);
 
 // The child's side: echoes every ping until stdin closes. Returns an exit code.

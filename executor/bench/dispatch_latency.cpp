@@ -31,7 +31,7 @@ void ensure_credentials(const std::string& dir, const std::string& bin_dir) {
 }
 
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security) {
+                                 const std::string& security, Pinger* rtt) {
   const std::string agent_keys = security.empty() ? "" : security + "/bench-agent";
   const pid_t pid = fork();
   if (pid == 0) {
@@ -71,7 +71,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
       if (e->step == step && e->kind == kind) return;
     }
   };
-  std::vector<double> at_start, ahead;
+  std::vector<double> at_start, ahead, round_trips;
   for (int i = 0; i < 2 * (samples + warmup); ++i) {
     const bool reserve = i % 2 == 1;  // interleaved, so both see the same conditions
     const bt::StepCall call{i, "noop", {}, 0.0};
@@ -90,8 +90,18 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
     const double dt = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (i >= 2 * warmup) (reserve ? ahead : at_start).push_back(dt);
     wait_for(i, bt::StepEvent::Kind::done);  // the (zero-length) step ends before the next
+    if (rtt) {
+      const double us = rtt->round_trip_us();
+      if (i >= 2 * warmup) round_trips.push_back(us / 1000);
+    }
   }
-  return {percentile(at_start, 0.5), percentile(at_start, 0.99), percentile(ahead, 0.5), percentile(ahead, 0.99), static_cast<int>(at_start.size())};
+  DispatchLatency r{percentile(at_start, 0.5), percentile(at_start, 0.99), percentile(ahead, 0.5), percentile(ahead, 0.99),
+                    static_cast<int>(at_start.size())};
+  if (rtt) {
+    r.rtt_p50_ms = percentile(round_trips, 0.5);
+    r.rtt_p99_ms = percentile(round_trips, 0.99);
+  }
+  return r;
 }
 
 }  // namespace parex::bench

@@ -1,11 +1,13 @@
 // parex-bench dispatch: start() -> RUNNING seen by the executor, through the real dispatcher
 // and a real parex-agent process, per vendor pair: auctioned at start (call for bids, bids,
 // assignment, RUNNING), and won ahead (the step prepared and reserved first; start() is then
-// one message and RUNNING the answer: one round trip).
+// one message and RUNNING the answer: one round trip). With a Pinger, a raw status
+// ping-pong is timed after every dispatch: the reference sees the same moments of this host.
 #pragma once
 
 #include <string>
 
+#include "dds_rtt.hpp"
 #include "parex/bus/bus.hpp"
 
 namespace parex::bench {
@@ -16,12 +18,14 @@ struct DispatchLatency {
   double ahead_p50_ms = 0;  // won ahead of its start
   double ahead_p99_ms = 0;
   int samples = 0;
+  double rtt_p50_ms = 0;  // the pinger's round trips, interleaved with the dispatches (0 without one)
+  double rtt_p99_ms = 0;
 };
 
 // `security`: a fleet's credentials folder (parex-keys init), empty for a plain domain; the
 // executor side uses DIR/bench-executor and the agent DIR/bench-agent (see ensure_credentials).
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security = {});
+                                 const std::string& security = {}, Pinger* rtt = nullptr);
 
 // Makes DIR/bench-executor (role executor) and DIR/bench-agent (role agent) with parex-keys
 // when they are missing; throws when DIR is not a fleet's folder.

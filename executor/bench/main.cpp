@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
                                                       "all vendor pairs, beside the raw round trip");
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
   dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  int dispatch_rtt_domain = 81;
+  dispatch_cmd->add_option("--rtt-domain-id", dispatch_rtt_domain, "DDS domain id of the raw round trip, timed between the dispatches")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
   std::string dispatch_security;
   dispatch_cmd->add_option("--security", dispatch_security,
                            "DDS Security: a fleet's credentials folder (parex-keys init DIR); DIR/bench-executor and DIR/bench-agent are made if missing")
@@ -206,7 +210,11 @@ int main(int argc, char** argv) {
       const std::string exe = self_exe();
       const std::string bin = exe.substr(0, exe.rfind('/'));
       rtt.self_exe = exe;
-      rtt.domain_id = dispatch_domain;
+      rtt.domain_id = dispatch_rtt_domain;
+      if (dispatch_rtt_domain == dispatch_domain) {
+        fmt::print(stderr, "parex-bench dispatch: --rtt-domain-id must differ from --domain-id (the round trip would see the dispatch)\n");
+        return 2;
+      }
       if (!dispatch_security.empty()) {
         bench::ensure_credentials(dispatch_security, bin);
         rtt.security = dispatch_security + "/bench-executor";
@@ -225,11 +233,13 @@ int main(int argc, char** argv) {
           continue;
         }
         fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
-        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security);
-        const auto r = bench::measure_rtt(ex, ag, rtt);
+        // The reference on its own domain, kept up beside the dispatch and timed between its
+        // samples: one moment of a noisy host is in both figures, or in neither.
+        bench::Pinger pinger(ex, ag, rtt);
+        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security, &pinger);
         fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
                    fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms, dl.ahead_p99_ms,
-                   r.median_us / 1000, r.p99_us / 1000, dl.ahead_p50_ms / (r.median_us / 1000));
+                   dl.rtt_p50_ms, dl.rtt_p99_ms, dl.ahead_p50_ms / dl.rtt_p50_ms);
         std::fflush(stdout);
       }
       return 0;
