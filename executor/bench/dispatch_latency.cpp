@@ -1,5 +1,5 @@
 // Dispatch latency: the DdsDispatcher in this process, one parex-agent process doing a
-// zero-length action; each sample is start() -> the started event (bids, assignment, RUNNING).
+// fixed-length action; each sample is start() -> the started event (bids, assignment, RUNNING).
 #include "dispatch_latency.hpp"
 
 #include <signal.h>
@@ -31,7 +31,7 @@ void ensure_credentials(const std::string& dir, const std::string& bin_dir) {
 }
 
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security, Pinger* rtt) {
+                                 const std::string& security, Pinger* rtt, double action_seconds) {
   const std::string agent_keys = security.empty() ? "" : security + "/bench-agent";
   const pid_t pid = fork();
   if (pid == 0) {
@@ -74,7 +74,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
   std::vector<double> at_start, ahead, round_trips;
   for (int i = 0; i < 2 * (samples + warmup); ++i) {
     const bool reserve = i % 2 == 1;  // interleaved, so both see the same conditions
-    const bt::StepCall call{i, "noop", {}, 0.0};
+    const bt::StepCall call{i, "noop", {}, action_seconds};  // the agent's plan second is a wall second
     if (reserve) {
       d.prepare(call);
       const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -84,16 +84,21 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
         std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
     }
+    // Each timed exchange begins after the same quiet time: the first after a pause would
+    // otherwise pay this host's wake-ups for the second.
+    const auto quiet = std::chrono::milliseconds(1);
+    if (rtt) {
+      std::this_thread::sleep_for(quiet);
+      const double us = rtt->round_trip_us();
+      if (i >= 2 * warmup) round_trips.push_back(us / 1000);
+    }
+    std::this_thread::sleep_for(quiet);
     const auto t0 = std::chrono::steady_clock::now();
     d.start(call);
     wait_for(i, bt::StepEvent::Kind::started);
     const double dt = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (i >= 2 * warmup) (reserve ? ahead : at_start).push_back(dt);
-    wait_for(i, bt::StepEvent::Kind::done);  // the (zero-length) step ends before the next
-    if (rtt) {
-      const double us = rtt->round_trip_us();
-      if (i >= 2 * warmup) round_trips.push_back(us / 1000);
-    }
+    wait_for(i, bt::StepEvent::Kind::done);  // the step ends before the next
   }
   DispatchLatency r{percentile(at_start, 0.5), percentile(at_start, 0.99), percentile(ahead, 0.5), percentile(ahead, 0.99),
                     static_cast<int>(at_start.size())};

@@ -2,7 +2,8 @@
 // and a real parex-agent process, per vendor pair: auctioned at start (call for bids, bids,
 // assignment, RUNNING), and won ahead (the step prepared and reserved first; start() is then
 // one message and RUNNING the answer: one round trip). With a Pinger, a raw status
-// ping-pong is timed after every dispatch: the reference sees the same moments of this host.
+// ping-pong is timed just before every dispatch, each after 1 ms of quiet: the reference sees
+// the same moments of this host, and the same idle processes.
 #pragma once
 
 #include <string>
@@ -22,10 +23,13 @@ struct DispatchLatency {
   double rtt_p99_ms = 0;
 };
 
+// `action_seconds`: how long each dispatched action lasts. At 0 its end (SUCCEEDED, the
+// agent's announcements) runs on the CPUs beside the start being timed, which no robot's
+// action does.
 // `security`: a fleet's credentials folder (parex-keys init), empty for a plain domain; the
 // executor side uses DIR/bench-executor and the agent DIR/bench-agent (see ensure_credentials).
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security = {}, Pinger* rtt = nullptr);
+                                 const std::string& security = {}, Pinger* rtt = nullptr, double action_seconds = 0.0);
 
 // Makes DIR/bench-executor (role executor) and DIR/bench-agent (role agent) with parex-keys
 // when they are missing; throws when DIR is not a fleet's folder.

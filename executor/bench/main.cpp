@@ -70,6 +70,11 @@ int main(int argc, char** argv) {
                                                       "all vendor pairs, beside the raw round trip");
   dispatch_cmd->add_option("--samples", dispatch_samples, "dispatches per pair")->check(CLI::Range(10, 100000))->capture_default_str();
   dispatch_cmd->add_option("--domain-id", dispatch_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  double dispatch_action_ms = 1.0;
+  dispatch_cmd->add_option("--action-ms", dispatch_action_ms,
+                           "how long each dispatched action lasts; at 0 its end runs beside the start being timed")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   int dispatch_rtt_domain = 81;
   dispatch_cmd->add_option("--rtt-domain-id", dispatch_rtt_domain, "DDS domain id of the raw round trip, timed between the dispatches")
       ->check(CLI::Range(0, 232))
@@ -219,8 +224,8 @@ int main(int argc, char** argv) {
         bench::ensure_credentials(dispatch_security, bin);
         rtt.security = dispatch_security + "/bench-executor";
       }
-      fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way, beside the status ping-pong{}:\n"
-                 "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples,
+      fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way of {} ms actions, beside the status ping-pong{}:\n"
+                 "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples, dispatch_action_ms,
                  dispatch_security.empty() ? "" : ", DDS Security (" + dispatch_security + ")");
       fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14} {:>12} {:>12} {:>11}\n", "executor -> agent", "dispatch p50", "dispatch p99", "ahead p50",
                  "ahead p99", "rtt p50", "rtt p99", "ahead/rtt");
@@ -236,7 +241,8 @@ int main(int argc, char** argv) {
         // The reference on its own domain, kept up beside the dispatch and timed between its
         // samples: one moment of a noisy host is in both figures, or in neither.
         bench::Pinger pinger(ex, ag, rtt);
-        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security, &pinger);
+        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security, &pinger,
+                                                dispatch_action_ms / 1000);
         fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
                    fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms, dl.ahead_p99_ms,
                    dl.rtt_p50_ms, dl.rtt_p99_ms, dl.ahead_p50_ms / dl.rtt_p50_ms);
