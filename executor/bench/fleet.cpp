@@ -151,7 +151,7 @@ Row floor_row(const FleetOptions& o, const std::string& vendor, int agents, int 
   const int depth = std::max(1, steps / agents);
   row.steps = agents * depth;
   row.critical_path = depth;  // one plan second per layer
-  const auto f = run_floor(bus::parse_vendor(vendor), agents, depth, scale, domain, o.lease_ms, o.self_exe);
+  const auto f = run_floor(bus::parse_vendor(vendor), agents, depth, scale, domain, o.lease_ms, o.self_exe, o.agents_per_process);
   row.discovery_s = f.discovery_s;
   if (!f.ok) {
     row.failure = f.failure;

@@ -11,6 +11,7 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -53,30 +54,31 @@ bus::Call start(const std::string& agent, int step) {
 
 }  // namespace
 
-int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::string& id, double time_scale) {
+int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::vector<std::string>& ids, double time_scale) {
   signal(SIGTERM, on_term);
   signal(SIGINT, on_term);
   auto b = bus::make_bus(vendor, {domain_id, "", std::chrono::milliseconds(lease_ms), {}});
   auto status = b->writer<bus::ActionStatus>();
   std::mutex m;
   std::condition_variable cv;
-  std::multimap<Clock::time_point, int> due;  // when each started step ends
+  std::multimap<Clock::time_point, std::pair<int, std::string>> due;  // when each started step ends, and whose
+  const std::set<std::string> ours(ids.begin(), ids.end());
   auto calls = b->call_reader_for({[&](const bus::Call& c) {
-                                     if (c.run_id != kFloorRun || c.kind != bus::CallKind::start || c.target_agent != id) return;
+                                     if (c.run_id != kFloorRun || c.kind != bus::CallKind::start || !ours.count(c.target_agent)) return;
                                      if (c.step_id < 0) {  // the driver's handshake: answered at once
-                                       status->write(succeeded(id, c.step_id));
+                                       status->write(succeeded(c.target_agent, c.step_id));
                                        return;
                                      }
                                      const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                                          std::chrono::duration<double>(c.expected_duration * time_scale));
                                      {
                                        std::lock_guard lock(m);
-                                       due.emplace(end, c.step_id);
+                                       due.emplace(end, std::make_pair(c.step_id, c.target_agent));
                                      }
                                      cv.notify_one();
                                    },
                                    {}},
-                                  {id});
+                                  ids);
   std::unique_lock lock(m);
   while (!g_stop) {
     if (due.empty()) {
@@ -88,7 +90,7 @@ int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::
       cv.wait_until(lock, std::min(next, Clock::now() + 100ms));
       continue;
     }
-    const int step = due.begin()->second;
+    const auto [step, id] = due.begin()->second;
     due.erase(due.begin());
     lock.unlock();
     status->write(succeeded(id, step));
@@ -98,7 +100,7 @@ int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::
 }
 
 FloorResult run_floor(bus::Vendor vendor, int width, int depth, double time_scale, int domain_id, int lease_ms,
-                      const std::string& self_exe) {
+                      const std::string& self_exe, int per_process) {
   FloorResult r;
   auto b = bus::make_bus(vendor, {domain_id, "", std::chrono::milliseconds(lease_ms), {}});
   std::mutex m;
@@ -120,9 +122,12 @@ FloorResult run_floor(bus::Vendor vendor, int width, int depth, double time_scal
   }
   const auto spawned = Clock::now();
   Processes agents;
-  for (int j = 0; j < width; ++j) {
-    agents.start({self_exe, "fleet-floor-agent", "--dds", bus::to_string(vendor), "--domain-id", std::to_string(domain_id), "--lease",
-                  std::to_string(lease_ms), "--id", sim::lattice_agent_id(j), "--time-scale", fmt::format("{}", time_scale)});
+  const int per = std::max(1, per_process);
+  for (int first = 0; first < width; first += per) {
+    std::vector<std::string> argv{self_exe, "fleet-floor-agent", "--dds", bus::to_string(vendor), "--domain-id", std::to_string(domain_id),
+                                  "--lease", std::to_string(lease_ms), "--time-scale", fmt::format("{}", time_scale), "--id"};
+    for (int j = first; j < std::min(width, first + per); ++j) argv.push_back(sim::lattice_agent_id(j));
+    agents.start(argv);
   }
 
   // Handshake: ping each agent's channel until it answers (a sample just after a match can be

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "parex/bus/bus.hpp"
 
@@ -22,11 +23,12 @@ struct FloorResult {
 };
 
 // Runs a width x depth lattice of one-plan-second steps at `time_scale` wall seconds per plan
-// second, with `width` floor-agent processes started from `self_exe` (parex-bench).
+// second, with `width` floor agents started from `self_exe` (parex-bench), `per_process` of them
+// in one process (one DDS participant), as parex-bench fleet --agents-per-process runs parex's.
 FloorResult run_floor(bus::Vendor vendor, int width, int depth, double time_scale, int domain_id, int lease_ms,
-                      const std::string& self_exe);
+                      const std::string& self_exe, int per_process = 1);
 
-// The floor agent (parex-bench fleet-floor-agent): answers its channel's STARTs until SIGTERM.
-int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::string& id, double time_scale);
+// Floor agents (parex-bench fleet-floor-agent): answer their channels' STARTs until SIGTERM.
+int run_floor_agent(bus::Vendor vendor, int domain_id, int lease_ms, const std::vector<std::string>& ids, double time_scale);
 
 }  // namespace parex::bench

@@ -94,7 +94,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
 
-  std::string floor_vendor = "fastdds", floor_id;
+  std::string floor_vendor = "fastdds";
+  std::vector<std::string> floor_ids;
   int floor_domain = 96, floor_lease = 1000;
   double floor_scale = 0.1;
   auto* floor_cmd = app.add_subcommand("fleet-floor-agent", "(internal) a floor agent of fleet --floor; exits on SIGTERM");
@@ -102,7 +103,7 @@ int main(int argc, char** argv) {
   floor_cmd->add_option("--dds", floor_vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   floor_cmd->add_option("--domain-id", floor_domain)->check(CLI::Range(0, 232));
   floor_cmd->add_option("--lease", floor_lease)->check(CLI::Range(50, 600000));
-  floor_cmd->add_option("--id", floor_id)->required();
+  floor_cmd->add_option("--id", floor_ids)->required();
   floor_cmd->add_option("--time-scale", floor_scale)->check(CLI::PositiveNumber);
   bench::FleetOptions fleet;
   auto* fleet_cmd = app.add_subcommand("fleet", "dispatch at fleet scale: generated lattices, N agent processes, makespan over the plan's "
@@ -204,7 +205,7 @@ int main(int argc, char** argv) {
       soak.bin_dir = exe.substr(0, exe.rfind('/'));
       return bench::run_soak(soak);
     }
-    if (*floor_cmd) return bench::run_floor_agent(bus::parse_vendor(floor_vendor), floor_domain, floor_lease, floor_id, floor_scale);
+    if (*floor_cmd) return bench::run_floor_agent(bus::parse_vendor(floor_vendor), floor_domain, floor_lease, floor_ids, floor_scale);
     if (*fleet_cmd) {
       const std::string exe = self_exe();
       fleet.bin_dir = exe.substr(0, exe.rfind('/'));
