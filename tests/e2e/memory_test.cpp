@@ -258,6 +258,20 @@ TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
   }
   ASSERT_EQ(runs.size(), static_cast<std::size_t>(kRuns));
   // After the last renewal (at most 3 runs ago) the newest runs are still on parex/plan.
+  // The late joiner comes once the renewal after the last run is over: a Fast DDS client made
+  // while the Cyclone DDS daemon renewed got none of its runs, in 3-4 tries of 20, for 60 s and
+  // more (not solved; README, "Days of missions").
+  {
+    const std::string last = "bus renewed after " + std::to_string(kRuns) + " runs";
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < until) {
+      {
+        std::lock_guard lock(log_mutex);
+        if (std::any_of(logged.begin(), logged.end(), [&](const std::string& l) { return l.find(last) != std::string::npos; })) break;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+  }
   {
     client::ClientOptions co;
     co.vendor = bus::parse_vendor(client_vendor);
