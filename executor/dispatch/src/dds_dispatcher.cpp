@@ -366,6 +366,17 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
   const std::vector<std::string> capable = capable_live_agents(call);
+  // One live agent can do it (a robot's own action), it has answered us and its channel is in
+  // step: an auction would decide nothing, and it cost two messages and two status samples on
+  // every step. It is assigned (or reserved) at once, as if the agent had bid the planned
+  // duration; one that is gone never acknowledges, and the assignment is sent again, then
+  // given up, as any other.
+  if (attempt == 0 && among.empty() && capable.size() == 1 && agents_.at(capable.front()).answered && direct_ready(capable.front())) {
+    w.bids[capable.front()] = Offer{call.expected_duration, Clock::now()};
+    w.expected.insert(capable.front());
+    award(w);
+    return;
+  }
   const std::vector<std::string> asked = attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable) : choose_bidders(call, among, true));
   w.chosen = asked.size() < capable.size();
   w.expected.insert(asked.begin(), asked.end());
@@ -889,6 +900,15 @@ void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
 
 void DdsDispatcher::check_deadlines() {
   const auto t = Clock::now();
+  // The scan below walks every window, channel and assignment. In a burst (a layer of a wide
+  // plan ending together: hundreds of events back to back) it ran once per event; its
+  // deadlines are 20 ms apart at the least, so once a millisecond is enough. Awards of the
+  // windows that closed are not waited on.
+  if (t < next_scan_) {
+    award_closed();
+    return;
+  }
+  next_scan_ = t + kScanEvery;
   std::vector<std::string> expired;
   for (auto& [id, window] : windows_) {
     BidWindow& w = window;  // a plain reference: lambdas may not capture a structured binding (clang 14)
@@ -985,7 +1005,14 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       return bt::StepEvent{bt::StepEvent::Kind::timer, -1, t, "", 0, ""};
     }
     if (!outstanding() && timers_.empty()) return std::nullopt;
-    auto deadline = next_deadline(Clock::now() + std::chrono::seconds(1));
+    bool idle = false;
+    {
+      std::lock_guard lock(inbox_mutex_);
+      idle = inbox_.empty();
+    }
+    if (idle && on_idle) on_idle();
+    // Not before the next scan: a deadline that passed meanwhile is handled there.
+    auto deadline = std::max(next_deadline(Clock::now() + std::chrono::seconds(1)), next_scan_);
     if (!timers_.empty()) {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
       deadline = std::min(deadline, at);

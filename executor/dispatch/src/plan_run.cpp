@@ -52,7 +52,10 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   // daemon reuses it): it goes when this function ends, also when the run throws.
   struct ClearNote {
     DdsDispatcher& d;
-    ~ClearNote() { d.on_note = nullptr; }
+    ~ClearNote() {
+      d.on_note = nullptr;
+      d.on_idle = nullptr;
+    }
   } clear_note{d};
 
   bus::PlanStatus status;
@@ -93,22 +96,30 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
     ++happenings;
     facts_due = t;
   };
-  int last_done = -1;
-  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts& counts, double now) {
-    if (settings.on_steps) settings.on_steps(steps, now);
+  // The knowledge base and the run's counts go out when the dispatcher has nothing to handle
+  // (DdsDispatcher::on_idle). Nothing waits on them, and in a burst (a layer of a wide plan
+  // ending together) writing them after every instant stood between the events and the starts
+  // they enable. A newer state replaces one not yet out: both topics keep the newest sample of
+  // a run, so a reader can miss the ones between either way.
+  bool status_due = false;
+  d.on_idle = [&] {
     if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
       settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
       facts_sent = std::chrono::steady_clock::now();
       facts_due = -1.0;
     }
+    if (status_due) settings.plans->write(status);
+    status_due = false;
+  };
+  ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts& counts, double now) {
+    if (settings.on_steps) settings.on_steps(steps, now);
     const int done = counts.succeeded, running = counts.running + counts.done, failed = counts.failed;
-    if (done != last_done || running != status.steps_running) {
+    if (done != status.steps_succeeded || running != status.steps_running || failed != status.steps_failed) {
       status.steps_succeeded = done;
       status.steps_running = running;
       status.steps_failed = failed;
-      settings.plans->write(status);
+      status_due = true;
     }
-    last_done = done;
     if (settings.on_progress) settings.on_progress(status, now);
   };
 

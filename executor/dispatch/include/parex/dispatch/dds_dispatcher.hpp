@@ -116,6 +116,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Agents whose channel answered a ping: calls to them (and calls for bids few are asked) go there.
   int ready_channels() const;
   std::function<void(const DispatchNote&)> on_note;
+  // Called by wait() when it is about to block with nothing to handle: for work that nothing
+  // waits on (publications of progress), kept out of a burst's way.
+  std::function<void()> on_idle;
   // Resuming a run: what agents reported on the status topic (transient-local) for each step
   // of this run, the most advanced sample per step, after listening for `listen`.
   std::map<int, bus::ActionStatus> agent_reports(std::chrono::milliseconds listen);
@@ -236,6 +239,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::chrono::steady_clock::time_point next_deadline(std::chrono::steady_clock::time_point limit) const;
   std::string describe_outstanding() const;  // for the log when nothing has moved for long
   void check_deadlines();
+  static constexpr std::chrono::milliseconds kScanEvery{1};
+  std::chrono::steady_clock::time_point next_scan_{};  // check_deadlines' next walk of the deadlines
   // The call addressed to an assignment's agent: assign (again) or cancel.
   bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
   // Writes that call on the assignment's channel (the agent's, or the fleet's).
