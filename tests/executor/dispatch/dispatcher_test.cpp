@@ -532,6 +532,26 @@ dispatch::DispatchOptions few_bidders(const std::string& run_id) {
 
 }  // namespace
 
+// One agent can do the steps (a robot's own actions): once it has answered and its channel
+// is in step, a step is assigned to it at once, with no call for bids (one bidder decides
+// nothing).
+TEST(DdsDispatcher, AStepOnlyOneAgentCanDoIsAssignedWithoutAnAuction) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-one-0001-aaaa"));
+  ScriptedFleet fleet(*agent_bus, {"a1"});
+  wait_for_channels(dispatcher, 1);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(2);
+  dispatcher.start({0, "move", {"r", "x", "y"}, 2.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1)) << "step 0 was not assigned";
+  std::lock_guard l(fleet.m);
+  EXPECT_EQ(fleet.holder.at(0), "a1");
+  EXPECT_EQ(fleet.saw.count(0), 0u) << "step 0 was called for bids from its only capable agent";
+}
+
 // Six agents can do every step and max_bidders is 2: each call for bids reaches two of them,
 // on their channels, and the others never see it; six calls at once are asked of different
 // pairs (the open calls count as load), and the six steps go to six different agents.
