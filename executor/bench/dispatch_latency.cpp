@@ -55,6 +55,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
   auto b = bus::make_bus(executor, {domain, "", std::chrono::milliseconds(1000), security.empty() ? "" : security + "/bench-executor"});
   dispatch::DispatchOptions o;
   o.run_id = "7d4e0b9a-5c3f-4e21-9a8b-0c1d2e3f4a5b";
+  o.assign_sole_agent = false;  // one agent: "auctioned at start" must still be an auction
   dispatch::DdsDispatcher d(*b, o);
   if (!d.wait_for_agents(1, std::chrono::seconds(30))) throw std::runtime_error("dispatch: the agent process never answered");
   const int warmup = 20;

@@ -264,10 +264,14 @@ TEST_P(Renewal, ADaemonAndAnAgentThatRenewTheirBusesServeEveryRun) {
   {
     const std::string last = "bus renewed after " + std::to_string(kRuns) + " runs";
     const auto until = std::chrono::steady_clock::now() + 10s;
-    while (std::chrono::steady_clock::now() < until) {
+    for (;;) {
       {
         std::lock_guard lock(log_mutex);
         if (std::any_of(logged.begin(), logged.end(), [&](const std::string& l) { return l.find(last) != std::string::npos; })) break;
+      }
+      if (std::chrono::steady_clock::now() > until) {
+        ADD_FAILURE() << "the daemon did not log '" << last << "' within 10 s";
+        break;
       }
       std::this_thread::sleep_for(10ms);
     }

@@ -369,9 +369,11 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   // One live agent can do it (a robot's own action), it has answered us and its channel is in
   // step: an auction would decide nothing, and it cost two messages and two status samples on
   // every step. It is assigned (or reserved) at once, as if the agent had bid the planned
-  // duration; one that is gone never acknowledges, and the assignment is sent again, then
-  // given up, as any other.
-  if (attempt == 0 && among.empty() && capable.size() == 1 && agents_.at(capable.front()).answered && direct_ready(capable.front())) {
+  // duration. One that is gone never acknowledges: an assignment is sent again, then fails the
+  // step, as any other; a reservation is sent again, then dropped (check_deadlines), and the
+  // step is called for bids at its start.
+  if (options_.assign_sole_agent && attempt == 0 && among.empty() && capable.size() == 1 && agents_.at(capable.front()).answered &&
+      direct_ready(capable.front())) {
     w.bids[capable.front()] = Offer{call.expected_duration, Clock::now()};
     w.expected.insert(capable.front());
     award(w);
@@ -901,9 +903,10 @@ void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
 void DdsDispatcher::check_deadlines() {
   const auto t = Clock::now();
   // The scan below walks every window, channel and assignment. In a burst (a layer of a wide
-  // plan ending together: hundreds of events back to back) it ran once per event; its
-  // deadlines are 20 ms apart at the least, so once a millisecond is enough. Awards of the
-  // windows that closed are not waited on.
+  // plan ending together: hundreds of events back to back) it ran once per event. Its
+  // deadlines (resends from first_resend, 20 ms by default; acknowledgements and silences of
+  // seconds) come at most a scan period late. Awards of the windows that closed are not
+  // waited on.
   if (t < next_scan_) {
     award_closed();
     return;
@@ -964,6 +967,14 @@ void DdsDispatcher::check_deadlines() {
     }
     if (a.acknowledged || t < a.ack_deadline) continue;
     // The assignment (a volatile sample) may have been lost: send it again, then give up.
+    if (a.resends >= options_.bid_retries && a.reserved) {
+      // Nobody holds it (the agent may be gone before DDS says so): the step is called for
+      // bids when it starts, as a step never won ahead.
+      send(step, a, bus::CallKind::cancel);
+      finish(step, a);
+      forget(assigned_.find(step));
+      continue;
+    }
     if (a.resends >= options_.bid_retries) {
       finish(step, a);
       emit({bt::StepEvent::Kind::failed, step, now(), a.agent, 0,

@@ -73,8 +73,8 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
 
   bt::RunOptions ro = settings.run;
   bool dispatched = false;
-  // The knowledge base goes out once per instant, after all of its happenings (the runtime
-  // settles an instant before it waits for the next event): one sample, not one per happening;
+  // The knowledge base goes out after the happenings that changed it, when the dispatcher has
+  // nothing to handle (below): one sample for the instants of a burst, not one per happening;
   // a large one at most once per facts_period.
   double facts_due = -1.0;  // plan time of the latest happening not yet published
   const bool small_kb = loaded.task.fact_count() <= settings.facts_small;
@@ -91,7 +91,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
       if (settings.on_first_dispatch) settings.on_first_dispatch();
     }
   };
-  // A timed literal changes the knowledge base between happenings: published as they are.
+  // A timed literal changes the knowledge base between happenings: it counts as one.
   ro.on_timed_literal = [&](double t) {
     ++happenings;
     facts_due = t;
@@ -101,8 +101,12 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   // ending together) writing them after every instant stood between the events and the starts
   // they enable. A newer state replaces one not yet out: both topics keep the newest sample of
   // a run, so a reader can miss the ones between either way.
+  // Under load that never lets up, they still go out at least every kPublishWithin.
+  constexpr auto kPublishWithin = std::chrono::milliseconds(100);
   bool status_due = false;
+  auto published = std::chrono::steady_clock::now();
   d.on_idle = [&] {
+    published = std::chrono::steady_clock::now();
     if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
       settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
       facts_sent = std::chrono::steady_clock::now();
@@ -120,6 +124,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
       status.steps_failed = failed;
       status_due = true;
     }
+    if ((status_due || facts_due >= 0) && std::chrono::steady_clock::now() - published >= kPublishWithin) d.on_idle();
     if (settings.on_progress) settings.on_progress(status, now);
   };
 

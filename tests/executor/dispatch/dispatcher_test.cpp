@@ -552,6 +552,36 @@ TEST(DdsDispatcher, AStepOnlyOneAgentCanDoIsAssignedWithoutAnAuction) {
   EXPECT_EQ(fleet.saw.count(0), 0u) << "step 0 was called for bids from its only capable agent";
 }
 
+// The only agent that can do a step never acknowledges its reservation (these scripted agents
+// ignore reservations; a gone agent does the same): the reservation is sent again, then
+// dropped, not failed, and the step is assigned when it starts.
+TEST(DdsDispatcher, AReservationNeverAcknowledgedIsDroppedAndTheStepAssignedAtItsStart) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o = few_bidders("run-one-0002-aaaa");
+  o.bid_timeout = 200ms;  // four sends of the reservation: 0.8 s
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  ScriptedFleet fleet(*agent_bus, {"a1"});
+  wait_for_channels(dispatcher, 1);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(1);
+  const bt::StepCall call{0, "move", {"r", "x", "y"}, 2.0};
+  dispatcher.prepare(call);
+  const auto given_up_by = std::chrono::steady_clock::now() + 2s;
+  while (std::chrono::steady_clock::now() < given_up_by) {
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ASSERT_FALSE(e && e->kind == bt::StepEvent::Kind::failed) << "a step only prepared failed: " << e->message;
+  }
+  EXPECT_FALSE(dispatcher.reserved(0));
+  dispatcher.start(call);
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1)) << "the step was not assigned at its start";
+  std::lock_guard l(fleet.m);
+  EXPECT_EQ(fleet.holder.at(0), "a1");
+}
+
 // Six agents can do every step and max_bidders is 2: each call for bids reaches two of them,
 // on their channels, and the others never see it; six calls at once are asked of different
 // pairs (the open calls count as load), and the six steps go to six different agents.

@@ -37,6 +37,10 @@ struct DispatchOptions {
   // auctioned then; the winner holds it, and start() is one message. Reservations are
   // renewed at this period (agents give back one not renewed for 30 s).
   bool bid_ahead = true;
+  // A step only one live agent can do is assigned (or reserved) to it without a call for bids
+  // once that agent has answered and its channel is in step: one bidder decides nothing.
+  // Off: every step is auctioned (parex-bench dispatch times an auction so).
+  bool assign_sole_agent = true;
   std::chrono::milliseconds hold_refresh{10000};
   enum class OnAgentLoss { rebid, fail };
   OnAgentLoss on_agent_loss = OnAgentLoss::rebid;  // when the agent running a step loses liveliness

@@ -29,7 +29,8 @@ struct PlanRunSettings {
   bus::Writer<bus::KnowledgeState>* facts = nullptr;   // optional
   // A knowledge base of more than `facts_small` facts goes out at most once per `facts_period`
   // (and always at the end): each sample carries every true fact, so one per instant made a
-  // long run's cost grow with the square of its length. Smaller ones go out every instant.
+  // long run's cost grow with the square of its length. Smaller ones go out when the
+  // dispatcher is next idle (the instants of a burst in one sample), and at least every 100 ms.
   std::chrono::milliseconds facts_period{100};
   int facts_small = 2000;
   // Set (from any thread) before interrupting the dispatcher: the run then ends CANCELLED.
