@@ -105,7 +105,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   constexpr auto kPublishWithin = std::chrono::milliseconds(100);
   bool status_due = false;
   auto published = std::chrono::steady_clock::now();
-  d.on_idle = [&] {
+  auto publish = [&] {
     published = std::chrono::steady_clock::now();
     if (facts_due >= 0 && settings.facts && (small_kb || std::chrono::steady_clock::now() - facts_sent >= settings.facts_period)) {
       settings.facts->write(knowledge_state(run_id, loaded.task, runtime.knowledge(), happenings, facts_due));
@@ -115,6 +115,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
     if (status_due) settings.plans->write(status);
     status_due = false;
   };
+  d.on_idle = publish;
   ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts& counts, double now) {
     if (settings.on_steps) settings.on_steps(steps, now);
     const int done = counts.succeeded, running = counts.running + counts.done, failed = counts.failed;
@@ -124,7 +125,7 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
       status.steps_failed = failed;
       status_due = true;
     }
-    if ((status_due || facts_due >= 0) && std::chrono::steady_clock::now() - published >= kPublishWithin) d.on_idle();
+    if ((status_due || facts_due >= 0) && std::chrono::steady_clock::now() - published >= kPublishWithin) publish();
     if (settings.on_progress) settings.on_progress(status, now);
   };
 
