@@ -23,6 +23,9 @@ std::string describe(const bt::StepCall& c) {
   return s + ")";
 }
 
+constexpr double kSame = 1e-9;  // plan seconds: costs and times this close are equal
+constexpr std::size_t kFewestBidders = 2;  // asked on a step many can do, however busy the fleet
+
 // Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
 // agents whose ids sort first as strings).
 bool natural_less(const std::string& a, const std::string& b) {
@@ -195,6 +198,7 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
 void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>> after) {
   t0_ = Clock::now();
   after_ = std::move(after);
+  called_duration_.assign(static_cast<std::size_t>(std::max(0, steps)), -1.0);
   if (!announce) return;
   for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
 }
@@ -231,8 +235,11 @@ void DdsDispatcher::reset(DispatchOptions options) {
   cancel_reservations();  // under the last run's id
   options_ = std::move(options);
   windows_.clear();
+  asked_.clear();
   closed_.clear();
   late_bidders_.clear();
+  prepared_.clear();
+  called_duration_.clear();
   assigned_.clear();
   live_.clear();
   outstanding_.clear();
@@ -277,40 +284,64 @@ std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& 
   return out;
 }
 
-std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool again) {
+double DdsDispatcher::free_for(const std::string& agent, bool ahead) const {
+  return ahead ? free_in(agent) : known_backlog(agent, false);
+}
+
+std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool ahead, bool again) {
   const auto k = static_cast<std::size_t>(std::max(0, options_.max_bidders));
-  const auto all_up_to = again ? k : std::max(k, static_cast<std::size_t>(std::max(0, options_.ask_all_up_to)));
-  if (k == 0 || capable.size() <= all_up_to) return capable;
+  const auto all_up_to = std::max(k, static_cast<std::size_t>(std::max(0, options_.ask_all_up_to)));
+  if (k == 0 || (!again && capable.size() <= all_up_to)) return capable;
   std::vector<std::string> ready;
   for (const auto& id : capable) {
     if (direct_ready(id)) ready.push_back(id);
   }
-  if (ready.size() < k) return capable;  // the others' channels are not in step yet: ask the fleet
-  std::map<std::string, int> asked;  // open calls each agent is asked in
-  for (const auto& [id, w] : windows_) {
-    for (const auto& a : w.expected) ++asked[a];
-  }
+  if (!again && ready.size() < k) return capable;  // the others' channels are not in step yet: ask the fleet
+  // An agent fits when it would be free by the time the step can start: now, or (ahead) when
+  // its predecessors are expected to end.
+  const double enabled = ahead ? enabled_in(call.step) : 0.0;
   struct Rank {
-    bool before;
-    int load;
+    const std::string* id;
+    bool before;  // it fits and runs one of the step's predecessors
+    bool fits;
+    int asked;    // open calls it is asked in (of those that ask a few)
+    double free;
   };
-  std::map<std::string, Rank> rank;
+  std::vector<Rank> rank;
+  rank.reserve(ready.size());
+  std::size_t fresh = 0;  // agents that fit and are asked in no other open call
   for (const auto& id : ready) {
-    const auto [running, held] = load(id);
-    rank[id] = {runs_one_before(id, call.step), running + held + asked[id]};
+    const double free = free_for(id, ahead);
+    const bool fits = free <= enabled + kSame;
+    const auto n = asked_.find(id);
+    const int asked = n == asked_.end() ? 0 : n->second;
+    rank.push_back({&id, fits && runs_one_before(id, call.step), fits, asked, free});
+    fresh += fits && asked == 0;
   }
-  std::partial_sort(ready.begin(), ready.begin() + static_cast<std::ptrdiff_t>(k), ready.end(), [&](const std::string& a, const std::string& b) {
-    const Rank& ra = rank.at(a);
-    const Rank& rb = rank.at(b);
+  std::sort(rank.begin(), rank.end(), [](const Rank& ra, const Rank& rb) {
     if (ra.before != rb.before) return ra.before;
-    if (ra.load != rb.load) return ra.load < rb.load;
-    return natural_less(a, b);
+    if (ra.fits != rb.fits) return ra.fits;
+    const bool same_free = ra.free <= rb.free + kSame && ra.free >= rb.free - kSame;
+    // Of those that fit, the one asked in fewer open calls, then the one free latest (it leaves
+    // the ones free sooner to other steps); of the others, the one free first.
+    if (ra.fits && ra.asked != rb.asked) return ra.asked < rb.asked;
+    if (!same_free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
+    if (ra.asked != rb.asked) return ra.asked < rb.asked;
+    return natural_less(*ra.id, *rb.id);
   });
-  ready.resize(k);
-  return ready;
+  // As many as fit and are free of other calls, between two and max_bidders: when a burst of
+  // calls opens at once (a layer of a hundred interchangeable steps), each asks a few agents of
+  // its own, not eight that every other call asks too. An award whose bidders were all taken
+  // asks others (award()).
+  const std::size_t n = std::min({rank.size(), k, std::max<std::size_t>(fresh, kFewestBidders)});
+  std::vector<std::string> chosen;
+  chosen.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) chosen.push_back(*rank[i].id);
+  return chosen;
 }
 
 void DdsDispatcher::start(const bt::StepCall& call) {
+  forget_prepared(call.step);  // not auctioned ahead yet: it is now, at its start
   for (auto& [id, w] : windows_) {
     if (w.call.step == call.step && w.reserve) {
       w.start_requested = true;  // the auction ahead is still open: its winner is assigned outright
@@ -344,10 +375,34 @@ void DdsDispatcher::prepare(const bt::StepCall& call) {
   for (const auto& [id, w] : windows_) {
     if (w.call.step == call.step) return;
   }
+  // Steps that start now are being auctioned (the first layer of a plan, say: a hundred calls
+  // at once): their bids come first, and the auctions ahead after them (release_prepared).
+  if (auctions_at_start()) {
+    if (std::none_of(prepared_.begin(), prepared_.end(), [&](const bt::StepCall& c) { return c.step == call.step; })) prepared_.push_back(call);
+    return;
+  }
   call_for_bids(call, 0, true);
 }
 
+bool DdsDispatcher::auctions_at_start() const {
+  const auto now = [](const BidWindow& w) { return !w.reserve || w.start_requested; };
+  return std::any_of(windows_.begin(), windows_.end(), [&](const auto& w) { return now(w.second); }) ||
+         std::any_of(closed_.begin(), closed_.end(), now);
+}
+
+void DdsDispatcher::release_prepared() {
+  if (prepared_.empty() || auctions_at_start()) return;
+  std::vector<bt::StepCall> calls;
+  calls.swap(prepared_);
+  for (const auto& c : calls) prepare(c);
+}
+
+void DdsDispatcher::forget_prepared(int step) {
+  prepared_.erase(std::remove_if(prepared_.begin(), prepared_.end(), [&](const bt::StepCall& c) { return c.step == step; }), prepared_.end());
+}
+
 void DdsDispatcher::cancel_reservations() {
+  prepared_.clear();
   const std::vector<int> live(live_.begin(), live_.end());  // finish() takes them out
   for (int step : live) {
     Assignment& a = assigned_.at(step);
@@ -355,7 +410,16 @@ void DdsDispatcher::cancel_reservations() {
     send(step, a, bus::CallKind::cancel);
     finish(step, a);
   }
-  for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? windows_.erase(w) : std::next(w);
+  for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? erase_window(w) : std::next(w);
+}
+
+std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_window(std::map<std::string, BidWindow>::iterator it) {
+  if (it->second.chosen) {
+    for (const auto& a : it->second.asked) {
+      if (auto n = asked_.find(a); n != asked_.end() && --n->second <= 0) asked_.erase(n);
+    }
+  }
+  return windows_.erase(it);
 }
 
 void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among) {
@@ -365,6 +429,9 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.attempt = attempt;
   w.reserve = reserve;
   w.deadline = Clock::now() + options_.bid_timeout;
+  if (call.step >= 0 && static_cast<std::size_t>(call.step) < called_duration_.size()) {
+    called_duration_[static_cast<std::size_t>(call.step)] = call.expected_duration;
+  }
   const std::vector<std::string> capable = capable_live_agents(call);
   // One live agent can do it (a robot's own action), it has answered us and its channel is in
   // step: an auction would decide nothing, and it cost two messages and two status samples on
@@ -379,9 +446,14 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
     award(w);
     return;
   }
-  const std::vector<std::string> asked = attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable) : choose_bidders(call, among, true));
+  const std::vector<std::string> asked =
+      attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable, reserve) : choose_bidders(call, among, reserve, true));
   w.chosen = asked.size() < capable.size();
   w.expected.insert(asked.begin(), asked.end());
+  if (w.chosen) {
+    w.asked = asked;
+    for (const auto& a : asked) ++asked_[a];
+  }
   bus::Call c;
   c.run_id = options_.run_id;
   c.step_id = call.step;
@@ -418,15 +490,47 @@ double DdsDispatcher::left_of(const Assignment& a) const {
   return std::max(0.0, left);
 }
 
-double DdsDispatcher::predecessors_left(int step) const {
+double DdsDispatcher::enabled_in(int step, int depth) const {
   double left = 0.0;
   if (step < 0 || static_cast<std::size_t>(step) >= after_.size()) return left;
   for (int p : after_[static_cast<std::size_t>(step)]) {
     auto it = assigned_.find(p);
-    if (it == assigned_.end() || it->second.finished) continue;
-    left = std::max(left, left_of(it->second));
+    if (it == assigned_.end()) {
+      // Called for bids and not awarded yet: it starts about now (one never called is done,
+      // from an earlier run that this one resumes, or not started, and then not waited on here).
+      if (static_cast<std::size_t>(p) < called_duration_.size()) left = std::max(left, called_duration_[static_cast<std::size_t>(p)]);
+      continue;
+    }
+    if (it->second.finished) continue;
+    // A reservation ends its duration after its own predecessors (one level further: enough
+    // to tell a step held for the next layer from one that starts now).
+    const double own = it->second.reserved && depth > 0 ? enabled_in(p, depth - 1) : 0.0;
+    left = std::max(left, own + left_of(it->second));
   }
   return left;
+}
+
+double DdsDispatcher::free_in(const std::string& agent) const {
+  auto it = outstanding_.find(agent);
+  if (it == outstanding_.end()) return 0.0;
+  int concurrency = 1;
+  if (auto ag = agents_.find(agent); ag != agents_.end()) concurrency = std::max(1, ag->second.concurrency);
+  if (concurrency > 1) return known_backlog(agent, true);
+  // One slot: what runs (or is queued to) ends first; each reservation then starts when both
+  // the slot is free and its predecessors have ended, in the order they are enabled.
+  double t = 0.0;
+  std::vector<std::pair<double, double>> held;  // enabled in, duration
+  for (int step : it->second) {
+    const Assignment& a = assigned_.at(step);
+    if (a.reserved) {
+      held.emplace_back(enabled_in(step), left_of(a));
+    } else {
+      t += left_of(a);
+    }
+  }
+  std::sort(held.begin(), held.end());
+  for (const auto& [enabled, duration] : held) t = std::max(t, enabled) + duration;
+  return t;
 }
 
 bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
@@ -439,11 +543,11 @@ bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
   return false;
 }
 
-std::vector<std::string> DdsDispatcher::idle_and_not_asked(const BidWindow& w) {
+std::vector<std::string> DdsDispatcher::fitting_and_not_asked(const BidWindow& w, bool ahead, double enabled) {
   std::vector<std::string> out;
   for (const auto& id : capable_live_agents(w.call)) {
     if (w.expected.count(id) || w.bids.count(id)) continue;
-    if (load(id) == std::pair<int, int>{0, 0} && direct_ready(id)) out.push_back(id);
+    if (direct_ready(id) && free_for(id, ahead) <= enabled + kSame) out.push_back(id);
   }
   return out;
 }
@@ -537,16 +641,13 @@ double DdsDispatcher::known_backlog(const std::string& agent, bool with_reserved
   return total / concurrency;
 }
 
-double DdsDispatcher::adjusted_cost(const std::string& agent, const Offer& offer, const bt::StepCall& call, bool ahead) const {
-  return std::max(offer.cost, known_backlog(agent, ahead) + call.expected_duration);
-}
-
 void DdsDispatcher::cancel(int step) {
+  forget_prepared(step);
   auto it = assigned_.find(step);
   if (it == assigned_.end() || it->second.finished) {
     // still bidding: drop the window, nobody runs it
     for (auto w = windows_.begin(); w != windows_.end();) {
-      w = w->second.call.step == step ? windows_.erase(w) : std::next(w);
+      w = w->second.call.step == step ? erase_window(w) : std::next(w);
     }
     return;
   }
@@ -671,8 +772,10 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
 void DdsDispatcher::close_window(const std::string& call_id) {
   auto it = windows_.find(call_id);
   if (it == windows_.end()) return;
-  closed_.push_back(std::move(it->second));
-  windows_.erase(it);
+  auto w = std::move(it->second);  // erase_window uncounts w.asked: moved back for it
+  std::swap(it->second.asked, w.asked);
+  erase_window(it);
+  closed_.push_back(std::move(w));
 }
 
 void DdsDispatcher::award_closed() {
@@ -709,41 +812,46 @@ void DdsDispatcher::award(const BidWindow& w) {
     return;
   }
   late_bidders_.erase(w.call.step);
-  // The lowest cost wins, counting what this dispatcher gave the bidder that its bid may not
-  // know of; ties go to an agent that runs a step this one waits for (free when it is enabled),
-  // then to the least loaded, then to the first in natural id order.
+  // The lowest cost wins: the bid, or when it is later, when the agent is free (what this
+  // dispatcher gave it that its bid may not know of) and — won ahead — when the step's
+  // predecessors end, plus the step's duration. Being free before the step can start is worth
+  // no more than being free then; ties go to an agent that runs a step this one waits for, then
+  // to the one free latest (it leaves those free sooner to other steps), then the least loaded,
+  // then the first in natural id order.
   const std::string* best = nullptr;
   double best_cost = 0.0;
+  double best_free = 0.0;
   bool best_before = false;
   std::pair<int, int> best_load{0, 0};
   const bool ahead = w.reserve && !w.start_requested;
-  const double enabled_in = ahead ? predecessors_left(w.call.step) : 0.0;
+  const double enabled = ahead ? enabled_in(w.call.step) : 0.0;
   for (const auto& [id, offer] : w.bids) {
-    // Won ahead, a step starts no sooner than its predecessors end: being free before that
-    // is worth no more than being free then, and those tied go first to who runs one of them.
-    const double cost = ahead ? std::max(adjusted_cost(id, offer, w.call, ahead), enabled_in + w.call.expected_duration)
-                              : adjusted_cost(id, offer, w.call, ahead);
+    const double free = free_for(id, ahead);
+    const double cost = std::max(offer.cost, std::max(free, enabled) + w.call.expected_duration);
     const bool before = runs_one_before(id, w.call.step);
     const auto l = load(id);
-    constexpr double kSame = 1e-9;
     const bool tie = best && cost <= best_cost + kSame && cost >= best_cost - kSame;
+    const bool same_free = free <= best_free + kSame && free >= best_free - kSame;
     const bool better = !best || cost < best_cost - kSame ||
                         (tie && (before > best_before ||
-                                 (before == best_before && (l < best_load || (l == best_load && natural_less(id, *best))))));
+                                 (before == best_before &&
+                                  ((!same_free && free > best_free) ||
+                                   (same_free && (l < best_load || (l == best_load && natural_less(id, *best))))))));
     if (better) {
       best = &id;
       best_cost = cost;
+      best_free = free;
       best_before = before;
       best_load = l;
     }
   }
   // The few asked (max_bidders) were all taken meanwhile, by the awards of calls that closed
   // before this one: the best would start only after work it already has, while capable agents
-  // that were not asked have none. A few of those are asked. (Each such round needs an idle
-  // agent that the round before did not ask: they run out, so the rounds end.)
-  if (w.chosen && known_backlog(*best, ahead) > enabled_in + 1e-9) {
-    if (const auto idle = idle_and_not_asked(w); !idle.empty()) {
-      call_for_bids(w.call, w.attempt, ahead, idle);
+  // that were not asked would be free in time. A few of those are asked. (Each such round asks
+  // agents that the rounds before did not: they run out, so the rounds end.)
+  if (w.chosen && best_free > enabled + kSame) {
+    if (const auto fitting = fitting_and_not_asked(w, ahead, enabled); !fitting.empty()) {
+      call_for_bids(w.call, w.attempt, ahead, fitting);
       return;
     }
   }
@@ -1005,6 +1113,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       }
     }
     check_deadlines();
+    release_prepared();
     if (!ready_.empty()) {
       bt::StepEvent e = std::move(ready_.front());
       ready_.pop_front();

@@ -470,7 +470,15 @@ struct ScriptedFleet {
         late = slow.count(c.step_id) && slowed.insert({c.step_id, id}).second;
       }
       if (late) std::this_thread::sleep_for(300ms);
-      bids->write({c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0});
+      const bus::Bid b{c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0};
+      {
+        std::lock_guard l(m);
+        if (hold.count(c.step_id)) {
+          held.push_back(b);  // written by release_bids()
+          return;
+        }
+      }
+      bids->write(b);
       return;
     }
     if (c.kind != bus::CallKind::assign) return;
@@ -480,9 +488,30 @@ struct ScriptedFleet {
     s.call_id = c.call_id;
     s.agent_id = id;
     s.state = bus::ActionState::running;
-    status->write(s);  // runs, and never ends within the test
+    status->write(s);  // runs, and never ends within the test (unless finish())
     std::lock_guard l(m);
     holder.emplace(c.step_id, id);
+    running[c.step_id] = s;
+  }
+  // The bids held back (steps in `hold`) are written, and later ones are not held.
+  void release_bids() {
+    std::vector<bus::Bid> out;
+    {
+      std::lock_guard l(m);
+      hold.clear();
+      out.swap(held);
+    }
+    for (const auto& b : out) bids->write(b);
+  }
+  // The agent running `step` reports it done.
+  void finish(int step) {
+    bus::ActionStatus s;
+    {
+      std::lock_guard l(m);
+      s = running.at(step);
+    }
+    s.state = bus::ActionState::succeeded;
+    status->write(s);
   }
   std::size_t holders() {
     std::lock_guard l(m);
@@ -497,6 +526,9 @@ struct ScriptedFleet {
   std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
   std::map<int, std::string> holder;
   std::set<std::pair<int, std::string>> slowed;
+  std::set<int> hold;  // steps whose bids are held until release_bids()
+  std::vector<bus::Bid> held;
+  std::map<int, bus::ActionStatus> running;  // by step: the RUNNING sample written
   std::vector<std::unique_ptr<bus::Reader<bus::Call>>> readers;
 };
 
@@ -605,11 +637,10 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
 }
 
 // Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
-// called at once: step 1 of a2 and a3, step 2 of a1 and a2 (the open call counts as a2's
-// load, as a1's step does). Step 1 closes first and goes to a2 (step 2's bids come late), so
-// both that step 2 asked are busy while a3, not asked, is idle: step 2 is called again, of a3,
-// and goes to it.
-TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnIdleAgentNotAsked) {
+// called at once. Both are called of a2 and a3, which would be free: a1, busy, is not asked.
+// Step 1 closes first and goes to a2 (step 2's bids come late); step 2 then goes to a3,
+// without a second round.
+TEST(DdsDispatcher, AStepIsCalledForBidsFromAgentsThatWouldBeFreeNotFromABusyOne) {
   const int d = test::domain::id();
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
@@ -629,5 +660,62 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnIdleAgentNotAske
   EXPECT_EQ(fleet.holder[1], "a2");
   EXPECT_EQ(fleet.holder[2], "a3") << "step 2 went to an agent that was busy while a3 was idle";
   EXPECT_EQ(fleet.saw[1], (std::set<std::string>{"a2", "a3"}));
-  EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a3";
+  EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a2", "a3"})) << "step 2 was called of a1, which was busy";
 }
+
+// Three agents, max_bidders 2: a1 runs step 0 and a2 step 3, so steps 1 and 2, called at once,
+// are both called of a3 (the only one free) and of a1. Step 1 goes to a3. Then a2 ends step 3,
+// and only then do step 2's bids come: both its bidders are busy, and a2, which it did not
+// ask, is free. Step 2 is called again, of a2, and goes to it.
+TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-free-0001-aaaa"));
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"});
+  wait_for_channels(dispatcher, 3);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(4);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  dispatcher.start({3, "move", {"r", "x3", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
+  {
+    std::lock_guard l(fleet.m);
+    ASSERT_EQ(fleet.holder[0], "a1");
+    ASSERT_EQ(fleet.holder[3], "a2");
+    fleet.hold = {2};
+  }
+  dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
+  dispatcher.start({2, "move", {"r", "x2", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 3)) << "step 1 was not assigned";
+  const auto asked_by = std::chrono::steady_clock::now() + 20s;
+  for (;;) {
+    {
+      std::lock_guard l(fleet.m);
+      if (fleet.saw[2].size() == 2 || std::chrono::steady_clock::now() > asked_by) break;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  {
+    std::lock_guard l(fleet.m);
+    EXPECT_EQ(fleet.holder[1], "a3");
+    ASSERT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a3"}));
+  }
+  fleet.finish(3);
+  bool ended = false;
+  const auto ended_by = std::chrono::steady_clock::now() + 20s;
+  while (!ended && std::chrono::steady_clock::now() < ended_by) {
+    dispatcher.wake_at(dispatcher.now() + 0.05);
+    auto e = dispatcher.wait();
+    ended = e && e->kind == bt::StepEvent::Kind::done && e->step == 3;
+  }
+  ASSERT_TRUE(ended) << "a2's end of step 3 never reached the dispatcher";
+  fleet.release_bids();
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 4)) << "step 2 was not assigned";
+  std::lock_guard l(fleet.m);
+  EXPECT_EQ(fleet.holder[2], "a2") << "step 2 went to an agent that was busy while a2 was free";
+  EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a2";
+}
+

@@ -53,13 +53,15 @@ struct DispatchOptions {
   // answered a ping there, so the other agents' participants never receive them. Off: every
   // call goes to the whole fleet, as before (for comparison in benchmarks).
   bool direct_calls = true;
-  // A step that more agents can do is called for bids from this many of them only, each on its
-  // channel: first those that run one of the step's predecessors, then the least loaded (what
-  // this dispatcher gave them, and the open calls they are asked in), in natural id order. The
-  // others never see the call; a retry asks them all. An award whose best bidder would wait
-  // behind work it has, while capable agents that were not asked have none, asks those. With 100
-  // interchangeable agents, one call to all is 100 bids, and a layer of 100 calls 10,000.
-  // 0: every capable agent.
+  // A step that more agents can do is called for bids from at most this many of them, each on
+  // its channel: first those that would be free when the step can start (now, or when its
+  // predecessors end) and run one of its predecessors, then the others that would be free, those
+  // asked in fewer open calls first, then the rest. As many are asked as would be free and are
+  // asked in no other open call, but at least two: a burst of calls (a layer of a hundred
+  // interchangeable steps) then spreads over the fleet. The others never see the call; a retry
+  // asks them all. An award whose best bidder would not be free in time, while capable agents
+  // that were not asked would be, asks a few of those. With 100 interchangeable agents, one
+  // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
   int max_bidders = 8;
   // ... but a step that at most this many can do is called of all of them: on 20 agents, asking
   // 8 took 1.09-1.13 x the critical path against 1.05-1.10 asking all (the second rounds cost
@@ -167,6 +169,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool start_requested = false;  // ... and the step was started before it closed
     bool direct = false;           // written to each expected agent's channel, not to the fleet
     bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
+    std::vector<std::string> asked;  // ... those few, as counted in asked_
   };
   struct Assignment {
     bt::StepCall call;
@@ -214,23 +217,33 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void on_status(const bus::ActionStatus& status);
   // `among`, when not empty: the agents to choose the bidders from, not every capable one.
   void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {});
-  // The capable agents with no work that `w` did not ask (max_bidders left them out), of those
-  // whose channels are in step.
-  std::vector<std::string> idle_and_not_asked(const BidWindow& w);
+  // The capable agents that `w` did not ask (max_bidders left them out) and that would be free
+  // by the time its step can start (`enabled`, plan seconds from now; at once unless `ahead`),
+  // of those whose channels are in step.
+  std::vector<std::string> fitting_and_not_asked(const BidWindow& w, bool ahead, double enabled);
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
   void close_window(const std::string& call_id);
+  // Steps that start now are being auctioned (open or closed windows not ahead): auctions
+  // ahead wait in prepared_ until those are awarded (release_prepared, from wait()).
+  bool auctions_at_start() const;
+  void release_prepared();
+  void forget_prepared(int step);
+  std::vector<bt::StepCall> prepared_;
   void award_closed();
   void award(const BidWindow& w);
-  // What `agent` would cost for `call`: its bid, or — when more is known here — the work this
-  // dispatcher has given it and not seen finished (beyond its concurrency, spread over its
-  // slots) plus the step's planned duration. A bid computed before an award reached the agent
-  // does not count that award; the executor's own view does.
-  // A reservation the agent holds is ahead of another reservation, not of a step that starts
-  // now (it waits on its own predecessors): `ahead` says which kind of auction this is.
-  double adjusted_cost(const std::string& agent, const Offer& offer, const bt::StepCall& call, bool ahead) const;
-  double known_backlog(const std::string& agent, bool with_reserved) const;  // plan seconds
+  // The work this dispatcher has given the agent and not seen finished, beyond its concurrency
+  // (spread over its slots), in plan seconds; with or without what it only holds.
+  double known_backlog(const std::string& agent, bool with_reserved) const;
+  // Plan seconds until the agent has a free slot, as far as this dispatcher knows (a bid
+  // computed before an award reached the agent does not count that award): what it runs or
+  // has queued, then each reservation it holds, which starts no sooner than its own
+  // predecessors end (enabled_in).
+  double free_in(const std::string& agent) const;
+  // ... for a step that starts now (a reservation is not ahead of it: it waits on its own
+  // predecessors), or for one won ahead.
+  double free_for(const std::string& agent, bool ahead) const;
   // Unfinished assignments of this dispatcher to the agent: those running or queued, and those
   // it only holds (reservations).
   std::pair<int, int> load(const std::string& agent) const;
@@ -262,10 +275,13 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
-  // The max_bidders of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of
-  // them when they are not more (nor more than ask_all_up_to, unless `again`: a second round
-  // of a step's auction), or when not so many have a channel ready.
-  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool again = false);
+  // The agents of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of them
+  // when they are no more than ask_all_up_to, or when fewer than max_bidders have a channel
+  // ready (unless `again`: a second round of a step's auction, among agents it did not ask).
+  // Otherwise those that would be free when the step can start come first (`ahead`: when its
+  // predecessors end), and of them those asked in no other open call; as many of those are
+  // asked, from two up to max_bidders, so that a burst of calls spreads over the fleet.
+  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool ahead, bool again = false);
   std::string new_call_id();
   void emit(bt::StepEvent e);
 
@@ -289,12 +305,19 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::chrono::steady_clock::time_point t0_;
   std::map<std::string, AgentView> agents_;
   std::map<std::string, BidWindow> windows_;  // by call id
+  // Open windows that ask a few (chosen) each agent is asked in; windows leave through erase_window.
+  std::map<std::string, int> asked_;
+  std::map<std::string, BidWindow>::iterator erase_window(std::map<std::string, BidWindow>::iterator it);
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
   std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
   std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
   std::vector<std::vector<int>> after_;  // per step, the steps that must end before it starts (begin)
   bool runs_one_before(const std::string& agent, int step) const;
-  double predecessors_left(int step) const;  // plan seconds until the last of after_[step] should end
+  // Plan seconds until the last of after_[step] should end: running ones by their duration
+  // left, reservations after their own predecessors (`depth` levels), steps still being
+  // auctioned by their whole duration.
+  double enabled_in(int step, int depth = 1) const;
+  std::vector<double> called_duration_;  // per step, the duration of its last call for bids (-1: never called)
   double left_of(const Assignment& a) const;  // plan seconds of its expected duration still to go
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
   std::set<int> live_;                        // the steps of assigned_ not finished: what the loops per event walk
