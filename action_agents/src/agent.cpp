@@ -118,6 +118,11 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
   status_->write(s);
 }
 
+bool Agent::started_and_cancelled(const bus::Call& c) const {
+  if (!accepted_.count({c.run_id, c.step_id}) || finished_.count({c.run_id, c.step_id})) return false;
+  return std::none_of(work_.begin(), work_.end(), [&](const Work& w) { return w.call.run_id == c.run_id && w.call.step_id == c.step_id; });
+}
+
 void Agent::bid(const bus::Call& c) {
   bus::Bid b;
   b.run_id = c.run_id;
@@ -168,11 +173,14 @@ void Agent::accept(const bus::Call& c) {
         return;
       }
     }
+    Work done;
+    done.call = c;
     if (auto f = finished_.find({c.run_id, c.step_id}); f != finished_.end()) {
-      Work done;
-      done.call = c;
       report(done, f->second.succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, 1.0, f->second.message,
              f->second.work_time.value_or(0.0) * options_.time_scale);
+    } else {
+      // Started here, then cancelled by the executor: said at once, not left unanswered.
+      report(done, bus::ActionState::failed, 0.0, "step " + std::to_string(c.step_id) + " was started here and cancelled; it is not run twice");
     }
     return;
   }
@@ -277,7 +285,8 @@ void Agent::poll_work() {
 void Agent::on_call(const bus::Call& c) {
   switch (c.kind) {
     case bus::CallKind::call_for_bids:
-      if (c.step_id < 0 || can(c)) bid(c);
+      // A step we started and the executor cancelled is not run again here: no bid for it.
+      if (c.step_id < 0 || (can(c) && !started_and_cancelled(c))) bid(c);
       break;
     case bus::CallKind::assign:
     case bus::CallKind::reserve:

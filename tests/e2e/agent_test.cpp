@@ -1,11 +1,16 @@
-// parex-agent's work queue, against a scripted executor in this process: a step assigned while
+// parex-agent against a scripted executor in this process. Its work queue: a step assigned while
 // the agent is busy starts the moment the step before it ends, not at the agent's next idle wake.
 // (A daemon's soak lost 200 ms in a fifth of its runs that way: the queued step waited for the
-// agent's 200 ms sleep.) The idle wake is made a minute here, so a late start cannot pass.
+// agent's 200 ms sleep.) The idle wake is made a minute here, so a late start cannot pass. And a
+// step started and cancelled is never run again.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <functional>
+#include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "collector.hpp"
 #include "domains.hpp"
@@ -99,4 +104,96 @@ TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
   EXPECT_LT(std::chrono::duration<double>(*running1 - *done0).count(), 5.0);
   EXPECT_GE(*running1, *done0 - 1s);
   statuses.reset();
+}
+
+// A step the agent started and the executor then cancelled is never run again by it: called for
+// bids on it again (the executor took the agent for lost and re-auctions the step), it does not
+// bid; assigned it again anyway, it says FAILED at once, under the new call, rather than leaving
+// the assignment unanswered (the executor then waited 8 s and blamed "never acknowledged").
+TEST(AgentNeverTwice, AStepStartedAndCancelledIsNotBidForAndIsRefusedAtOnce) {
+  const int d = test::domain::id();
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  agents::AgentOptions ao;
+  ao.id = "twice-agent";
+  ao.capabilities = {bus::parse_capability("work *")};
+  ao.time_scale = 1.0;
+  agents::SimulatedWork work;
+  work.durations = "fixed";
+  work.time_scale = ao.time_scale;
+  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
+  std::thread agent_thread([&] { agent.run(); });
+  struct Joiner {
+    agents::Agent& a;
+    std::thread& t;
+    ~Joiner() {
+      a.stop();
+      t.join();
+    }
+  } joiner{agent, agent_thread};
+
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto calls = exec_bus->writer<bus::Call>();
+  std::mutex m;
+  std::vector<bus::ActionStatus> seen;
+  std::vector<bus::Bid> bids;
+  auto statuses = exec_bus->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
+                                                          std::lock_guard l(m);
+                                                          seen.push_back(s);
+                                                        },
+                                                        {}});
+  auto bid_reader = exec_bus->reader<bus::Bid>({[&](const bus::Bid& b) {
+                                                  std::lock_guard l(m);
+                                                  bids.push_back(b);
+                                                },
+                                                {}});
+  auto reported = [&](const std::string& call_id, bus::ActionState state) -> std::optional<bus::ActionStatus> {
+    std::lock_guard l(m);
+    for (const auto& s : seen) {
+      if (s.call_id == call_id && s.state == state) return s;
+    }
+    return std::nullopt;
+  };
+  auto bid_on = [&](const std::string& call_id) {
+    std::lock_guard l(m);
+    return std::any_of(bids.begin(), bids.end(), [&](const bus::Bid& b) { return b.call_id == call_id; });
+  };
+  const std::string run = "run-twice-0001-aaaa";
+  auto call = [&](bus::CallKind kind, int step, const std::string& call_id) {
+    bus::Call c;
+    c.run_id = run;
+    c.step_id = step;
+    c.call_id = call_id;
+    c.kind = kind;
+    c.action = "work";
+    c.args = {"t0"};
+    c.expected_duration = 60.0;  // a minute: it runs throughout the test
+    c.target_agent = kind == bus::CallKind::call_for_bids ? "" : ao.id;
+    return c;
+  };
+  // Written again until answered (a first call to a new reader may be lost).
+  auto until = [&](const std::function<bool()>& answered, const std::vector<bus::Call>& cs) {
+    const auto deadline = Clock::now() + 20s;
+    while (!answered() && Clock::now() < deadline) {
+      for (const auto& c : cs) calls->write(c);
+      std::this_thread::sleep_for(50ms);
+    }
+    return answered();
+  };
+  ASSERT_TRUE(until([&] { return reported("twice-1", bus::ActionState::running).has_value(); }, {call(bus::CallKind::assign, 0, "twice-1")}))
+      << "step 0 never started";
+  ASSERT_TRUE(until([&] { return reported("twice-1", bus::ActionState::cancelled).has_value(); }, {call(bus::CallKind::cancel, 0, "twice-1")}))
+      << "the cancel was never reported";
+
+  // The step's call for bids, then a ping, from one writer: once the ping's bid is here, a bid
+  // on the step written before it would be too.
+  ASSERT_TRUE(until([&] { return bid_on("twice-ping"); }, {call(bus::CallKind::call_for_bids, 0, "twice-2"), call(bus::CallKind::call_for_bids, -1, "twice-ping")}))
+      << "the agent answered no ping";
+  EXPECT_FALSE(bid_on("twice-2")) << "the agent bid on a step it had started and that was cancelled";
+
+  ASSERT_TRUE(until([&] { return reported("twice-3", bus::ActionState::failed).has_value(); }, {call(bus::CallKind::assign, 0, "twice-3")}))
+      << "the assignment of a step started and cancelled before was left unanswered";
+  EXPECT_NE(reported("twice-3", bus::ActionState::failed)->message.find("not run twice"), std::string::npos);
+  EXPECT_FALSE(reported("twice-3", bus::ActionState::running)) << "the step ran twice";
+  statuses.reset();
+  bid_reader.reset();
 }

@@ -238,6 +238,7 @@ void DdsDispatcher::reset(DispatchOptions options) {
   asked_.clear();
   closed_.clear();
   late_bidders_.clear();
+  lost_since_.clear();
   prepared_.clear();
   called_duration_.clear();
   assigned_.clear();
@@ -599,6 +600,7 @@ Clock::time_point DdsDispatcher::next_deadline(Clock::time_point limit) const {
   for (const auto& [id, d] : direct_) {
     if (!d.ready) deadline = std::min(deadline, d.next_ping);
   }
+  for (const auto& [id, at] : lost_since_) deadline = std::min(deadline, at);
   for (int step : live_) {
     const Assignment& a = assigned_.at(step);
     if (a.reserved) deadline = std::min(deadline, a.next_refresh);
@@ -668,6 +670,7 @@ void DdsDispatcher::process(const Item& item) {
     a.concurrency = std::max(1, static_cast<int>(seen->info.concurrency));
     const bool back = !a.alive;
     a.alive = true;
+    if (seen->info.state != bus::AgentState::offline) lost_since_.erase(a.id);  // there again: its steps stay
     if (auto d = direct_.find(a.id); d != direct_.end() && (back || seen->info.state == bus::AgentState::offline)) {
       d->second.ask_again(options_.first_resend);  // a restarted agent's reader may not be in step yet
     }
@@ -680,9 +683,29 @@ void DdsDispatcher::process(const Item& item) {
     for (int step : live_) {
       if (assigned_.at(step).agent == lost->id) steps.push_back(step);
     }
-    for (int step : steps) lose(step, "agent " + lost->id + " lost liveliness while running step " + std::to_string(step));
+    // Its steps are given up after a grace, unless it is there again meanwhile: an agent that
+    // renews its bus (Bus::renew) is lost for a moment and then seen again, and still has them.
+    if (!steps.empty()) lost_since_.try_emplace(lost->id, Clock::now() + options_.loss_grace);
     // it will not answer open calls
     for (auto& [id, w] : windows_) w.expected.erase(lost->id);
+  }
+}
+
+void DdsDispatcher::lose_agents_lost() {
+  if (lost_since_.empty()) return;
+  const auto t = Clock::now();
+  for (auto it = lost_since_.begin(); it != lost_since_.end();) {
+    if (t < it->second) {
+      ++it;
+      continue;
+    }
+    const std::string id = it->first;
+    it = lost_since_.erase(it);
+    std::vector<int> steps;
+    for (int step : live_) {
+      if (assigned_.at(step).agent == id) steps.push_back(step);
+    }
+    for (int step : steps) lose(step, "agent " + id + " lost liveliness while running step " + std::to_string(step));
   }
 }
 
@@ -973,6 +996,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   // nothing of the agent. Taken for an acknowledgement, a lost assignment was never sent again.
   if (s.state == bus::ActionState::assigned && s.message == bus::kAwarded) return;
   a.last_heard = Clock::now();  // progress reports and repeats count as signs of life
+  lost_since_.erase(a.agent);   // ... and say it is there (reported lost: a renewal)
   if (a.started && s.state == bus::ActionState::assigned && s.message == bus::kReserved) return;  // from before the start
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
   if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
@@ -1020,6 +1044,7 @@ void DdsDispatcher::check_deadlines() {
     return;
   }
   next_scan_ = t + kScanEvery;
+  lose_agents_lost();
   std::vector<std::string> expired;
   for (auto& [id, window] : windows_) {
     BidWindow& w = window;  // a plain reference: lambdas may not capture a structured binding (clang 14)

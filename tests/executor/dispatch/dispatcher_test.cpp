@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <functional>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -481,6 +482,11 @@ struct ScriptedFleet {
       bids->write(b);
       return;
     }
+    if (c.kind == bus::CallKind::cancel) {
+      std::lock_guard l(m);
+      cancelled.insert(c.step_id);
+      return;
+    }
     if (c.kind != bus::CallKind::assign) return;
     bus::ActionStatus s;
     s.run_id = c.run_id;
@@ -526,6 +532,7 @@ struct ScriptedFleet {
   std::map<int, std::set<std::string>> saw;  // step -> the agents its calls for bids reached
   std::map<int, std::string> holder;
   std::set<std::pair<int, std::string>> slowed;
+  std::set<int> cancelled;  // steps the dispatcher cancelled
   std::set<int> hold;  // steps whose bids are held until release_bids()
   std::vector<bus::Bid> held;
   std::map<int, bus::ActionStatus> running;  // by step: the RUNNING sample written
@@ -719,3 +726,81 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
   EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a2";
 }
 
+
+// DDS reports an agent lost (its AgentInfo writer went away) and then, within the grace
+// (loss_grace), sees it again: an agent renewing its bus (Bus::renew) between runs does that, and
+// still runs the step it was given. The step is not cancelled nor called for bids again, and its
+// end counts. (Without the grace the running step was cancelled, called for bids again, and
+// given back to the same agent, which never runs a step twice: the run failed.)
+TEST(DdsDispatcher, AnAgentLostAndSeenAgainWithinTheGraceKeepsItsStep) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o = few_bidders("run-back-0001-aaaa");
+  o.loss_grace = 3000ms;  // a loaded machine's rediscovery fits in it
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  wait_for_channels(dispatcher, 2);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  std::string holder;
+  {
+    std::lock_guard l(fleet.m);
+    holder = fleet.holder[0];
+  }
+  // The fleet's announcements go away (both agents reported lost), and come back.
+  fleet.info.reset();
+  auto pump = [&](std::chrono::milliseconds d, const std::function<bool(const bt::StepEvent&)>& stop) {
+    const auto until = std::chrono::steady_clock::now() + d;
+    while (std::chrono::steady_clock::now() < until) {
+      dispatcher.wake_at(dispatcher.now() + 0.02);
+      auto e = dispatcher.wait();
+      if (e && stop(*e)) return true;
+    }
+    return false;
+  };
+  const auto failed = [](const bt::StepEvent& e) { return e.kind == bt::StepEvent::Kind::failed; };
+  EXPECT_FALSE(pump(300ms, failed));
+  fleet.info = agent_bus->writer<bus::AgentInfo>();
+  for (const auto& id : {"a1", "a2"}) fleet.info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::busy, "", -1});
+  // Past the grace: the step stayed where it was.
+  EXPECT_FALSE(pump(4000ms, failed)) << "the step failed";
+  {
+    std::lock_guard l(fleet.m);
+    EXPECT_FALSE(fleet.cancelled.count(0)) << "the step of an agent seen again was cancelled";
+  }
+  // Its end, under the call it was given (called for bids again, the step would have a new one).
+  fleet.finish(0);
+  EXPECT_TRUE(pump(20000ms, [](const bt::StepEvent& e) { return e.kind == bt::StepEvent::Kind::done && e.step == 0; }))
+      << "the end of the step by " << holder << " did not count";
+}
+
+// ... and one not seen again within the grace loses its step: it is called for bids again.
+TEST(DdsDispatcher, AnAgentLostForLongerThanTheGraceLosesItsStep) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o = few_bidders("run-gone-0001-aaaa");
+  o.loss_grace = 200ms;
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  wait_for_channels(dispatcher, 2);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(1);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  fleet.info.reset();
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  bool cancelled = false;
+  while (!cancelled && std::chrono::steady_clock::now() < until) {
+    dispatcher.wake_at(dispatcher.now() + 0.02);
+    dispatcher.wait();
+    std::lock_guard l(fleet.m);
+    cancelled = fleet.cancelled.count(0) > 0;
+  }
+  EXPECT_TRUE(cancelled) << "the step of an agent lost for good was never cancelled";
+}

@@ -103,6 +103,9 @@ class Agent {
 
   void on_call(const bus::Call& c);
   void bid(const bus::Call& c);
+  // A step of ours that was running when the executor cancelled it (kept in accepted_: never
+  // run twice), asked of us again.
+  bool started_and_cancelled(const bus::Call& c) const;
   void accept(const bus::Call& c);  // assign, reserve, or start of a step not reserved here
   void release(const bus::Call& c);  // start: a reserved step may begin
   void begin(Work& w);

@@ -48,6 +48,10 @@ struct DispatchOptions {
   // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
   // matched to several writers reported a killed one only at the participant lease (~20 s).
   std::chrono::milliseconds silence{2000};
+  // An agent whose liveliness DDS reports lost keeps its steps this long: seen again meanwhile
+  // (it renewed its bus, Bus::renew, or its link came back), it still has them. Otherwise they
+  // are given up (rebid or fail, by on_agent_loss).
+  std::chrono::milliseconds loss_grace{500};
   // Calls to one agent (assignments, reservations, starts, cancels, and calls for bids that
   // only a few agents can answer) go on that agent's channel (Bus::call_writer_to) once it
   // answered a ping there, so the other agents' participants never receive them. Off: every
@@ -272,6 +276,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void ping_directs(std::chrono::steady_clock::time_point t);
   // The agent running `step` is gone (lost liveliness or silent): rebid or fail, by policy.
   void lose(int step, const std::string& why);
+  // The agents reported lost whose grace (loss_grace) is over, with steps: those are lost.
+  void lose_agents_lost();
+  std::map<std::string, std::chrono::steady_clock::time_point> lost_since_;  // agent -> its grace's end
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                     const std::string& message = "");
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
