@@ -285,10 +285,6 @@ std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& 
   return out;
 }
 
-double DdsDispatcher::free_for(const std::string& agent, bool ahead) const {
-  return ahead ? free_in(agent) : known_backlog(agent, false);
-}
-
 std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool ahead, bool again) {
   const auto k = static_cast<std::size_t>(std::max(0, options_.max_bidders));
   const auto all_up_to = std::max(k, static_cast<std::size_t>(std::max(0, options_.ask_all_up_to)));
@@ -306,14 +302,15 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
     bool before;  // it fits and runs one of the step's predecessors
     bool fits;
     int asked;    // open calls it is asked in (of those that ask a few)
-    double free;
+    double free;  // fits: when its work before the step ends; does not: when the step could start
   };
   std::vector<Rank> rank;
   rank.reserve(ready.size());
   std::size_t fresh = 0;  // agents that fit and are asked in no other open call
   for (const auto& id : ready) {
-    const double free = free_for(id, ahead);
-    const bool fits = free <= enabled + kSame;
+    const Slot slot = slot_for(id, ahead, enabled, call.expected_duration);
+    const bool fits = slot.start <= enabled + kSame;
+    const double free = fits ? slot.before : slot.start;
     const auto n = asked_.find(id);
     const int asked = n == asked_.end() ? 0 : n->second;
     rank.push_back({&id, fits && runs_one_before(id, call.step), fits, asked, free});
@@ -324,7 +321,7 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
     if (ra.fits != rb.fits) return ra.fits;
     const bool same_free = ra.free <= rb.free + kSame && ra.free >= rb.free - kSame;
     // Of those that fit, the one asked in fewer open calls, then the one free latest (it leaves
-    // the ones free sooner to other steps); of the others, the one free first.
+    // the ones free sooner to other steps); of the others, the one that could start first.
     if (ra.fits && ra.asked != rb.asked) return ra.asked < rb.asked;
     if (!same_free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
     if (ra.asked != rb.asked) return ra.asked < rb.asked;
@@ -511,14 +508,19 @@ double DdsDispatcher::enabled_in(int step, int depth) const {
   return left;
 }
 
-double DdsDispatcher::free_in(const std::string& agent) const {
+DdsDispatcher::Slot DdsDispatcher::slot_for(const std::string& agent, bool ahead, double enabled, double duration) const {
   auto it = outstanding_.find(agent);
-  if (it == outstanding_.end()) return 0.0;
+  if (it == outstanding_.end()) return {enabled, 0.0};
   int concurrency = 1;
   if (auto ag = agents_.find(agent); ag != agents_.end()) concurrency = std::max(1, ag->second.concurrency);
-  if (concurrency > 1) return known_backlog(agent, true);
-  // One slot: what runs (or is queued to) ends first; each reservation then starts when both
-  // the slot is free and its predecessors have ended, in the order they are enabled.
+  if (concurrency > 1) {
+    const double backlog = known_backlog(agent, ahead);
+    return {std::max(enabled, backlog), backlog};
+  }
+  // One slot. What runs (or is queued) comes first; each reservation then takes the slot from
+  // when its own predecessors end (or when the slot frees, if later), in the order they are
+  // enabled. Held, a reservation leaves the slot free before that: the step fits in a gap that
+  // it can start in and end before the next reservation starts, or after the last one.
   double t = 0.0;
   std::vector<std::pair<double, double>> held;  // enabled in, duration
   for (int step : it->second) {
@@ -530,8 +532,16 @@ double DdsDispatcher::free_in(const std::string& agent) const {
     }
   }
   std::sort(held.begin(), held.end());
-  for (const auto& [enabled, duration] : held) t = std::max(t, enabled) + duration;
-  return t;
+  double start = std::max(enabled, t);
+  double before = t;  // the end of the agent's work just before `start`
+  for (const auto& [e, d] : held) {
+    const double from = std::max(t, e);
+    if (start + duration <= from + kSame) break;  // fits before this reservation
+    t = from + d;
+    before = t;
+    start = std::max(start, t);
+  }
+  return {start, before};
 }
 
 bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
@@ -548,7 +558,7 @@ std::vector<std::string> DdsDispatcher::fitting_and_not_asked(const BidWindow& w
   std::vector<std::string> out;
   for (const auto& id : capable_live_agents(w.call)) {
     if (w.expected.count(id) || w.bids.count(id)) continue;
-    if (direct_ready(id) && free_for(id, ahead) <= enabled + kSame) out.push_back(id);
+    if (direct_ready(id) && slot_for(id, ahead, enabled, w.call.expected_duration).start <= enabled + kSame) out.push_back(id);
   }
   return out;
 }
@@ -843,14 +853,16 @@ void DdsDispatcher::award(const BidWindow& w) {
   // then the first in natural id order.
   const std::string* best = nullptr;
   double best_cost = 0.0;
+  double best_start = 0.0;
   double best_free = 0.0;
   bool best_before = false;
   std::pair<int, int> best_load{0, 0};
   const bool ahead = w.reserve && !w.start_requested;
   const double enabled = ahead ? enabled_in(w.call.step) : 0.0;
   for (const auto& [id, offer] : w.bids) {
-    const double free = free_for(id, ahead);
-    const double cost = std::max(offer.cost, std::max(free, enabled) + w.call.expected_duration);
+    const Slot slot = slot_for(id, ahead, enabled, w.call.expected_duration);
+    const double free = slot.before;
+    const double cost = std::max(offer.cost, slot.start + w.call.expected_duration);
     const bool before = runs_one_before(id, w.call.step);
     const auto l = load(id);
     const bool tie = best && cost <= best_cost + kSame && cost >= best_cost - kSame;
@@ -863,6 +875,7 @@ void DdsDispatcher::award(const BidWindow& w) {
     if (better) {
       best = &id;
       best_cost = cost;
+      best_start = slot.start;
       best_free = free;
       best_before = before;
       best_load = l;
@@ -872,7 +885,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   // before this one: the best would start only after work it already has, while capable agents
   // that were not asked would be free in time. A few of those are asked. (Each such round asks
   // agents that the rounds before did not: they run out, so the rounds end.)
-  if (w.chosen && best_free > enabled + kSame) {
+  if (w.chosen && best_start > enabled + kSame) {
     if (const auto fitting = fitting_and_not_asked(w, ahead, enabled); !fitting.empty()) {
       call_for_bids(w.call, w.attempt, ahead, fitting);
       return;

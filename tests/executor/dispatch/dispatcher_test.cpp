@@ -487,6 +487,11 @@ struct ScriptedFleet {
       cancelled.insert(c.step_id);
       return;
     }
+    if (c.kind == bus::CallKind::reserve) {
+      std::lock_guard l(m);
+      reserver.emplace(c.step_id, id);  // not acknowledged: the dispatcher sends it again later
+      return;
+    }
     if (c.kind != bus::CallKind::assign) return;
     bus::ActionStatus s;
     s.run_id = c.run_id;
@@ -533,6 +538,7 @@ struct ScriptedFleet {
   std::map<int, std::string> holder;
   std::set<std::pair<int, std::string>> slowed;
   std::set<int> cancelled;  // steps the dispatcher cancelled
+  std::map<int, std::string> reserver;  // step -> the agent it was first reserved to
   std::set<int> hold;  // steps whose bids are held until release_bids()
   std::vector<bus::Bid> held;
   std::map<int, bus::ActionStatus> running;  // by step: the RUNNING sample written
@@ -803,4 +809,93 @@ TEST(DdsDispatcher, AnAgentLostForLongerThanTheGraceLosesItsStep) {
     cancelled = fleet.cancelled.count(0) > 0;
   }
   EXPECT_TRUE(cancelled) << "the step of an agent lost for good was never cancelled";
+}
+
+// While a step that starts now is being auctioned, an auction ahead (a step prepared, whose
+// START waits only on work under way) waits for it: the bids that a start needs come first. (A
+// plan's first layer of a hundred calls, with the second layer's hundred auctions ahead between
+// them, took twice as long to start.) Once the step is awarded, the auction ahead goes out.
+TEST(DdsDispatcher, AnAuctionAheadWaitsForTheAuctionsOfStepsThatStartNow) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-ahead-0001-aaaa"));
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  wait_for_channels(dispatcher, 2);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(2, true, {{}, {0}});
+  {
+    std::lock_guard l(fleet.m);
+    fleet.hold = {0};
+  }
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  dispatcher.prepare({1, "move", {"r", "x1", "y"}, 100.0});
+  const auto held_until = std::chrono::steady_clock::now() + 500ms;
+  while (std::chrono::steady_clock::now() < held_until) {
+    dispatcher.wake_at(dispatcher.now() + 0.02);
+    dispatcher.wait();
+  }
+  {
+    std::lock_guard l(fleet.m);
+    ASSERT_EQ(fleet.saw[0].size(), 2u) << "step 0 was not called for bids";
+    EXPECT_TRUE(fleet.saw[1].empty()) << "step 1 was called for bids ahead while step 0, which starts now, waited for its bids";
+  }
+  fleet.release_bids();
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1)) << "step 0 was not assigned";
+  const auto called_by = std::chrono::steady_clock::now() + 20s;
+  bool called = false;
+  while (!called && std::chrono::steady_clock::now() < called_by) {
+    dispatcher.wake_at(dispatcher.now() + 0.02);
+    dispatcher.wait();
+    std::lock_guard l(fleet.m);
+    called = !fleet.saw[1].empty();
+  }
+  EXPECT_TRUE(called) << "step 1's auction ahead never went out after step 0 was awarded";
+}
+
+// A reservation takes its agent's slot only from when the step's own predecessors end, and the
+// agent is free before that. Three agents: a1 runs step 0 (100 s) and holds step 1 (after 0), so
+// step 2 (after 0 too) is reserved to a2; a3 runs step 3 (50 s). Step 4, 1 s, can start now:
+// a2, idle until step 2 can start in 100 s, fits it in that gap (cost 1), where a3 would take it
+// only in 50 s. (Counted as busy from now until its reservation ends, a2 lost to a3.)
+TEST(DdsDispatcher, AnAgentHoldingAReservationForLaterTakesAShortStepBefore) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  dispatch::DispatchOptions o = few_bidders("run-gap-0001-aaaa");
+  o.ask_all_up_to = 32;  // every agent bids
+  o.bid_timeout = 10000ms;  // reservations are not acknowledged here: not sent again meanwhile
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"});
+  wait_for_channels(dispatcher, 3);
+  if (HasFatalFailure()) return;
+  auto reserved_to = [&](int step) {
+    const auto until = std::chrono::steady_clock::now() + 20s;
+    for (;;) {
+      {
+        std::lock_guard l(fleet.m);
+        if (auto r = fleet.reserver.find(step); r != fleet.reserver.end()) return r->second;
+      }
+      if (std::chrono::steady_clock::now() > until) return std::string("(none)");
+      dispatcher.wake_at(dispatcher.now() + 0.02);
+      dispatcher.wait();
+    }
+  };
+
+  dispatcher.begin(5, true, {{}, {0}, {0}, {}, {}});
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  dispatcher.prepare({1, "move", {"r", "x1", "y"}, 1.0});
+  ASSERT_EQ(reserved_to(1), "a1") << "step 1 goes to the agent that runs its predecessor";
+  dispatcher.prepare({2, "move", {"r", "x2", "y"}, 1.0});
+  ASSERT_EQ(reserved_to(2), "a2");
+  dispatcher.start({3, "move", {"r", "x3", "y"}, 50.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
+  {
+    std::lock_guard l(fleet.m);
+    ASSERT_EQ(fleet.holder[3], "a3") << "of two idle agents, step 3 goes to the one that holds nothing";
+  }
+  dispatcher.prepare({4, "move", {"r", "x4", "y"}, 1.0});
+  EXPECT_EQ(reserved_to(4), "a2") << "a2 is free for 100 s before its reservation can start";
 }

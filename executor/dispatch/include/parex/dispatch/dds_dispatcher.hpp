@@ -240,14 +240,18 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // The work this dispatcher has given the agent and not seen finished, beyond its concurrency
   // (spread over its slots), in plan seconds; with or without what it only holds.
   double known_backlog(const std::string& agent, bool with_reserved) const;
-  // Plan seconds until the agent has a free slot, as far as this dispatcher knows (a bid
-  // computed before an award reached the agent does not count that award): what it runs or
-  // has queued, then each reservation it holds, which starts no sooner than its own
-  // predecessors end (enabled_in).
-  double free_in(const std::string& agent) const;
-  // ... for a step that starts now (a reservation is not ahead of it: it waits on its own
-  // predecessors), or for one won ahead.
-  double free_for(const std::string& agent, bool ahead) const;
+  // When a step enabled in `enabled` plan seconds and lasting `duration` could start on the agent
+  // without delaying what this dispatcher gave it (a bid computed before an award reached the
+  // agent does not count that award): after what it runs or has queued, and before, between or
+  // after the reservations it holds, each of which starts no sooner than its own predecessors
+  // end (enabled_in). `before`: when the agent's work just before that start ends (of two that
+  // can start the step in time, the one free later fits it more tightly). A step that starts
+  // now (not `ahead`) on an agent with several slots counts only what runs there.
+  struct Slot {
+    double start = 0.0;
+    double before = 0.0;
+  };
+  Slot slot_for(const std::string& agent, bool ahead, double enabled, double duration) const;
   // Unfinished assignments of this dispatcher to the agent: those running or queued, and those
   // it only holds (reservations).
   std::pair<int, int> load(const std::string& agent) const;
