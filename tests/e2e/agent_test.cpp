@@ -28,6 +28,24 @@ struct Seen {
   Clock::time_point at;
 };
 
+// An agent of simulated work of fixed durations, on a thread of its own until the test ends.
+struct RunningAgent {
+  RunningAgent(bus::Bus& bus, const agents::AgentOptions& o)
+      : agent(bus, o, agents::simulated_performers(fixed(o.time_scale))), thread([this] { agent.run(); }) {}
+  ~RunningAgent() {
+    agent.stop();
+    thread.join();
+  }
+  static agents::SimulatedWork fixed(double time_scale) {
+    agents::SimulatedWork work;
+    work.durations = "fixed";
+    work.time_scale = time_scale;
+    return work;
+  }
+  agents::Agent agent;
+  std::thread thread;
+};
+
 }  // namespace
 
 TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
@@ -39,19 +57,7 @@ TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
   ao.time_scale = 0.3;
   ao.idle_wake = 60s;
   ao.progress_period = 60s;
-  agents::SimulatedWork work;
-  work.durations = "fixed";
-  work.time_scale = ao.time_scale;
-  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
-  std::thread agent_thread([&] { agent.run(); });
-  struct Joiner {
-    agents::Agent& a;
-    std::thread& t;
-    ~Joiner() {
-      a.stop();
-      t.join();
-    }
-  } joiner{agent, agent_thread};
+  RunningAgent agent(*agent_bus, ao);
 
   // The scripted executor.
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
@@ -117,19 +123,7 @@ TEST(AgentNeverTwice, AStepStartedAndCancelledIsNotBidForAndIsRefusedAtOnce) {
   ao.id = "twice-agent";
   ao.capabilities = {bus::parse_capability("work *")};
   ao.time_scale = 1.0;
-  agents::SimulatedWork work;
-  work.durations = "fixed";
-  work.time_scale = ao.time_scale;
-  agents::Agent agent(*agent_bus, ao, agents::simulated_performers(work));
-  std::thread agent_thread([&] { agent.run(); });
-  struct Joiner {
-    agents::Agent& a;
-    std::thread& t;
-    ~Joiner() {
-      a.stop();
-      t.join();
-    }
-  } joiner{agent, agent_thread};
+  RunningAgent agent(*agent_bus, ao);
 
   auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   auto calls = exec_bus->writer<bus::Call>();

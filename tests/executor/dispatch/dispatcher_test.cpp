@@ -649,16 +649,33 @@ TEST(DdsDispatcher, AStepManyCanDoIsCalledForBidsFromTheFewLeastLoaded) {
   for (int step = 0; step < 6; ++step) EXPECT_EQ(fleet.saw[step].size(), 2u) << "step " << step << "'s call reached " << fleet.saw[step].size() << " agents";
 }
 
+namespace {
+
+// A dispatcher and a scripted fleet of `ids` on a domain of their own.
+struct Rig {
+  Rig(dispatch::DispatchOptions o, const std::vector<std::string>& ids, std::set<int> slow_steps = {})
+      : domain(test::domain::id()),
+        exec_bus(bus::make_bus(bus::Vendor::cyclonedds, {domain, "", 1000ms})),
+        agent_bus(bus::make_bus(bus::Vendor::cyclonedds, {domain, "", 1000ms})),
+        dispatcher(*exec_bus, std::move(o)),
+        fleet(*agent_bus, ids, std::move(slow_steps)) {}
+  int domain;
+  std::unique_ptr<bus::Bus> exec_bus;
+  std::unique_ptr<bus::Bus> agent_bus;
+  dispatch::DdsDispatcher dispatcher;
+  ScriptedFleet fleet;
+};
+
+}  // namespace
+
 // Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
 // called at once. Both are called of a2 and a3, which would be free: a1, busy, is not asked.
 // Step 1 closes first and goes to a2 (step 2's bids come late); step 2 then goes to a3,
 // without a second round.
 TEST(DdsDispatcher, AStepIsCalledForBidsFromAgentsThatWouldBeFreeNotFromABusyOne) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-wide-0001-aaaa"));
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"}, {2});
+  Rig rig(few_bidders("run-wide-0001-aaaa"), {"a1", "a2", "a3"}, {2});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 3);
   if (HasFatalFailure()) return;
 
@@ -681,11 +698,9 @@ TEST(DdsDispatcher, AStepIsCalledForBidsFromAgentsThatWouldBeFreeNotFromABusyOne
 // and only then do step 2's bids come: both its bidders are busy, and a2, which it did not
 // ask, is free. Step 2 is called again, of a2, and goes to it.
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-free-0001-aaaa"));
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"});
+  Rig rig(few_bidders("run-free-0001-aaaa"), {"a1", "a2", "a3"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 3);
   if (HasFatalFailure()) return;
 
@@ -732,20 +747,17 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
   EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a2";
 }
 
-
 // DDS reports an agent lost (its AgentInfo writer went away) and then, within the grace
 // (loss_grace), sees it again: an agent renewing its bus (Bus::renew) between runs does that, and
 // still runs the step it was given. The step is not cancelled nor called for bids again, and its
 // end counts. (Without the grace the running step was cancelled, called for bids again, and
 // given back to the same agent, which never runs a step twice: the run failed.)
 TEST(DdsDispatcher, AnAgentLostAndSeenAgainWithinTheGraceKeepsItsStep) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o = few_bidders("run-back-0001-aaaa");
   o.loss_grace = 3000ms;  // a loaded machine's rediscovery fits in it
-  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  Rig rig(o, {"a1", "a2"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 2);
   if (HasFatalFailure()) return;
 
@@ -770,7 +782,7 @@ TEST(DdsDispatcher, AnAgentLostAndSeenAgainWithinTheGraceKeepsItsStep) {
   };
   const auto failed = [](const bt::StepEvent& e) { return e.kind == bt::StepEvent::Kind::failed; };
   EXPECT_FALSE(pump(300ms, failed));
-  fleet.info = agent_bus->writer<bus::AgentInfo>();
+  fleet.info = rig.agent_bus->writer<bus::AgentInfo>();
   for (const auto& id : {"a1", "a2"}) fleet.info->write({id, {{"move", {"*", "*", "*"}}}, bus::AgentState::busy, "", -1});
   // Past the grace: the step stayed where it was.
   EXPECT_FALSE(pump(4000ms, failed)) << "the step failed";
@@ -786,13 +798,11 @@ TEST(DdsDispatcher, AnAgentLostAndSeenAgainWithinTheGraceKeepsItsStep) {
 
 // ... and one not seen again within the grace loses its step: it is called for bids again.
 TEST(DdsDispatcher, AnAgentLostForLongerThanTheGraceLosesItsStep) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o = few_bidders("run-gone-0001-aaaa");
   o.loss_grace = 200ms;
-  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  Rig rig(o, {"a1", "a2"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 2);
   if (HasFatalFailure()) return;
 
@@ -816,11 +826,9 @@ TEST(DdsDispatcher, AnAgentLostForLongerThanTheGraceLosesItsStep) {
 // plan's first layer of a hundred calls, with the second layer's hundred auctions ahead between
 // them, took twice as long to start.) Once the step is awarded, the auction ahead goes out.
 TEST(DdsDispatcher, AnAuctionAheadWaitsForTheAuctionsOfStepsThatStartNow) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  dispatch::DdsDispatcher dispatcher(*exec_bus, few_bidders("run-ahead-0001-aaaa"));
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2"});
+  Rig rig(few_bidders("run-ahead-0001-aaaa"), {"a1", "a2"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 2);
   if (HasFatalFailure()) return;
 
@@ -860,14 +868,12 @@ TEST(DdsDispatcher, AnAuctionAheadWaitsForTheAuctionsOfStepsThatStartNow) {
 // a2, idle until step 2 can start in 100 s, fits it in that gap (cost 1), where a3 would take it
 // only in 50 s. (Counted as busy from now until its reservation ends, a2 lost to a3.)
 TEST(DdsDispatcher, AnAgentHoldingAReservationForLaterTakesAShortStepBefore) {
-  const int d = test::domain::id();
-  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
-  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
   dispatch::DispatchOptions o = few_bidders("run-gap-0001-aaaa");
   o.ask_all_up_to = 32;  // every agent bids
   o.bid_timeout = 10000ms;  // reservations are not acknowledged here: not sent again meanwhile
-  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
-  ScriptedFleet fleet(*agent_bus, {"a1", "a2", "a3"});
+  Rig rig(o, {"a1", "a2", "a3"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 3);
   if (HasFatalFailure()) return;
   auto reserved_to = [&](int step) {
