@@ -411,12 +411,14 @@ void DdsDispatcher::cancel_reservations() {
   for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? erase_window(w) : std::next(w);
 }
 
-std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_window(std::map<std::string, BidWindow>::iterator it) {
-  if (it->second.chosen) {
-    for (const auto& a : it->second.asked) {
-      if (auto n = asked_.find(a); n != asked_.end() && --n->second <= 0) asked_.erase(n);
-    }
+void DdsDispatcher::uncount_asked(const BidWindow& w) {
+  for (const auto& a : w.asked) {
+    if (auto n = asked_.find(a); n != asked_.end() && --n->second <= 0) asked_.erase(n);
   }
+}
+
+std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_window(std::map<std::string, BidWindow>::iterator it) {
+  uncount_asked(it->second);
   return windows_.erase(it);
 }
 
@@ -689,13 +691,11 @@ void DdsDispatcher::process(const Item& item) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
     if (auto d = direct_.find(lost->id); d != direct_.end()) d->second.ask_again(options_.first_resend);  // when it is back
-    std::vector<int> steps;
-    for (int step : live_) {
-      if (assigned_.at(step).agent == lost->id) steps.push_back(step);
-    }
     // Its steps are given up after a grace, unless it is there again meanwhile: an agent that
     // renews its bus (Bus::renew) is lost for a moment and then seen again, and still has them.
-    if (!steps.empty()) lost_since_.try_emplace(lost->id, Clock::now() + options_.loss_grace);
+    if (auto o = outstanding_.find(lost->id); o != outstanding_.end() && !o->second.empty()) {
+      lost_since_.try_emplace(lost->id, Clock::now() + options_.loss_grace);
+    }
     // it will not answer open calls
     for (auto& [id, w] : windows_) w.expected.erase(lost->id);
   }
@@ -711,10 +711,9 @@ void DdsDispatcher::lose_agents_lost() {
     }
     const std::string id = it->first;
     it = lost_since_.erase(it);
-    std::vector<int> steps;
-    for (int step : live_) {
-      if (assigned_.at(step).agent == id) steps.push_back(step);
-    }
+    const auto o = outstanding_.find(id);
+    if (o == outstanding_.end()) continue;
+    const std::vector<int> steps(o->second.begin(), o->second.end());  // lose() takes them out
     for (int step : steps) lose(step, "agent " + id + " lost liveliness while running step " + std::to_string(step));
   }
 }
@@ -805,10 +804,9 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
 void DdsDispatcher::close_window(const std::string& call_id) {
   auto it = windows_.find(call_id);
   if (it == windows_.end()) return;
-  auto w = std::move(it->second);  // erase_window uncounts w.asked: moved back for it
-  std::swap(it->second.asked, w.asked);
-  erase_window(it);
-  closed_.push_back(std::move(w));
+  uncount_asked(it->second);
+  closed_.push_back(std::move(it->second));
+  windows_.erase(it);
 }
 
 void DdsDispatcher::award_closed() {

@@ -173,7 +173,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool start_requested = false;  // ... and the step was started before it closed
     bool direct = false;           // written to each expected agent's channel, not to the fleet
     bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
-    std::vector<std::string> asked;  // ... those few, as counted in asked_
+    std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
   };
   struct Assignment {
     bt::StepCall call;
@@ -319,6 +319,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Open windows that ask a few (chosen) each agent is asked in; windows leave through erase_window.
   std::map<std::string, int> asked_;
   std::map<std::string, BidWindow>::iterator erase_window(std::map<std::string, BidWindow>::iterator it);
+  void uncount_asked(const BidWindow& w);  // its `asked` leave asked_
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
   std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
   std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
