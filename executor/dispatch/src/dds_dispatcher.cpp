@@ -25,6 +25,9 @@ std::string describe(const bt::StepCall& c) {
 
 constexpr double kSame = 1e-9;  // plan seconds: costs and times this close are equal
 constexpr std::size_t kFewestBidders = 2;  // asked on a step many can do, however busy the fleet
+// Auctions ahead wait for the auctions of steps that start now opened within this many first
+// re-send periods (20 ms by default: 100 ms; a plan's first layer is called within tens of ms).
+constexpr int kHoldAheadResends = 5;
 
 // Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
 // agents whose ids sort first as strings).
@@ -223,6 +226,7 @@ void DdsDispatcher::drain() {
   }
   for (const auto& i : items) process(i);
   award_closed();
+  release_prepared();
 }
 
 bool DdsDispatcher::reserved(int step) const {
@@ -319,11 +323,11 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
   std::sort(rank.begin(), rank.end(), [](const Rank& ra, const Rank& rb) {
     if (ra.before != rb.before) return ra.before;
     if (ra.fits != rb.fits) return ra.fits;
-    const bool same_free = ra.free <= rb.free + kSame && ra.free >= rb.free - kSame;
     // Of those that fit, the one asked in fewer open calls, then the one free latest (it leaves
     // the ones free sooner to other steps); of the others, the one that could start first.
+    // (Times compared exactly: a tolerance here would not be a strict weak order.)
     if (ra.fits && ra.asked != rb.asked) return ra.asked < rb.asked;
-    if (!same_free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
+    if (ra.free != rb.free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
     if (ra.asked != rb.asked) return ra.asked < rb.asked;
     return natural_less(*ra.id, *rb.id);
   });
@@ -383,9 +387,12 @@ void DdsDispatcher::prepare(const bt::StepCall& call) {
 }
 
 bool DdsDispatcher::auctions_at_start() const {
-  const auto now = [](const BidWindow& w) { return !w.reserve || w.start_requested; };
+  // Only first calls, in their first round of re-sends: one that nobody answers (retries for
+  // seconds) must not hold every auction ahead back meanwhile.
+  const auto young_after = Clock::now() + options_.bid_timeout - kHoldAheadResends * options_.first_resend;
+  const auto now = [&](const BidWindow& w) { return (!w.reserve || w.start_requested) && w.attempt == 0 && w.deadline > young_after; };
   return std::any_of(windows_.begin(), windows_.end(), [&](const auto& w) { return now(w.second); }) ||
-         std::any_of(closed_.begin(), closed_.end(), now);
+         std::any_of(closed_.begin(), closed_.end(), [&](const BidWindow& w) { return !w.reserve || w.start_requested; });
 }
 
 void DdsDispatcher::release_prepared() {
@@ -694,7 +701,8 @@ void DdsDispatcher::process(const Item& item) {
     // Its steps are given up after a grace, unless it is there again meanwhile: an agent that
     // renews its bus (Bus::renew) is lost for a moment and then seen again, and still has them.
     if (auto o = outstanding_.find(lost->id); o != outstanding_.end() && !o->second.empty()) {
-      lost_since_.try_emplace(lost->id, Clock::now() + options_.loss_grace);
+      // Within half the silence: a loss DDS reports on time is still the reason given.
+      lost_since_.try_emplace(lost->id, Clock::now() + std::min(options_.loss_grace, options_.silence / 2));
     }
     // it will not answer open calls
     for (auto& [id, w] : windows_) w.expected.erase(lost->id);
@@ -760,6 +768,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
       // An agent given up on for its silence answers: it is there again. (It announces itself
       // only when its state changes, so an idle one would otherwise stay lost for good.)
       if (!a.capabilities.empty()) a.alive = true;
+      lost_since_.erase(a.id);
     }
     return;
   }
@@ -784,6 +793,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end() && !ag->second.alive) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
   }
+  lost_since_.erase(bid.agent_id);  // reported lost, it answers: it keeps its steps
   it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};  // a repeat refreshes it
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end()) ag->second.answered = true;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
@@ -881,8 +891,8 @@ void DdsDispatcher::award(const BidWindow& w) {
   }
   // The few asked (max_bidders) were all taken meanwhile, by the awards of calls that closed
   // before this one: the best would start only after work it already has, while capable agents
-  // that were not asked would be free in time. A few of those are asked. (Each such round asks
-  // agents that the rounds before did not: they run out, so the rounds end.)
+  // that were not asked would be free in time. A few of those are asked, in a new window. (The
+  // rounds end once an agent that fits when asked bids and still fits at the award.)
   if (w.chosen && best_start > enabled + kSame) {
     if (const auto fitting = fitting_and_not_asked(w, ahead, enabled); !fitting.empty()) {
       call_for_bids(w.call, w.attempt, ahead, fitting);
@@ -1098,9 +1108,12 @@ void DdsDispatcher::check_deadlines() {
     if (a.acknowledged && t - a.last_heard > options_.silence) silent.push_back(step);
   }
   for (int step : silent) {
-    lose(step, "agent " + assigned_.at(step).agent + " sent nothing for " +
-                   std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.silence).count()) +
-                   " ms while running step " + std::to_string(step));
+    const std::string& agent = assigned_.at(step).agent;
+    // Reported lost and silent since (its grace not over yet): that is the reason.
+    lose(step, lost_since_.count(agent) ? "agent " + agent + " lost liveliness while running step " + std::to_string(step)
+                                        : "agent " + agent + " sent nothing for " +
+                                              std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.silence).count()) +
+                                              " ms while running step " + std::to_string(step));
   }
   const std::vector<int> live(live_.begin(), live_.end());  // finish() takes them out
   for (int step : live) {

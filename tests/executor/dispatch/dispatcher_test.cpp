@@ -824,9 +824,12 @@ TEST(DdsDispatcher, AnAgentLostForLongerThanTheGraceLosesItsStep) {
 // While a step that starts now is being auctioned, an auction ahead (a step prepared, whose
 // START waits only on work under way) waits for it: the bids that a start needs come first. (A
 // plan's first layer of a hundred calls, with the second layer's hundred auctions ahead between
-// them, took twice as long to start.) Once the step is awarded, the auction ahead goes out.
+// them, took twice as long to start.) Once the step is awarded, the auction ahead goes out. (It
+// waits for a call's first 5 re-send periods at most: one nobody answers holds nothing back.)
 TEST(DdsDispatcher, AnAuctionAheadWaitsForTheAuctionsOfStepsThatStartNow) {
-  Rig rig(few_bidders("run-ahead-0001-aaaa"), {"a1", "a2"});
+  dispatch::DispatchOptions o = few_bidders("run-ahead-0001-aaaa");
+  o.first_resend = 400ms;  // auctions ahead wait for at most 5 of these: longer than the hold below
+  Rig rig(o, {"a1", "a2"});
   auto& dispatcher = rig.dispatcher;
   auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 2);

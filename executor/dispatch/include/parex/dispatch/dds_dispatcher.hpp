@@ -51,7 +51,10 @@ struct DispatchOptions {
   // An agent whose liveliness DDS reports lost keeps its steps this long: seen again meanwhile
   // (it renewed its bus, Bus::renew, or its link came back), it still has them. Otherwise they
   // are given up (rebid or fail, by on_agent_loss).
-  std::chrono::milliseconds loss_grace{500};
+  // Seen again, or heard (a bid, a ping's answer, a report on its step), it keeps them. Longer
+  // than an agent's progress period (0.5 s): a loss reported late (Fast DDS: at the participant
+  // lease) is answered by the next progress report of a running step. At most half of silence.
+  std::chrono::milliseconds loss_grace{1000};
   // Calls to one agent (assignments, reservations, starts, cancels, and calls for bids that
   // only a few agents can answer) go on that agent's channel (Bus::call_writer_to) once it
   // answered a ping there, so the other agents' participants never receive them. Off: every
@@ -229,8 +232,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
   void close_window(const std::string& call_id);
-  // Steps that start now are being auctioned (open or closed windows not ahead): auctions
-  // ahead wait in prepared_ until those are awarded (release_prepared, from wait()).
+  // Steps that start now are being auctioned (open first calls of the last 5 first_resend, or closed
+  // windows not awarded yet): auctions ahead wait in prepared_ until those are awarded
+  // (release_prepared, from wait() and drain()).
   bool auctions_at_start() const;
   void release_prepared();
   void forget_prepared(int step);
@@ -316,7 +320,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::chrono::steady_clock::time_point t0_;
   std::map<std::string, AgentView> agents_;
   std::map<std::string, BidWindow> windows_;  // by call id
-  // Open windows that ask a few (chosen) each agent is asked in; windows leave through erase_window.
+  // Open windows that ask a few (chosen) each agent is asked in (erase_window and close_window
+  // take a window's out; reset() clears them).
   std::map<std::string, int> asked_;
   std::map<std::string, BidWindow>::iterator erase_window(std::map<std::string, BidWindow>::iterator it);
   void uncount_asked(const BidWindow& w);  // its `asked` leave asked_
