@@ -390,9 +390,9 @@ bool DdsDispatcher::auctions_at_start() const {
   // Only first calls, in their first round of re-sends: one that nobody answers (retries for
   // seconds) must not hold every auction ahead back meanwhile.
   const auto young_after = Clock::now() + options_.bid_timeout - kHoldAheadResends * options_.first_resend;
-  const auto now = [&](const BidWindow& w) { return (!w.reserve || w.start_requested) && w.attempt == 0 && w.deadline > young_after; };
-  return std::any_of(windows_.begin(), windows_.end(), [&](const auto& w) { return now(w.second); }) ||
-         std::any_of(closed_.begin(), closed_.end(), [&](const BidWindow& w) { return !w.reserve || w.start_requested; });
+  const auto young = [&](const BidWindow& w) { return w.starts_now() && w.attempt == 0 && w.deadline > young_after; };
+  return std::any_of(windows_.begin(), windows_.end(), [&](const auto& w) { return young(w.second); }) ||
+         std::any_of(closed_.begin(), closed_.end(), [](const BidWindow& w) { return w.starts_now(); });
 }
 
 void DdsDispatcher::release_prepared() {
@@ -609,7 +609,7 @@ void DdsDispatcher::forget(std::map<int, Assignment>::iterator it) {
 
 bool DdsDispatcher::outstanding() const {
   // Auctions ahead and reservations are not waited on: nothing waits on them yet.
-  if (std::any_of(windows_.begin(), windows_.end(), [](const auto& w) { return !w.second.reserve || w.second.start_requested; })) return true;
+  if (std::any_of(windows_.begin(), windows_.end(), [](const auto& w) { return w.second.starts_now(); })) return true;
   return std::any_of(live_.begin(), live_.end(), [&](int step) { return !assigned_.at(step).reserved; });
 }
 
@@ -829,7 +829,7 @@ void DdsDispatcher::award_closed() {
 }
 
 void DdsDispatcher::award(const BidWindow& w) {
-  if (w.bids.empty() && w.reserve && !w.start_requested) return;  // nobody yet: start() auctions it then
+  if (w.bids.empty() && !w.starts_now()) return;  // nobody yet: start() auctions it then
   if (w.bids.empty()) {
     if (w.attempt < options_.bid_retries) {
       call_for_bids(w.call, w.attempt + 1);
@@ -865,7 +865,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   double best_free = 0.0;
   bool best_before = false;
   std::pair<int, int> best_load{0, 0};
-  const bool ahead = w.reserve && !w.start_requested;
+  const bool ahead = !w.starts_now();
   const double enabled = ahead ? enabled_in(w.call.step) : 0.0;
   for (const auto& [id, offer] : w.bids) {
     const Slot slot = slot_for(id, ahead, enabled, w.call.expected_duration);
@@ -906,7 +906,7 @@ void DdsDispatcher::award(const BidWindow& w) {
   a.cost = best_cost;
   a.assigned_at = Clock::now();
   a.ack_deadline = a.assigned_at + options_.bid_timeout;
-  a.reserved = w.reserve && !w.start_requested;
+  a.reserved = ahead;
   a.next_refresh = a.assigned_at + options_.hold_refresh;
   a.direct = route_for(w.call.step, a.agent);
   write_status(w.call.step, bus::ActionState::assigned, w.call_id, a.agent, bus::kAwarded);

@@ -174,6 +174,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     std::map<std::string, Offer> bids;
     bool reserve = false;          // an auction ahead of the step's start
     bool start_requested = false;  // ... and the step was started before it closed
+    bool starts_now() const { return !reserve || start_requested; }  // its winner starts at once
     bool direct = false;           // written to each expected agent's channel, not to the fleet
     bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
     std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
