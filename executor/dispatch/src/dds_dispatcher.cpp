@@ -28,6 +28,8 @@ constexpr std::size_t kFewestBidders = 2;  // asked on a step many can do, howev
 // Auctions ahead wait for the auctions of steps that start now opened within this many first
 // re-send periods (20 ms by default: 100 ms; a plan's first layer is called within tens of ms).
 constexpr int kHoldAheadResends = 5;
+// award() asks others for a step whose bidders were all taken at most this many times over.
+constexpr int kMostRounds = 4;
 
 // Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
 // agents whose ids sort first as strings).
@@ -252,6 +254,7 @@ void DdsDispatcher::reset(DispatchOptions options) {
   ready_.clear();
   reports_.clear();
   call_counter_ = 0;
+  bid_round_ = 0.0;  // plan seconds: the time scale may differ
   // The bus was renewed since the last run (Bus::renew): each channel's writer is new to its
   // agent's reader, however many readers it matches.
   if (const int r = bus_.renewals(); r != renewals_) {
@@ -429,13 +432,15 @@ std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_w
   return windows_.erase(it);
 }
 
-void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among) {
+void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among, int round) {
   BidWindow w;
   w.call = call;
   w.call_id = new_call_id();
   w.attempt = attempt;
   w.reserve = reserve;
-  w.deadline = Clock::now() + options_.bid_timeout;
+  w.round = round;
+  w.opened = Clock::now();
+  w.deadline = w.opened + options_.bid_timeout;
   if (call.step >= 0 && static_cast<std::size_t>(call.step) < called_duration_.size()) {
     called_duration_[static_cast<std::size_t>(call.step)] = call.expected_duration;
   }
@@ -563,11 +568,12 @@ bool DdsDispatcher::runs_one_before(const std::string& agent, int step) const {
   return false;
 }
 
-std::vector<std::string> DdsDispatcher::fitting_and_not_asked(const BidWindow& w, bool ahead, double enabled) {
+std::vector<std::string> DdsDispatcher::sooner_and_not_asked(const BidWindow& w, bool ahead, double enabled, double start) {
+  const double by = std::max(kSame, 2.0 * bid_round_);
   std::vector<std::string> out;
   for (const auto& id : capable_live_agents(w.call)) {
     if (w.expected.count(id) || w.bids.count(id)) continue;
-    if (direct_ready(id) && slot_for(id, ahead, enabled, w.call.expected_duration).start <= enabled + kSame) out.push_back(id);
+    if (direct_ready(id) && slot_for(id, ahead, enabled, w.call.expected_duration).start < start - by) out.push_back(id);
   }
   return out;
 }
@@ -794,6 +800,10 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
   }
   lost_since_.erase(bid.agent_id);  // reported lost, it answers: it keeps its steps
+  if (it->second.bids.empty() && it->second.attempt == 0) {
+    const double took = std::chrono::duration<double>(Clock::now() - it->second.opened).count() / options_.time_scale;
+    bid_round_ = bid_round_ == 0.0 ? took : bid_round_ + (took - bid_round_) / 8.0;
+  }
   it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};  // a repeat refreshes it
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end()) ag->second.answered = true;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
@@ -891,11 +901,12 @@ void DdsDispatcher::award(const BidWindow& w) {
   }
   // The few asked (max_bidders) were all taken meanwhile, by the awards of calls that closed
   // before this one: the best would start only after work it already has, while capable agents
-  // that were not asked would be free in time. A few of those are asked, in a new window. (The
-  // rounds end once an agent that fits when asked bids and still fits at the award.)
-  if (w.chosen && best_start > enabled + kSame) {
-    if (const auto fitting = fitting_and_not_asked(w, ahead, enabled); !fitting.empty()) {
-      call_for_bids(w.call, w.attempt, ahead, fitting);
+  // that were not asked would start it sooner, by more than the rounds of bidding this costs. A
+  // few of those are asked, in a new window. (The rounds end once no agent not asked would be
+  // sooner, and after kMostRounds.)
+  if (w.chosen && best_start > enabled + kSame && w.round < kMostRounds) {
+    if (const auto sooner = sooner_and_not_asked(w, ahead, enabled, best_start); !sooner.empty()) {
+      call_for_bids(w.call, w.attempt, ahead, sooner, w.round + 1);
       return;
     }
   }

@@ -747,6 +747,45 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
   EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a1", "a2", "a3"})) << "step 2 was not called again of a2";
 }
 
+// Four agents, max_bidders 2: a1 runs step 0 (100 s) and a2 step 3 (30 s). Steps 1, 4 and 2
+// are called at once, each of a3 and a4 (free), and step 2's bids are held until steps 1 and 4
+// went to a3 and a4. Every bidder of step 2 is then busy for 100 s, and no agent is free. a2,
+// which it did not ask, is busy too, but ends 70 s sooner: step 2 is called again, of a2, and
+// goes to it. (Asking again only agents that would be free in time queued it 100 s behind.)
+TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentThatStartsItSooner) {
+  Rig rig(few_bidders("run-soon-0001-aaaa"), {"a1", "a2", "a3", "a4"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
+  wait_for_channels(dispatcher, 4);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(5);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  dispatcher.start({3, "move", {"r", "x3", "y"}, 30.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
+  {
+    std::lock_guard l(fleet.m);
+    ASSERT_EQ(fleet.holder[0], "a1");
+    ASSERT_EQ(fleet.holder[3], "a2");
+    fleet.hold = {2};
+  }
+  dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
+  dispatcher.start({4, "move", {"r", "x4", "y"}, 100.0});
+  dispatcher.start({2, "move", {"r", "x2", "y"}, 2.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 4)) << "steps 1 and 4 were not assigned";
+  {
+    std::lock_guard l(fleet.m);
+    ASSERT_EQ(fleet.saw[2], (std::set<std::string>{"a3", "a4"}));
+    EXPECT_EQ((std::set<std::string>{fleet.holder[1], fleet.holder[4]}), (std::set<std::string>{"a3", "a4"}));
+  }
+  fleet.release_bids();
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 5)) << "step 2 was not assigned";
+  std::lock_guard l(fleet.m);
+  EXPECT_EQ(fleet.holder[2], "a2") << "step 2 was queued 100 s behind another while a2 would start it 70 s sooner";
+  EXPECT_EQ(fleet.saw[2].count("a2"), 1u) << "step 2 was not called again of a2";
+}
+
 // DDS reports an agent lost (its AgentInfo writer went away) and then, within the grace
 // (loss_grace), sees it again: an agent renewing its bus (Bus::renew) between runs does that, and
 // still runs the step it was given. The step is not cancelled nor called for bids again, and its

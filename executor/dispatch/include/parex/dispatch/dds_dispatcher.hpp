@@ -178,6 +178,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool direct = false;           // written to each expected agent's channel, not to the fleet
     bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
     std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
+    int round = 0;  // how many times before this window award() asked others for the step
+    std::chrono::steady_clock::time_point opened;
   };
   struct Assignment {
     bt::StepCall call;
@@ -223,12 +225,15 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   bool process_until(std::chrono::steady_clock::time_point until);
   void on_bid(const bus::Bid& bid);
   void on_status(const bus::ActionStatus& status);
-  // `among`, when not empty: the agents to choose the bidders from, not every capable one.
-  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {});
-  // The capable agents that `w` did not ask (max_bidders left them out) and that would be free
-  // by the time its step can start (`enabled`, plan seconds from now; at once unless `ahead`),
-  // of those whose channels are in step.
-  std::vector<std::string> fitting_and_not_asked(const BidWindow& w, bool ahead, double enabled);
+  // `among`, when not empty: the agents to choose the bidders from, not every capable one, in
+  // the `round`-th window award() opens for the step.
+  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {}, int round = 0);
+  // The capable agents that `w` did not ask (max_bidders left them out) and that could start its
+  // step (enabled in `enabled` plan seconds; at once unless `ahead`) sooner than `start` by more
+  // than two rounds of bidding take, of those whose channels are in step.
+  std::vector<std::string> sooner_and_not_asked(const BidWindow& w, bool ahead, double enabled, double start);
+  // How long a call for bids takes to bring its first bid, plan seconds (a moving average).
+  double bid_round_ = 0.0;
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
