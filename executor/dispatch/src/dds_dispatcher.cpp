@@ -30,6 +30,10 @@ constexpr std::size_t kFewestBidders = 2;  // asked on a step many can do, howev
 constexpr int kHoldAheadResends = 5;
 // award() asks others for a step whose bidders were all taken at most this many times over.
 constexpr int kMostRounds = 4;
+// A channel's readers are counted again after this (direct_ready).
+constexpr auto kRecountReaders = std::chrono::milliseconds(10);
+// wait() looks at the deadlines at least this often, should one have been set without due_by.
+constexpr auto kWakeAtLeastEvery = std::chrono::milliseconds(50);
 
 // Ids in natural order: "a2" before "a10" (a tie between equal offers must not favour the
 // agents whose ids sort first as strings).
@@ -261,6 +265,7 @@ void DdsDispatcher::reset(DispatchOptions options) {
     renewals_ = r;
     for (auto& [id, d] : direct_) d.ask_again(options_.first_resend);
   }
+  soonest_ = Clock::now();
   std::lock_guard lock(inbox_mutex_);
   interrupted_.reset();
 }
@@ -368,6 +373,7 @@ void DdsDispatcher::start(const bt::StepCall& call) {
     a.acknowledged = false;
     a.resends = 0;
     a.ack_deadline = Clock::now() + options_.bid_timeout;
+    due_by(a.ack_deadline);
     send(call.step, a, bus::CallKind::start);
     if (on_note) on_note({"release", call.step, a.agent, a.cost, now()});
     return;
@@ -478,6 +484,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   w.message = c;
   w.resend_every = options_.first_resend;
   w.next_resend = Clock::now() + w.resend_every;
+  due_by(std::min(w.next_resend, w.deadline));
   if (attempt == 0 && among.empty() && on_note) on_note({"call", call.step, "", 0.0, now()});
   // Only some of the fleet can answer (a robot's own action): the call goes to each of them on
   // its channel, and the others never see it. Every live agent can: once, to the fleet.
@@ -604,6 +611,7 @@ void DdsDispatcher::record(Assignment a) {
   if (!a.finished) {
     live_.insert(step);
     outstanding_[a.agent].insert(step);
+    due_by(a.reserved ? std::min(a.ack_deadline, a.next_refresh) : a.ack_deadline);
   }
   assigned_[step] = std::move(a);
 }
@@ -698,17 +706,22 @@ void DdsDispatcher::process(const Item& item) {
     if (seen->info.state != bus::AgentState::offline) lost_since_.erase(a.id);  // there again: its steps stay
     if (auto d = direct_.find(a.id); d != direct_.end() && (back || seen->info.state == bus::AgentState::offline)) {
       d->second.ask_again(options_.first_resend);  // a restarted agent's reader may not be in step yet
+      due_by(d->second.next_ping);
     }
     if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id);
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;
-    if (auto d = direct_.find(lost->id); d != direct_.end()) d->second.ask_again(options_.first_resend);  // when it is back
+    if (auto d = direct_.find(lost->id); d != direct_.end()) {
+      d->second.ask_again(options_.first_resend);  // when it is back
+      due_by(d->second.next_ping);
+    }
     // Its steps are given up after a grace, unless it is there again meanwhile: an agent that
     // renews its bus (Bus::renew) is lost for a moment and then seen again, and still has them.
     if (auto o = outstanding_.find(lost->id); o != outstanding_.end() && !o->second.empty()) {
       // Within half the silence: a loss DDS reports on time is still the reason given.
-      lost_since_.try_emplace(lost->id, Clock::now() + std::min(options_.loss_grace, options_.silence / 2));
+      const auto [l, inserted] = lost_since_.try_emplace(lost->id, Clock::now() + std::min(options_.loss_grace, options_.silence / 2));
+      due_by(l->second);
     }
     // it will not answer open calls
     for (auto& [id, w] : windows_) w.expected.erase(lost->id);
@@ -968,9 +981,16 @@ bool DdsDispatcher::direct_ready(const std::string& agent) {
   auto it = direct_.find(agent);
   if (!options_.direct_calls || it == direct_.end() || !it->second.ready) return false;
   Direct& d = it->second;
-  if (d.writer->matched_readers() == d.matched) return true;
+  // Counted at most once per kRecountReaders: a burst of calls asks this of every agent for each.
+  const auto t = Clock::now();
+  if (t - d.counted < kRecountReaders) return true;
+  if (d.writer->matched_readers() == d.matched) {
+    d.counted = t;
+    return true;
+  }
   // A reader came or went (the agent restarted, say): its new reader may not be in step yet.
   d.ask_again(options_.first_resend);
+  due_by(t);
   return false;
 }
 
@@ -980,6 +1000,7 @@ void DdsDispatcher::open_direct(const std::string& agent) {
   d.writer = bus_.call_writer_to(agent);
   if (!d.writer) return;  // an id that cannot name a channel: the fleet's calls only
   d.ask_again(options_.first_resend);
+  due_by(d.next_ping);
   direct_.emplace(agent, std::move(d));
 }
 
@@ -1154,6 +1175,7 @@ void DdsDispatcher::check_deadlines() {
     send(step, a, a.reserved ? bus::CallKind::reserve : a.started ? bus::CallKind::start : bus::CallKind::assign);
   }
   award_closed();
+  soonest_ = next_deadline(t + std::chrono::seconds(1));  // the walk saw every deadline there is
 }
 
 std::optional<bt::StepEvent> DdsDispatcher::wait() {
@@ -1192,7 +1214,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
     }
     if (idle && on_idle) on_idle();
     // Not before the next scan: a deadline that passed meanwhile is handled there.
-    auto deadline = std::max(next_deadline(Clock::now() + std::chrono::seconds(1)), next_scan_);
+    auto deadline = std::max(std::min(soonest_, Clock::now() + kWakeAtLeastEvery), next_scan_);
     if (!timers_.empty()) {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
       deadline = std::min(deadline, at);

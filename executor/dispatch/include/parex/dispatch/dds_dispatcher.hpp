@@ -208,6 +208,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool ready = false;  // the agent answered a ping written here
     int matched = 0;     // readers matched when the answered ping was written (another count: ask again)
     int pinged_matched = 0;
+    std::chrono::steady_clock::time_point counted;  // when its readers were last counted (direct_ready)
     std::chrono::milliseconds ping_every{20};
     std::chrono::steady_clock::time_point next_ping;
     // Not used again until the agent answers a ping; the first goes at once.
@@ -276,6 +277,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void check_deadlines();
   static constexpr std::chrono::milliseconds kScanEvery{1};
   std::chrono::steady_clock::time_point next_scan_{};  // check_deadlines' next walk of the deadlines
+  // No deadline comes before this: the last walk's next_deadline(), lowered by each deadline set
+  // since (due_by). wait() sleeps until then, not walking every assignment after each event.
+  std::chrono::steady_clock::time_point soonest_{};
+  void due_by(std::chrono::steady_clock::time_point t) { soonest_ = std::min(soonest_, t); }
   // The call addressed to an assignment's agent: assign (again) or cancel.
   bus::Call assignment_call(int step, const Assignment& a, bus::CallKind kind = bus::CallKind::assign) const;
   // Writes that call on the assignment's channel (the agent's, or the fleet's).
