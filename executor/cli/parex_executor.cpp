@@ -45,7 +45,7 @@ struct Flags {
   int max_runs = 1, check_threads = 2;
   int renew_every = 1000;      // --serve on Cyclone DDS: runs between renewals of the bus
   int max_bidders = 8;
-  int ask_all_up_to = 32;
+  int ask_all_up_to = 8;
   double plan_timeout = 60.0;  // --serve: a request without a plan
   std::size_t max_text = parex::bus::kTextMax;
   int domain_id = 0, wait_agents = 0, bid_retries = 3, lease_ms = 1000;

@@ -70,10 +70,11 @@ struct DispatchOptions {
   // that were not asked would be, asks a few of those. With 100 interchangeable agents, one
   // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
   int max_bidders = 8;
-  // ... but a step that at most this many can do is called of all of them: on 20 agents, asking
-  // 8 took 1.09-1.13 x the critical path against 1.05-1.10 asking all (the second rounds cost
-  // more than twenty bids do); on 100, 1.41-2.33 against 4.24-4.63 and failures (README).
-  int ask_all_up_to = 32;
+  // ... but a step that at most this many (and at most max_bidders) can do is called of all of
+  // them. Asking a few of 10 or 20 interchangeable agents took 1.02-1.06 x the critical path
+  // against 1.03-1.13 asking all, at half the executor's CPU per step (README); asking 8 of 100,
+  // 1.13-1.26 against 4.24-4.63 and failures.
+  int ask_all_up_to = 8;
 };
 
 struct AgentView {
