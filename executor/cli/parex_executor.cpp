@@ -461,7 +461,7 @@ int main(int argc, char** argv) {
   dds->add_option("--max-bidders", f.max_bidders,
                   "most agents asked for bids on a step that more can do, on their channels: those that would be free when it can start "
                   "(those that run a predecessor first), then the others; at least two, more while they are asked in no other call (a "
-                  "retry asks all; agents not asked that would be free are asked when all those asked were taken); 0: every capable agent")
+                  "retry asks all; agents not asked that would start it sooner are asked when all those asked were taken); 0: every capable agent")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
   dds->add_option("--ask-all-up-to", f.ask_all_up_to, "a step that at most this many agents can do is called of all of them (--max-bidders is for bigger fleets)")

@@ -67,7 +67,8 @@ struct DispatchOptions {
   // asked in no other open call, but at least two: a burst of calls (a layer of a hundred
   // interchangeable steps) then spreads over the fleet. The others never see the call; a retry
   // asks them all. An award whose best bidder would not be free in time, while capable agents
-  // that were not asked would be, asks a few of those. With 100 interchangeable agents, one
+  // that were not asked would start the step sooner (by more than two rounds of bidding), asks
+  // a few of those, up to four rounds over. With 100 interchangeable agents, one
   // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
   int max_bidders = 8;
   // ... but a step that at most this many (and at most max_bidders) can do is called of all of
