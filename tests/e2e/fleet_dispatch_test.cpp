@@ -145,8 +145,9 @@ INSTANTIATE_TEST_SUITE_P(VendorPairs, FirstCall,
 // loaded 2-core machine (21 processes woken by every call); with shorter steps an agent that
 // has already finished may rightly win a second step of the same layer. Auctions at enabling
 // only (--no-bid-ahead): the awards of calls that close together are what this pins. Each call
-// asks eight of the twenty (--max-bidders 8, --ask-all-up-to 0: as in a fleet of more than 32);
-// an award whose eight were all taken by the awards before it asks idle ones that were not asked.
+// asks a few of the twenty (--max-bidders 8, --ask-all-up-to 0, the default since it was 32);
+// an award whose bidders were all taken by the awards before it asks agents not asked that would
+// start it sooner.
 TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
   const int d = test::domain::id();
   const sim::Lattice l{20, 3, false};

@@ -314,7 +314,8 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
     bool before;  // it fits and runs one of the step's predecessors
     bool fits;
     int asked;    // open calls it is asked in (of those that ask a few)
-    double free;  // fits: when its work before the step ends; does not: when the step could start
+    double free;  // fits: when its work before the step ends; does not: when the step could start,
+                  // one duration later for each open call it is asked in (each may take it first)
   };
   std::vector<Rank> rank;
   rank.reserve(ready.size());
@@ -322,9 +323,9 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
   for (const auto& id : ready) {
     const Slot slot = slot_for(id, ahead, enabled, call.expected_duration);
     const bool fits = slot.start <= enabled + kSame;
-    const double free = fits ? slot.before : slot.start;
     const auto n = asked_.find(id);
     const int asked = n == asked_.end() ? 0 : n->second;
+    const double free = fits ? slot.before : slot.start + asked * call.expected_duration;
     rank.push_back({&id, fits && runs_one_before(id, call.step), fits, asked, free});
     fresh += fits && asked == 0;
   }
@@ -332,7 +333,8 @@ std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call,
     if (ra.before != rb.before) return ra.before;
     if (ra.fits != rb.fits) return ra.fits;
     // Of those that fit, the one asked in fewer open calls, then the one free latest (it leaves
-    // the ones free sooner to other steps); of the others, the one that could start first.
+    // the ones free sooner to other steps); of the others, the one that could start first,
+    // counting a duration for each open call it is asked in.
     // (Times compared exactly: a tolerance here would not be a strict weak order.)
     if (ra.fits && ra.asked != rb.asked) return ra.asked < rb.asked;
     if (ra.free != rb.free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
@@ -438,7 +440,7 @@ std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_w
   return windows_.erase(it);
 }
 
-void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among, int round) {
+std::string DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool reserve, const std::vector<std::string>& among, int round) {
   BidWindow w;
   w.call = call;
   w.call_id = new_call_id();
@@ -462,7 +464,7 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
     w.bids[capable.front()] = Offer{call.expected_duration, Clock::now()};
     w.expected.insert(capable.front());
     award(w);
-    return;
+    return w.call_id;
   }
   const std::vector<std::string> asked =
       attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable, reserve) : choose_bidders(call, among, reserve, true));
@@ -495,12 +497,13 @@ void DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, bool re
   const auto& [id, window] = *windows_.emplace(w.call_id, std::move(w)).first;
   if (!window.direct) {
     calls_->write(c);
-    return;
+    return id;
   }
   for (const auto& a : window.expected) {
     c.target_agent = a;
     direct_.at(a).writer->write(c);
   }
+  return id;
 }
 
 double DdsDispatcher::left_of(const Assignment& a) const {
@@ -813,7 +816,8 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
     ag->second.alive = true;  // an agent we had given up on is back: it answers
   }
   lost_since_.erase(bid.agent_id);  // reported lost, it answers: it keeps its steps
-  if (it->second.bids.empty() && it->second.attempt == 0) {
+  if (!it->second.heard && bid.call_id == it->first && it->second.attempt == 0) {
+    it->second.heard = true;  // the first bid on this very call (not one redirected from an earlier call)
     const double took = std::chrono::duration<double>(Clock::now() - it->second.opened).count() / options_.time_scale;
     bid_round_ = bid_round_ == 0.0 ? took : bid_round_ + (took - bid_round_) / 8.0;
   }
@@ -919,7 +923,10 @@ void DdsDispatcher::award(const BidWindow& w) {
   // sooner, and after kMostRounds.)
   if (w.chosen && best_start > enabled + kSame && w.round < kMostRounds) {
     if (const auto sooner = sooner_and_not_asked(w, ahead, enabled, best_start); !sooner.empty()) {
-      call_for_bids(w.call, w.attempt, ahead, sooner, w.round + 1);
+      // The bids of this window count in the next too (taken again by then, or not): the step
+      // goes to the best of all those asked, and a round never asks an agent twice.
+      const std::string next = call_for_bids(w.call, w.attempt, ahead, sooner, w.round + 1);
+      if (auto n = windows_.find(next); n != windows_.end()) n->second.bids.insert(w.bids.begin(), w.bids.end());
       return;
     }
   }
@@ -1052,7 +1059,10 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   lost_since_.erase(a.agent);   // ... and say it is there (reported lost: a renewal)
   if (a.started && s.state == bus::ActionState::assigned && s.message == bus::kReserved) return;  // from before the start
   if (!bus::is_forward(a.last, s.state) && !(s.state == bus::ActionState::assigned && !a.acknowledged)) return;
-  if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) a.acknowledged = true;
+  if (s.state == bus::ActionState::assigned || s.state == bus::ActionState::running) {
+    a.acknowledged = true;
+    due_by(a.last_heard + options_.silence + std::chrono::milliseconds(1));  // its silence deadline from now on
+  }
   if (s.state != bus::ActionState::assigned) a.last = s.state;
   switch (s.state) {
     case bus::ActionState::running:

@@ -693,12 +693,15 @@ TEST(DdsDispatcher, AStepIsCalledForBidsFromAgentsThatWouldBeFreeNotFromABusyOne
   EXPECT_EQ(fleet.saw[2], (std::set<std::string>{"a2", "a3"})) << "step 2 was called of a1, which was busy";
 }
 
-// Three agents, max_bidders 2: a1 runs step 0 and a2 step 3, so steps 1 and 2, called at once,
-// are both called of a3 (the only one free) and of a1. Step 1 goes to a3. Then a2 ends step 3,
-// and only then do step 2's bids come: both its bidders are busy, and a2, which it did not
-// ask, is free. Step 2 is called again, of a2, and goes to it.
+// Three agents, max_bidders 2: a1 runs step 0 (100 s) and a2 step 3 (300 s), so steps 1 and 2,
+// called at once, are both called of a3 (the only one free) and of a1 (busy for less long than
+// a2, even counting a duration for step 1's call). Step 1 goes to a3. Then a2 ends step 3, and
+// only then do step 2's bids come: both its bidders are busy, and a2, which it did not ask, is
+// free. Step 2 is called again, of a2, and goes to it.
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) {
-  Rig rig(few_bidders("run-free-0001-aaaa"), {"a1", "a2", "a3"});
+  dispatch::DispatchOptions o = few_bidders("run-free-0001-aaaa");
+  o.bid_retries = 0;  // a window that times out fails the step: no retry that asks every agent
+  Rig rig(o, {"a1", "a2", "a3"});
   auto& dispatcher = rig.dispatcher;
   auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 3);
@@ -707,7 +710,7 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
   dispatcher.begin(4);
   dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
   ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
-  dispatcher.start({3, "move", {"r", "x3", "y"}, 100.0});
+  dispatcher.start({3, "move", {"r", "x3", "y"}, 300.0});
   ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
   {
     std::lock_guard l(fleet.m);
@@ -753,7 +756,9 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
 // which it did not ask, is busy too, but ends 70 s sooner: step 2 is called again, of a2, and
 // goes to it. (Asking again only agents that would be free in time queued it 100 s behind.)
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentThatStartsItSooner) {
-  Rig rig(few_bidders("run-soon-0001-aaaa"), {"a1", "a2", "a3", "a4"});
+  dispatch::DispatchOptions o = few_bidders("run-soon-0001-aaaa");
+  o.bid_retries = 0;  // a window that times out fails the step: no retry that asks every agent
+  Rig rig(o, {"a1", "a2", "a3", "a4"});
   auto& dispatcher = rig.dispatcher;
   auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 4);

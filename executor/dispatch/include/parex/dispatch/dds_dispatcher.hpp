@@ -71,10 +71,11 @@ struct DispatchOptions {
   // a few of those, up to four rounds over. With 100 interchangeable agents, one
   // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
   int max_bidders = 8;
-  // ... but a step that at most this many (and at most max_bidders) can do is called of all of
-  // them. Asking a few of 10 or 20 interchangeable agents took 1.02-1.06 x the critical path
-  // against 1.03-1.13 asking all, at half the executor's CPU per step (README); asking 8 of 100,
-  // 1.13-1.26 against 4.24-4.63 and failures.
+  // ... but a step that at most this many (or max_bidders, if that is more) can do is called of
+  // all of them. Asking a few of 10 or 20 interchangeable agents took 1.02-1.06 x the critical
+  // path against 1.03-1.13 asking all, at about two thirds of the executor's CPU per step
+  // (README); asking a few of 100, 1.10-1.15 (Cyclone DDS) and 1.23-1.38 (Fast DDS) against
+  // 4.24-4.63 and failures.
   int ask_all_up_to = 8;
 };
 
@@ -181,6 +182,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
     std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
     int round = 0;  // how many times before this window award() asked others for the step
+    bool heard = false;  // a bid on this window's own call came (bid_round_ counts the first)
     std::chrono::steady_clock::time_point opened;
   };
   struct Assignment {
@@ -230,7 +232,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void on_status(const bus::ActionStatus& status);
   // `among`, when not empty: the agents to choose the bidders from, not every capable one, in
   // the `round`-th window award() opens for the step.
-  void call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {}, int round = 0);
+  // Returns the new window's call id.
+  std::string call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {}, int round = 0);
   // The capable agents that `w` did not ask (max_bidders left them out) and that could start its
   // step (enabled in `enabled` plan seconds; at once unless `ahead`) sooner than `start` by more
   // than two rounds of bidding take, of those whose channels are in step.
@@ -305,7 +308,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
   // The agents of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of them
   // when they are no more than ask_all_up_to, or when fewer than max_bidders have a channel
-  // ready (unless `again`: a second round of a step's auction, among agents it did not ask).
+  // ready (unless `again`: a later round of a step's auction, from award(), among agents not
+  // asked yet).
   // Otherwise those that would be free when the step can start come first (`ahead`: when its
   // predecessors end), and of them those asked in no other open call; as many of those are
   // asked, from two up to max_bidders, so that a burst of calls spreads over the fleet.
