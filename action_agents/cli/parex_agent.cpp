@@ -50,6 +50,12 @@ int main(int argc, char** argv) {
                  "time (0.10.2 frees the keys a process wrote only with it); one --id only; 0: never")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  int announce_every = 250;
+  app.add_option("--announce-every", announce_every,
+                 "busy and idle (parex/agent) announced at most once per this many milliseconds: a change within goes out at the end "
+                 "of it, as the agent then is; 0: at every change")
+      ->check(CLI::Range(0, 600000))
+      ->capture_default_str();
   app.add_option("--lease", lease_ms, "liveliness lease, milliseconds")->check(CLI::Range(50, 600000))->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -111,6 +117,7 @@ int main(int argc, char** argv) {
         fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN or --fleet FILE\n", id);
         return 2;
       }
+      p.options.announce_every = std::chrono::milliseconds(announce_every);
       planned.push_back(std::move(p));
     }
     // The agents of this process, stopped together by a signal.

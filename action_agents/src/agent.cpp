@@ -59,6 +59,16 @@ void Agent::stop() {
 }
 
 void Agent::announce() {
+  if (options_.announce_every.count() > 0 && announced_ != Clock::time_point{} && Clock::now() - announced_ < options_.announce_every) {
+    announce_due_ = true;  // run() announces it at the end of the period
+    return;
+  }
+  announce_now();
+}
+
+void Agent::announce_now() {
+  announced_ = Clock::now();
+  announce_due_ = false;
   bus::AgentInfo info;
   info.agent_id = options_.id;
   info.capabilities = options_.capabilities;
@@ -317,6 +327,7 @@ void Agent::run() {
     std::deque<bus::Call> calls;
     // Sleep until a call arrives, some work may finish, or a progress report is due.
     auto until = Clock::now() + options_.idle_wake;
+    if (announce_due_) until = std::min(until, announced_ + options_.announce_every);
     for (const auto& w : work_) {
       until = std::min(until, w.last_report + options_.progress_period);
       if (!w.running) continue;  // queued: it starts when running work ends (a wake below)
@@ -331,6 +342,7 @@ void Agent::run() {
     }
     for (const auto& c : calls) on_call(c);
     poll_work();
+    if (announce_due_ && Clock::now() >= announced_ + options_.announce_every) announce_now();
     renew_when_idle();
   }
 }

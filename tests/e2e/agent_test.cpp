@@ -191,3 +191,70 @@ TEST(AgentNeverTwice, AStepStartedAndCancelledIsNotBidForAndIsRefusedAtOnce) {
   statuses.reset();
   bid_reader.reset();
 }
+
+// An agent announces busy and idle (parex/agent) at most once per announce_every: eight short
+// steps one after another are sixteen changes, and a fleet of a hundred agents announcing each
+// one cost the executor a sample per agent at every turn of a layer. The changes within a period
+// go out at its end, as the agent then is: the last announcement says idle.
+TEST(AgentAnnouncements, ABurstOfChangesIsAnnouncedOncePerPeriodEndingWithTheNewestState) {
+  const int d = test::domain::id();
+  auto agent_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  agents::AgentOptions ao;
+  ao.id = "quiet-agent";
+  ao.capabilities = {bus::parse_capability("work *")};
+  ao.time_scale = 0.01;  // a step of 1 plan s: 10 ms
+  ao.announce_every = 400ms;
+  RunningAgent agent(*agent_bus, ao);
+
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto calls = exec_bus->writer<bus::Call>();
+  std::mutex m;
+  std::vector<bus::ActionStatus> seen;
+  std::vector<std::pair<bus::AgentInfo, Clock::time_point>> infos;
+  auto statuses = exec_bus->reader<bus::ActionStatus>({[&](const bus::ActionStatus& s) {
+                                                          std::lock_guard l(m);
+                                                          seen.push_back(s);
+                                                        },
+                                                        {}});
+  auto info_reader = exec_bus->reader<bus::AgentInfo>({[&](const bus::AgentInfo& a) {
+                                                         std::lock_guard l(m);
+                                                         if (a.agent_id == ao.id) infos.emplace_back(a, Clock::now());
+                                                       },
+                                                       {}});
+  auto ended = [&](int step) {
+    std::lock_guard l(m);
+    return std::any_of(seen.begin(), seen.end(), [&](const bus::ActionStatus& s) { return s.step_id == step && s.state == bus::ActionState::succeeded; });
+  };
+  const std::string run = "run-quiet-0001-aaaa";
+  const auto from = Clock::now();
+  for (int step = 0; step < 8; ++step) {
+    bus::Call c;
+    c.run_id = run;
+    c.step_id = step;
+    c.call_id = "quiet-" + std::to_string(step);
+    c.kind = bus::CallKind::assign;
+    c.action = "work";
+    c.args = {"t" + std::to_string(step)};
+    c.expected_duration = 1.0;
+    c.target_agent = ao.id;
+    // Written again until it ended (a first call to a new reader may be lost; a repeat of an
+    // accepted step is not run again).
+    const auto deadline = Clock::now() + 20s;
+    while (!ended(step) && Clock::now() < deadline) {
+      calls->write(c);
+      std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_TRUE(ended(step)) << "step " << step << " did not end";
+  }
+  const auto burst = Clock::now() - from;
+  std::this_thread::sleep_for(1200ms);  // the last period's announcement, and no more after it
+  std::lock_guard l(m);
+  const auto announced = std::count_if(infos.begin(), infos.end(), [&](const auto& i) { return i.second >= from; });
+  // One for the first change, one per period of the burst and the wait after, one at the end.
+  const auto periods = std::chrono::duration<double>(burst + 1200ms) / ao.announce_every;
+  EXPECT_LE(static_cast<double>(announced), periods + 2.0) << "the agent announced " << announced << " times over " << periods << " periods";
+  ASSERT_FALSE(infos.empty());
+  EXPECT_EQ(infos.back().first.state, bus::AgentState::idle) << "the newest state, idle, was not announced";
+  statuses.reset();
+  info_reader.reset();
+}

@@ -59,6 +59,11 @@ struct AgentOptions {
   std::chrono::milliseconds poll_period{10};
   std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working
   std::chrono::milliseconds idle_wake{200};        // the longest sleep with nothing due (a stop is looked at)
+  // Busy and idle (parex/agent) are announced at most this often: a change within the period
+  // goes out at its end, as the agent then is. A fleet of a hundred agents announcing each step's
+  // start and end cost the executor a sample per agent at every turn of a layer (README). 0: at
+  // every change.
+  std::chrono::milliseconds announce_every{250};
   // A reservation (a step won ahead of its start) not renewed by the executor for this long is
   // given back (reported CANCELLED): an executor that died must not leave work held forever.
   std::chrono::milliseconds hold_timeout{30000};
@@ -111,7 +116,11 @@ class Agent {
   void begin(Work& w);
   void start_queued();  // starts queued work while there is capacity
   void poll_work();
+  // Busy or idle, and on what, now or (announce_every) at the end of the period.
   void announce();
+  void announce_now();
+  std::chrono::steady_clock::time_point announced_{};  // the last announcement
+  bool announce_due_ = false;                          // a change not announced yet
   void report(const Work& w, bus::ActionState state, double progress, const std::string& message = "", double work_time = 0.0);
   bool can(const bus::Call& c) const;
   double backlog() const;  // plan seconds of work still ahead of a new assignment (held work aside)
