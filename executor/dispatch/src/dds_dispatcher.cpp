@@ -32,6 +32,8 @@ constexpr int kHoldAheadResends = 5;
 constexpr int kMostRounds = 4;
 // A channel's readers are counted again after this (direct_ready).
 constexpr auto kRecountReaders = std::chrono::milliseconds(10);
+// PENDING samples written in one pass of wait() with nothing else to handle.
+constexpr int kAnnounceAtOnce = 50;
 // wait() looks at the deadlines at least this often, should one have been set without due_by.
 constexpr auto kWakeAtLeastEvery = std::chrono::milliseconds(50);
 
@@ -208,8 +210,18 @@ void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>
   t0_ = Clock::now();
   after_ = std::move(after);
   called_duration_.assign(static_cast<std::size_t>(std::max(0, steps)), -1.0);
-  if (!announce) return;
-  for (int s = 0; s < steps; ++s) write_status(s, bus::ActionState::pending, "", "");
+  announce_next_ = 0;
+  announce_end_ = announce ? std::max(0, steps) : 0;
+}
+
+void DdsDispatcher::announce_pending(int most) {
+  for (int written = 0; announce_next_ < announce_end_ && written < most; ++announce_next_) {
+    const int s = announce_next_;
+    // Called for bids (BIDDING, or assigned without an auction) before its turn: past PENDING.
+    if (called_duration_[static_cast<std::size_t>(s)] >= 0.0 || assigned_.count(s)) continue;
+    write_status(s, bus::ActionState::pending, "", "");
+    ++written;
+  }
 }
 
 bool DdsDispatcher::process_until(Clock::time_point until) {
@@ -233,6 +245,7 @@ void DdsDispatcher::drain() {
   for (const auto& i : items) process(i);
   award_closed();
   release_prepared();
+  announce_pending(announce_end_);
 }
 
 bool DdsDispatcher::reserved(int step) const {
@@ -1222,9 +1235,11 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       std::lock_guard lock(inbox_mutex_);
       idle = inbox_.empty();
     }
+    if (idle) announce_pending(kAnnounceAtOnce);
     if (idle && on_idle) on_idle();
     // Not before the next scan: a deadline that passed meanwhile is handled there.
     auto deadline = std::max(std::min(soonest_, Clock::now() + kWakeAtLeastEvery), next_scan_);
+    if (idle && announce_next_ < announce_end_) deadline = Clock::now();  // more to announce: only look for events
     if (!timers_.empty()) {
       const auto at = t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(*timers_.begin() * options_.time_scale));
       deadline = std::min(deadline, at);

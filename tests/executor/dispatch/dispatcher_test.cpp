@@ -190,6 +190,7 @@ TEST(DdsDispatcher, ALateJoinerSeesOnlyTheNewestRunsSteps) {
   o.run_id = "run-cccccccc-0003";
   dispatcher.reset(o);
   dispatcher.begin(3);  // the third run: the first one's steps leave the topic
+  dispatcher.drain();   // its steps are announced PENDING (in a run: when the dispatcher is idle)
   auto late_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
   test::Collector<bus::ActionStatus> seen;
   auto reader = late_bus->reader<bus::ActionStatus>(seen.handlers());
@@ -951,4 +952,34 @@ TEST(DdsDispatcher, AnAgentHoldingAReservationForLaterTakesAShortStepBefore) {
   }
   dispatcher.prepare({4, "move", {"r", "x4", "y"}, 1.0});
   EXPECT_EQ(reserved_to(4), "a2") << "a2 is free for 100 s before its reservation can start";
+}
+
+// The steps of a run are announced PENDING when the dispatcher has nothing else to handle, not
+// all before the first call (1,000 samples took 10 ms ahead of a lattice's first layer). A step
+// called for bids before its turn is never announced PENDING after: its states only move
+// forward.
+TEST(DdsDispatcher, StepsAreAnnouncedPendingWhenIdleAndNeverAfterTheirCall) {
+  Rig rig(few_bidders("run-pend-0001-aaaa"), {"a1", "a2"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
+  wait_for_channels(dispatcher, 2);
+  if (HasFatalFailure()) return;
+  test::Collector<bus::ActionStatus> seen;
+  auto reader = rig.agent_bus->reader<bus::ActionStatus>(seen.handlers());
+
+  dispatcher.begin(200);
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
+  const auto pending = [&](int step) {
+    return seen.count_if([&](const bus::ActionStatus& s) { return s.step_id == step && s.state == bus::ActionState::pending; });
+  };
+  const auto by = std::chrono::steady_clock::now() + 20s;
+  while (pending(199) == 0 && std::chrono::steady_clock::now() < by) {
+    dispatcher.wake_at(dispatcher.now() + 0.02);
+    dispatcher.wait();
+  }
+  for (int step = 1; step < 200; ++step) EXPECT_EQ(pending(step), 1u) << "step " << step << " was not announced PENDING once";
+  EXPECT_EQ(pending(0), 0u) << "step 0, called for bids before its turn came, was announced PENDING";
+  EXPECT_GE(seen.count_if([](const bus::ActionStatus& s) { return s.step_id == 0 && s.state == bus::ActionState::bidding; }), 1u);
+  reader.reset();
 }

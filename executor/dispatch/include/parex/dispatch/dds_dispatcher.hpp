@@ -112,7 +112,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // go to agents whose readers are not matched yet (DDS-NOTES fact 8). Returns the agents that
   // answered.
   int settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit);
-  // Starts the plan clock and (unless resuming) announces the run's steps as PENDING.
+  // Starts the plan clock and (unless resuming) announces the run's steps as PENDING: when the
+  // dispatcher has nothing else to handle, a few at a time (announce_pending), so the first
+  // steps' calls do not wait behind a sample for every step of a long plan. A step called for
+  // bids before its turn is not announced PENDING after (states only move forward).
   // `after[s]`: the steps whose END must come before step s STARTs (the planning graph's). Won
   // ahead, a step cannot start before they end, so an offer to be free sooner counts as one to
   // be free then; and of equal offers the award goes first to an agent that runs one of them,
@@ -121,8 +124,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
   void reset(DispatchOptions options);
-  // Handles what arrived (agents coming and going, bids: closed auctions are awarded), without
-  // blocking; between runs, or to let an auction ahead conclude outside a run.
+  // Handles what arrived (agents coming and going, bids: closed auctions are awarded) and
+  // announces the steps not announced yet, without blocking; between runs, or to let an auction
+  // ahead conclude outside a run.
   void drain();
   // The step is held by its agent, won ahead of its start (the agent acknowledged).
   bool reserved(int step) const;
@@ -251,6 +255,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void release_prepared();
   void forget_prepared(int step);
   std::vector<bt::StepCall> prepared_;
+  // The steps from announce_next_ to announce_end_ are not announced PENDING yet.
+  int announce_next_ = 0;
+  int announce_end_ = 0;
+  void announce_pending(int most);
   void award_closed();
   void award(const BidWindow& w);
   // The work this dispatcher has given the agent and not seen finished, beyond its concurrency
