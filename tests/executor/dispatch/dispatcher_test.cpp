@@ -667,6 +667,30 @@ struct Rig {
   ScriptedFleet fleet;
 };
 
+// few_bidders, with no retry: a window that times out fails the step (a retry would ask every
+// agent, and pass for the round a test is about).
+dispatch::DispatchOptions no_retry(const std::string& run_id) {
+  dispatch::DispatchOptions o = few_bidders(run_id);
+  o.bid_retries = 0;
+  return o;
+}
+
+// a1 runs step 0 (100 s) and a2 step 3 (`step3` s); step 2's bids are held from then on.
+testing::AssertionResult a1_and_a2_busy(Rig& rig, double step3) {
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
+  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
+  if (!wait_for_holders(dispatcher, fleet, 1)) return testing::AssertionFailure() << "step 0 was not assigned";
+  dispatcher.start({3, "move", {"r", "x3", "y"}, step3});
+  if (!wait_for_holders(dispatcher, fleet, 2)) return testing::AssertionFailure() << "step 3 was not assigned";
+  std::lock_guard l(fleet.m);
+  if (fleet.holder[0] != "a1" || fleet.holder[3] != "a2") {
+    return testing::AssertionFailure() << "steps 0 and 3 went to " << fleet.holder[0] << " and " << fleet.holder[3];
+  }
+  fleet.hold = {2};
+  return testing::AssertionSuccess();
+}
+
 }  // namespace
 
 // Three agents can do every step and max_bidders is 2. a1 runs step 0; steps 1 and 2 are
@@ -700,25 +724,14 @@ TEST(DdsDispatcher, AStepIsCalledForBidsFromAgentsThatWouldBeFreeNotFromABusyOne
 // only then do step 2's bids come: both its bidders are busy, and a2, which it did not ask, is
 // free. Step 2 is called again, of a2, and goes to it.
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) {
-  dispatch::DispatchOptions o = few_bidders("run-free-0001-aaaa");
-  o.bid_retries = 0;  // a window that times out fails the step: no retry that asks every agent
-  Rig rig(o, {"a1", "a2", "a3"});
+  Rig rig(no_retry("run-free-0001-aaaa"), {"a1", "a2", "a3"});
   auto& dispatcher = rig.dispatcher;
   auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 3);
   if (HasFatalFailure()) return;
 
   dispatcher.begin(4);
-  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
-  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
-  dispatcher.start({3, "move", {"r", "x3", "y"}, 300.0});
-  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
-  {
-    std::lock_guard l(fleet.m);
-    ASSERT_EQ(fleet.holder[0], "a1");
-    ASSERT_EQ(fleet.holder[3], "a2");
-    fleet.hold = {2};
-  }
+  ASSERT_TRUE(a1_and_a2_busy(rig, 300.0));
   dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
   dispatcher.start({2, "move", {"r", "x2", "y"}, 100.0});
   ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 3)) << "step 1 was not assigned";
@@ -757,25 +770,14 @@ TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentFreeSince) 
 // which it did not ask, is busy too, but ends 70 s sooner: step 2 is called again, of a2, and
 // goes to it. (Asking again only agents that would be free in time queued it 100 s behind.)
 TEST(DdsDispatcher, AStepWhoseFewBiddersWereAllTakenIsCalledOfAnAgentThatStartsItSooner) {
-  dispatch::DispatchOptions o = few_bidders("run-soon-0001-aaaa");
-  o.bid_retries = 0;  // a window that times out fails the step: no retry that asks every agent
-  Rig rig(o, {"a1", "a2", "a3", "a4"});
+  Rig rig(no_retry("run-soon-0001-aaaa"), {"a1", "a2", "a3", "a4"});
   auto& dispatcher = rig.dispatcher;
   auto& fleet = rig.fleet;
   wait_for_channels(dispatcher, 4);
   if (HasFatalFailure()) return;
 
   dispatcher.begin(5);
-  dispatcher.start({0, "move", {"r", "x0", "y"}, 100.0});
-  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 1));
-  dispatcher.start({3, "move", {"r", "x3", "y"}, 30.0});
-  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2));
-  {
-    std::lock_guard l(fleet.m);
-    ASSERT_EQ(fleet.holder[0], "a1");
-    ASSERT_EQ(fleet.holder[3], "a2");
-    fleet.hold = {2};
-  }
+  ASSERT_TRUE(a1_and_a2_busy(rig, 30.0));
   dispatcher.start({1, "move", {"r", "x1", "y"}, 100.0});
   dispatcher.start({4, "move", {"r", "x4", "y"}, 100.0});
   dispatcher.start({2, "move", {"r", "x2", "y"}, 2.0});
