@@ -46,6 +46,21 @@ struct RunningAgent {
   std::thread thread;
 };
 
+// The assignment of step `step` of `run` (work tSTEP, 1 plan s) to `agent`, under call id
+// PREFIX-STEP.
+bus::Call assignment(const std::string& run, int step, const std::string& prefix, const std::string& agent) {
+  bus::Call c;
+  c.run_id = run;
+  c.step_id = step;
+  c.call_id = prefix + "-" + std::to_string(step);
+  c.kind = bus::CallKind::assign;
+  c.action = "work";
+  c.args = {"t" + std::to_string(step)};
+  c.expected_duration = 1.0;
+  c.target_agent = agent;
+  return c;
+}
+
 }  // namespace
 
 TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
@@ -79,15 +94,7 @@ TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
   const std::string run = "run-queue-0001-aaaa";
   // Assigned (again until the agent says so: a first call to a new reader may be lost).
   auto assign = [&](int step) {
-    bus::Call c;
-    c.run_id = run;
-    c.step_id = step;
-    c.call_id = "queue-call-" + std::to_string(step);
-    c.kind = bus::CallKind::assign;
-    c.action = "work";
-    c.args = {"t" + std::to_string(step)};
-    c.expected_duration = 1.0;  // 0.3 s
-    c.target_agent = ao.id;
+    const bus::Call c = assignment(run, step, "queue-call", ao.id);  // 1 plan s: 0.3 s
     const auto deadline = Clock::now() + 30s;
     while (!first(step, bus::ActionState::assigned) && Clock::now() < deadline) {
       calls->write(c);
@@ -228,15 +235,7 @@ TEST(AgentAnnouncements, ABurstOfChangesIsAnnouncedOncePerPeriodEndingWithTheNew
   const std::string run = "run-quiet-0001-aaaa";
   const auto from = Clock::now();
   for (int step = 0; step < 8; ++step) {
-    bus::Call c;
-    c.run_id = run;
-    c.step_id = step;
-    c.call_id = "quiet-" + std::to_string(step);
-    c.kind = bus::CallKind::assign;
-    c.action = "work";
-    c.args = {"t" + std::to_string(step)};
-    c.expected_duration = 1.0;
-    c.target_agent = ao.id;
+    const bus::Call c = assignment(run, step, "quiet", ao.id);
     // Written again until it ended (a first call to a new reader may be lost; a repeat of an
     // accepted step is not run again).
     const auto deadline = Clock::now() + 20s;
