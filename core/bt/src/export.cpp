@@ -1,6 +1,7 @@
 // Trees as an indented outline, Graphviz DOT, and BehaviorTree.CPP v4 / Groot2 XML.
 #include <tinyxml2.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "parex/bt/tree.hpp"
@@ -16,6 +17,19 @@ std::string label(const Node& n, const graph::PlanGraph& g) {
     default: return to_string(n.kind);
   }
 }
+
+// tinyxml2 indents four spaces a level, so a deep tree's file is mostly blanks (its size grows
+// with nodes times depth). Two spaces a level up to kIndentLevels levels, then no deeper: the
+// file grows with the number of nodes, and the top of the tree still reads as an outline.
+class BoundedIndentPrinter final : public tinyxml2::XMLPrinter {
+ public:
+  static constexpr int kIndentLevels = 12;
+
+ protected:
+  void PrintSpace(int depth) override {
+    for (int i = 0; i < std::min(depth, kIndentLevels); ++i) Write("  ");
+  }
+};
 
 std::string plain(const std::string& text) {  // "(move r a b)" -> "move r a b"
   std::string s = text;
@@ -186,7 +200,7 @@ GrootTree groot_tree(const Tree& t, const graph::PlanGraph& g) {
   declare("Condition", "CheckAtEnd", {"step"});
   declare("Action", "ApplyAtEnd", {"step"});
 
-  tinyxml2::XMLPrinter printer;
+  BoundedIndentPrinter printer;
   doc.Print(&printer);
   out.xml = std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n") + printer.CStr();
   return out;

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 #include <tinyxml2.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "../graph/graph_fixtures.hpp"
 #include "parex/bt/tree.hpp"
@@ -257,6 +259,60 @@ TEST(GrootExport, ALongChainStaysFlatEnoughToLoad) {
   expect_loads_in_btcpp(bt::to_groot(compact, g));
   const auto paper = bt::build_paper(g);
   EXPECT_LE(paper.depth(), 3);  // nested Sequences flatten into one
+}
+
+namespace {
+
+// A lattice of `width` columns and `layers` layers: step (l, j) needs steps (l-1, j) and
+// (l-1, j+1 mod width), as parex-bench fleet's lattices do.
+graph::PlanGraph lattice_graph(int width, int layers) {
+  std::vector<graph::StepInfo> steps;
+  std::vector<graph::Edge> edges;
+  for (int l = 0; l < layers; ++l) {
+    for (int j = 0; j < width; ++j) {
+      const int s = l * width + j;
+      steps.push_back({s, "a", {}, "(a)", static_cast<double>(l), 1.0, s + 1});
+      if (l == 0) continue;
+      for (int p : {(l - 1) * width + j, (l - 1) * width + (j + 1) % width}) {
+        edges.push_back({graph::node_of(p, At::end), graph::node_of(s, At::start), graph::EdgeKind::causal, "x"});
+      }
+    }
+  }
+  return graph::PlanGraph::from_edges(steps, edges, true);
+}
+
+}  // namespace
+
+TEST(GrootExport, TheFileGrowsWithTheNodesNotWithTheirDepth) {
+  struct Export {
+    std::size_t bytes = 0;
+    std::size_t nodes = 0;
+    int depth = 0;
+    std::size_t widest_indent = 0;
+    std::string xml;
+  };
+  auto export_lattice = [](int width, int layers) {
+    const auto g = lattice_graph(width, layers);
+    const auto tree = bt::build_compact(g);
+    const auto groot = bt::groot_tree(tree, g);
+    Export e{groot.xml.size(), groot.nodes.size(), tree.depth(), 0, groot.xml};
+    std::istringstream lines(groot.xml);
+    for (std::string line; std::getline(lines, line);) e.widest_indent = std::max(e.widest_indent, line.find_first_not_of(' '));
+    return e;
+  };
+  // The small one stays within the 100 levels Debian's tinyxml2 parses (BehaviorTree.CPP's own
+  // copy takes 256), so it is also loaded.
+  const Export small = export_lattice(10, 20);
+  const Export large = export_lattice(10, 500);  // 5,000 steps
+  expect_loads_in_btcpp(small.xml);
+  ASSERT_GT(large.depth, 4 * small.depth) << "the larger lattice's tree should nest much deeper";
+  EXPECT_LT(large.bytes, 10u * 1000 * 1000);
+  EXPECT_LE(large.widest_indent, 24u);
+  // Twenty-five times the nodes at several times the depth: about the same bytes per node.
+  const double small_per_node = static_cast<double>(small.bytes) / static_cast<double>(small.nodes);
+  const double large_per_node = static_cast<double>(large.bytes) / static_cast<double>(large.nodes);
+  EXPECT_LT(large_per_node, 1.2 * small_per_node) << small.bytes << " bytes for " << small.nodes << " nodes (depth " << small.depth
+                                                   << ") against " << large.bytes << " for " << large.nodes << " (depth " << large.depth << ")";
 }
 
 TEST(TreeCorpus, EveryCorpusPlanBuildsBothTrees) {
