@@ -48,6 +48,7 @@ add_subdirectory(core)
 add_subdirectory(executor)
 add_subdirectory(action_agents)
 add_subdirectory(planner_bridge)
+add_subdirectory(tools)
 
 if(PAREX_BUILD_TESTS)
   enable_testing()

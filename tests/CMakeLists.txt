@@ -37,6 +37,11 @@ set_tests_properties(bench.dds_rtt_runs_all_four_pairs PROPERTIES
   PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ +[0-9.]+"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
 
+# The folders are the layers: each includes only the modules below it (tests/layers/).
+add_test(NAME layers.every_include_is_within_its_folders_layer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers.every_include_is_within_its_folders_layer PROPERTIES TIMEOUT 60 LABELS unit)
+
 # core/pddl: no network, no processes.
 add_executable(pddl_tests
   core/pddl/parser_test.cpp core/pddl/errors_test.cpp core/pddl/plan_test.cpp
