@@ -21,82 +21,10 @@
 #include "parex/bt/dispatcher.hpp"
 #include "parex/bus/bus.hpp"
 #include "parex/bus/recent.hpp"
+#include "parex/dispatch/auction_state.hpp"
+#include "parex/dispatch/dispatch_options.hpp"
 
 namespace parex::dispatch {
-
-struct DispatchOptions {
-  std::string run_id;
-  double time_scale = 1.0;  // wall seconds per plan second
-  std::chrono::milliseconds bid_timeout{2000};
-  int bid_retries = 3;      // calls for bids after the first, before the step fails
-  // A call for bids is written again to the agents that have not answered yet, first after
-  // this, then at doubling intervals (up to the bid timeout): a call written just after
-  // discovery can be lost (DDS-NOTES fact 8), and a re-send fetches it in milliseconds.
-  std::chrono::milliseconds first_resend{20};
-  // Bidding ahead: a step the runtime prepares (its START waits only on work under way) is
-  // auctioned then; the winner holds it, and start() is one message. Reservations are
-  // renewed at this period (agents give back one not renewed for 30 s).
-  bool bid_ahead = true;
-  // A step only one live agent can do is assigned (or reserved) to it without a call for bids
-  // once that agent has answered and its channel is in step: one bidder decides nothing.
-  // Off: every step is auctioned (parex-bench dispatch times an auction so).
-  bool assign_sole_agent = true;
-  std::chrono::milliseconds hold_refresh{10000};
-  enum class OnAgentLoss { rebid, fail };
-  OnAgentLoss on_agent_loss = OnAgentLoss::rebid;  // when the agent running a step loses liveliness
-  // An agent that reported nothing on a step it runs for this long is treated as lost (agents
-  // report progress every 0.5 s). DDS liveliness alone is not enough: Fast DDS 2.9 readers
-  // matched to several writers reported a killed one only at the participant lease (~20 s).
-  std::chrono::milliseconds silence{2000};
-  // An agent whose liveliness DDS reports lost keeps its steps this long: seen again meanwhile
-  // (it renewed its bus, Bus::renew, or its link came back), it still has them. Otherwise they
-  // are given up (rebid or fail, by on_agent_loss).
-  // Seen again, or heard (a bid, a ping's answer, a report on its step), it keeps them. Longer
-  // than an agent's progress period (0.5 s): a loss reported late (Fast DDS: at the participant
-  // lease) is answered by the next progress report of a running step. At most half of silence.
-  std::chrono::milliseconds loss_grace{1000};
-  // Calls to one agent (assignments, reservations, starts, cancels, and calls for bids that
-  // only a few agents can answer) go on that agent's channel (Bus::call_writer_to) once it
-  // answered a ping there, so the other agents' participants never receive them. Off: every
-  // call goes to the whole fleet, as before (for comparison in benchmarks).
-  bool direct_calls = true;
-  // A step that more agents can do is called for bids from at most this many of them, each on
-  // its channel: first those that would be free when the step can start (now, or when its
-  // predecessors end) and run one of its predecessors, then the others that would be free, those
-  // asked in fewer open calls first, then the rest. As many are asked as would be free and are
-  // asked in no other open call, but at least two: a burst of calls (a layer of a hundred
-  // interchangeable steps) then spreads over the fleet. The others never see the call; a retry
-  // asks them all. An award whose best bidder would not be free in time, while capable agents
-  // that were not asked would start the step sooner (by more than two rounds of bidding), asks
-  // a few of those, up to four rounds over. With 100 interchangeable agents, one
-  // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
-  int max_bidders = 8;
-  // ... but a step that at most this many (or max_bidders, if that is more) can do is called of
-  // all of them. Asking a few of 10 or 20 interchangeable agents took 1.02-1.06 x the critical
-  // path against 1.03-1.13 asking all, at about two thirds of the executor's CPU per step
-  // (README); asking a few of 100, 1.10-1.15 (Cyclone DDS) and 1.23-1.38 (Fast DDS) against
-  // 4.24-4.63 and failures.
-  int ask_all_up_to = 8;
-};
-
-struct AgentView {
-  std::string id;
-  std::vector<bus::Capability> capabilities;
-  bus::AgentState state = bus::AgentState::idle;
-  int concurrency = 1;  // steps it runs at once (its announcement)
-  bool alive = true;
-  bool answered_ping = false;
-  bool answered = false;  // it has bid (or answered a ping) on this dispatcher's calls: calls reach it
-};
-
-// A bid or an assignment, for the trace.
-struct DispatchNote {
-  std::string event;  // "bid", "assign" or "rebid" (the agent running it was lost)
-  int step = -1;
-  std::string agent;
-  double cost = 0.0;
-  double t = 0.0;
-};
 
 class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
  public:
@@ -165,67 +93,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   };
   using Item = std::variant<bus::Bid, bus::ActionStatus, AgentSeen, AgentLost>;
 
-  struct Offer {
-    double cost = 0.0;
-    std::chrono::steady_clock::time_point at;  // when it arrived (a repeat refreshes it)
-  };
-  struct BidWindow {
-    bt::StepCall call;
-    std::string call_id;
-    bus::Call message;  // the call for bids, as written (re-sent to agents that did not answer)
-    int attempt = 0;
-    std::chrono::steady_clock::time_point deadline;
-    std::chrono::steady_clock::time_point next_resend;
-    std::chrono::milliseconds resend_every{20};
-    std::set<std::string> expected;  // live capable agents (when the call went out, and since)
-    std::map<std::string, Offer> bids;
-    bool reserve = false;          // an auction ahead of the step's start
-    bool start_requested = false;  // ... and the step was started before it closed
-    bool starts_now() const { return !reserve || start_requested; }  // its winner starts at once
-    bool direct = false;           // written to each expected agent's channel, not to the fleet
-    bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
-    std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
-    int round = 0;  // how many times before this window award() asked others for the step
-    bool heard = false;  // a bid on this window's own call came (bid_round_ counts the first)
-    std::chrono::steady_clock::time_point opened;
-  };
-  struct Assignment {
-    bt::StepCall call;
-    std::string call_id;
-    std::string agent;
-    double cost = 0.0;
-    int resends = 0;
-    bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
-    bool finished = false;
-    bool reserved = false;  // held by the agent until the start call
-    bool started = false;   // ... which was sent: acknowledged by ASSIGNED (not "reserved") or RUNNING
-    std::optional<std::chrono::steady_clock::time_point> running_since;  // its RUNNING report
-    std::chrono::steady_clock::time_point assigned_at;
-    std::chrono::steady_clock::time_point next_refresh;
-    std::chrono::steady_clock::time_point ack_deadline;
-    std::chrono::steady_clock::time_point last_heard;
-    bus::ActionState last = bus::ActionState::assigned;
-    // Its calls go on the agent's channel (decided when it is made, so that they all travel on
-    // one writer and arrive in the order written: a start never overtakes its reservation).
-    bool direct = false;
-  };
-  // The channel of calls to one agent, used once the agent answered a ping written on it: a
-  // call written just after a match can be lost (DDS-NOTES fact 8).
-  struct Direct {
-    std::unique_ptr<bus::Writer<bus::Call>> writer;
-    bool ready = false;  // the agent answered a ping written here
-    int matched = 0;     // readers matched when the answered ping was written (another count: ask again)
-    int pinged_matched = 0;
-    std::chrono::steady_clock::time_point counted;  // when its readers were last counted (direct_ready)
-    std::chrono::milliseconds ping_every{20};
-    std::chrono::steady_clock::time_point next_ping;
-    // Not used again until the agent answers a ping; the first goes at once.
-    void ask_again(std::chrono::milliseconds first_resend) {
-      ready = false;
-      ping_every = first_resend;
-      next_ping = std::chrono::steady_clock::now();
-    }
-  };
+  using Offer = detail::Offer;
+  using BidWindow = detail::BidWindow;
+  using Assignment = detail::Assignment;
+  using Direct = detail::Direct;
 
   void enqueue(Item item);
   void process(const Item& item);

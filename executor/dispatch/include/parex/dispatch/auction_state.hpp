@@ -1,0 +1,83 @@
+// The DDS dispatcher's records of one auction and one assignment, and of the channel to one
+// agent: plain state, kept by DdsDispatcher (its private types; not an interface of their own).
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "parex/bt/dispatcher.hpp"
+#include "parex/bus/bus.hpp"
+
+namespace parex::dispatch::detail {
+
+struct Offer {
+  double cost = 0.0;
+  std::chrono::steady_clock::time_point at;  // when it arrived (a repeat refreshes it)
+};
+
+struct BidWindow {
+  bt::StepCall call;
+  std::string call_id;
+  bus::Call message;  // the call for bids, as written (re-sent to agents that did not answer)
+  int attempt = 0;
+  std::chrono::steady_clock::time_point deadline;
+  std::chrono::steady_clock::time_point next_resend;
+  std::chrono::milliseconds resend_every{20};
+  std::set<std::string> expected;  // live capable agents (when the call went out, and since)
+  std::map<std::string, Offer> bids;
+  bool reserve = false;          // an auction ahead of the step's start
+  bool start_requested = false;  // ... and the step was started before it closed
+  bool starts_now() const { return !reserve || start_requested; }  // its winner starts at once
+  bool direct = false;           // written to each expected agent's channel, not to the fleet
+  bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
+  std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
+  int round = 0;  // how many times before this window award() asked others for the step
+  bool heard = false;  // a bid on this window's own call came (bid_round_ counts the first)
+  std::chrono::steady_clock::time_point opened;
+};
+
+struct Assignment {
+  bt::StepCall call;
+  std::string call_id;
+  std::string agent;
+  double cost = 0.0;
+  int resends = 0;
+  bool acknowledged = false;  // the agent reported ASSIGNED or RUNNING
+  bool finished = false;
+  bool reserved = false;  // held by the agent until the start call
+  bool started = false;   // ... which was sent: acknowledged by ASSIGNED (not "reserved") or RUNNING
+  std::optional<std::chrono::steady_clock::time_point> running_since;  // its RUNNING report
+  std::chrono::steady_clock::time_point assigned_at;
+  std::chrono::steady_clock::time_point next_refresh;
+  std::chrono::steady_clock::time_point ack_deadline;
+  std::chrono::steady_clock::time_point last_heard;
+  bus::ActionState last = bus::ActionState::assigned;
+  // Its calls go on the agent's channel (decided when it is made, so that they all travel on
+  // one writer and arrive in the order written: a start never overtakes its reservation).
+  bool direct = false;
+};
+
+// The channel of calls to one agent, used once the agent answered a ping written on it: a
+// call written just after a match can be lost (DDS-NOTES fact 8).
+struct Direct {
+  std::unique_ptr<bus::Writer<bus::Call>> writer;
+  bool ready = false;  // the agent answered a ping written here
+  int matched = 0;     // readers matched when the answered ping was written (another count: ask again)
+  int pinged_matched = 0;
+  std::chrono::steady_clock::time_point counted;  // when its readers were last counted (direct_ready)
+  std::chrono::milliseconds ping_every{20};
+  std::chrono::steady_clock::time_point next_ping;
+  // Not used again until the agent answers a ping; the first goes at once.
+  void ask_again(std::chrono::milliseconds first_resend) {
+    ready = false;
+    ping_every = first_resend;
+    next_ping = std::chrono::steady_clock::now();
+  }
+};
+
+}  // namespace parex::dispatch::detail
