@@ -19,7 +19,7 @@
       </Peers>
     </Discovery>
     <Internal>
-      <!-- DDS-NOTES fix 5: send key hashes, so Fast DDS readers agree on instances. -->
+      <!-- docs/dds.md, interoperability 5: send key hashes, so Fast DDS readers agree on instances. -->
       <GenerateKeyhash>true</GenerateKeyhash>
     </Internal>
   </Domain>

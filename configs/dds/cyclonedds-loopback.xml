@@ -10,7 +10,7 @@
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
-      <!-- 119 participants per domain on this host (was 20); it announces to indices 0..119. More would reach the ports of domain
+      <!-- 119 participants per domain on this host; it announces to indices 0..119. More would reach the ports of domain
            id + 1, and adjacent domains would discover each other: see cyclonedds-loopback-fleet.xml. -->
       <MaxAutoParticipantIndex>119</MaxAutoParticipantIndex>
       <Peers>
@@ -18,7 +18,7 @@
       </Peers>
     </Discovery>
     <Internal>
-      <!-- DDS-NOTES fix 5: send key hashes, so Fast DDS readers agree on instances. -->
+      <!-- docs/dds.md, interoperability 5: send key hashes, so Fast DDS readers agree on instances. -->
       <GenerateKeyhash>true</GenerateKeyhash>
     </Internal>
   </Domain>

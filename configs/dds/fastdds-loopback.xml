@@ -9,7 +9,7 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
-        <!-- 120 participants per domain on this host (was 20): announcements go to the ports of
+        <!-- 120 participants per domain on this host: announcements go to the ports of
              participant ids 0..119 of 127.0.0.1; more would reach domain id + 1 (see *-fleet.xml). -->
         <maxInitialPeersRange>120</maxInitialPeersRange>
         <!-- Bursts (twenty bids at once for each of twenty calls) overflowed the system's default

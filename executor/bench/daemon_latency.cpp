@@ -131,7 +131,7 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
                                                          {}});
     // Matched with both clients' request writers before the first is written: a request the
     // daemon answers at once is not written again, and one written just after a match can be
-    // lost for this reader (DDS-NOTES fact 8; in-process delivery is off, so this is the wire).
+    // lost for this reader (docs/dds.md, interoperability 8; in-process delivery is off, so this is the wire).
     const auto matched_by = Clock::now() + std::chrono::seconds(10);
     while (requests->matched_writers() < 2 && Clock::now() < matched_by) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     std::this_thread::sleep_for(std::chrono::milliseconds(200));

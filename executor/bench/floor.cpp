@@ -131,7 +131,7 @@ FloorResult run_floor(bus::Vendor vendor, int width, int depth, double time_scal
   }
 
   // Handshake: ping each agent's channel until it answers (a sample just after a match can be
-  // lost, DDS-NOTES fact 8), within 120 s.
+  // lost, docs/dds.md, interoperability 8), within 120 s.
   std::vector<bool> ready(static_cast<std::size_t>(width), false);
   int n_ready = 0;
   const auto handshake_deadline = Clock::now() + 120s;

@@ -251,7 +251,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     // Nobody said how many agents to expect: take those that have announced themselves, and
     // make sure calls reach them, before the plan clock starts (bounded). The quiet period
     // outlasts one discovery announcement period (1 s): across vendors an agent's first
-    // announcement is often missed and the next one seen a second later (DDS-NOTES).
+    // announcement is often missed and the next one seen a second later (docs/dds.md, interoperability 8).
     const int n = d.settle_discovery(std::chrono::milliseconds(1200), std::chrono::milliseconds(5000));
     if (!f.quiet) fmt::print(stderr, "{} agent(s) answered on {} domain {}\n", n, f.vendor, f.domain_id);
   }

@@ -136,8 +136,8 @@ TEST(ExecutorCrash, ResumeCompletesThePlanWithNoStepRunTwice) {
 
 // Fault: fewer agents than --wait-agents asks for (three started, one SIGKILLed before the
 // executor starts). Expected: exit 1 within the agent timeout plus a bounded margin, with the
-// one-line error that counts and names the agents seen — never a crash (issue 12: the message
-// once iterated two different copies of the agent list and died with SIGSEGV).
+// one-line error that counts and names the agents seen — never a crash (the message is built
+// from one copy of the agent list).
 class TooFewAgents : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(TooFewAgents, ExecutorExitsOneNamingTheAgentsSeen) {

@@ -92,7 +92,7 @@ TEST(WorkingTime, WithFixedDurationsTheBoundIsThePlansCriticalPath) {
 
 // Agents up before the executor, no --wait-agents: the executor's first calls go out just
 // after discovery. Every step gets its assignment within 100 ms wall of its START (a lost first
-// call used to cost the whole 2 s bid timeout; here it is 5 s, so a lost call cannot hide).
+// call not sent again would cost the whole bid timeout, here 5 s, so a lost call cannot hide).
 class FirstCall : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
 
 TEST_P(FirstCall, NoStepWaitsForItsAssignment) {
@@ -183,7 +183,7 @@ TEST(FairAwards, EveryLayerOfATwentyWideLatticeGoesToTwentyDistinctAgents) {
 // Robot-bound steps (each robot's own actions): once an agent answered a ping on its channel,
 // its assignments and the calls for bids only it can answer travel there. A reader of the
 // fleet's calls alone then sees fewer of them than an observer of every channel, which sees them
-// all; the run completes. With every call written to the fleet (the old way) both would see the
+// all; the run completes. With every call written to the fleet (--no-direct-calls) both would see the
 // same calls.
 class AgentChannels : public ::testing::TestWithParam<std::string> {};
 

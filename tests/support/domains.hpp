@@ -2,12 +2,12 @@
 // lock file per block), so tests run in parallel never meet. Keep this the only place that hands
 // them out.
 //
-// Why not one fixed id per test, as before: there are more tests than safe ids. Linux hands out
-// ephemeral ports from 32768 up, and a domain id above 100 has its ports there (7400 + 250 D +
-// 10 + 2 i). Cyclone DDS reads the socket it sends from, which the kernel binds to such a port;
-// when that port is one another domain announces to, the two domains discover each other (DDSI
-// tells domains apart only by port). In CI a Fast DDS daemon on domain 110 met a Cyclone DDS one
-// on 109 that way, twice. The blocks lie in kFirstPooled .. kLastPooled, below those ports.
+// Why not one fixed id per test: there are more tests than safe ids. Linux hands out ephemeral
+// ports from 32768 up, and a domain id above 100 has its ports there (7400 + 250 D + 10 + 2 i).
+// Cyclone DDS reads the socket it sends from, which the kernel binds to such a port; when that
+// port is one another domain announces to, the two domains discover each other (DDSI tells
+// domains apart only by port): a Fast DDS daemon on domain 110 can meet a Cyclone DDS one on
+// 109. The blocks lie in kFirstPooled .. kLastPooled, below those ports.
 #pragma once
 
 namespace parex::test::domain {

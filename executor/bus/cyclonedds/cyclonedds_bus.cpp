@@ -330,7 +330,7 @@ void apply_common(dds_qos_t* q, const TopicSpec& spec, std::chrono::milliseconds
   dds_qset_durability(q, spec.durability == Durability::transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL
                                                                         : DDS_DURABILITY_VOLATILE);
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, spec.history_depth);
-  // DDS-NOTES fix 4: XCDR1 only.
+  // docs/dds.md, interoperability 4: XCDR1 only.
   dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(q, 1, &xcdr1);
   // Writers offer their lease; readers request none in particular, so any lease matches.
@@ -421,7 +421,7 @@ class CycloneWriter final : public Writer<T>, public Renewable {
     TopicSpec spec = Topic<T>::spec;
     if (depth_ > 0) spec.history_depth = depth_;
     apply_common(qos.q, spec, home_.home_options().lease, true);
-    // DDS-NOTES fix 2: late joiners get only the durability-service depth of history.
+    // docs/dds.md, interoperability 2: late joiners get only the durability-service depth of history.
     dds_qset_durability_service(qos.q, 0, DDS_HISTORY_KEEP_LAST, spec.history_depth,
                                 DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     const dds_entity_t w = dds_create_writer(home_.publisher(partitions_), home_.topic(Wire<T>::desc(), spec.name), qos.q, nullptr);

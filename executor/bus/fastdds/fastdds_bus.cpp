@@ -320,14 +320,14 @@ class FastWriter final : public Writer<T> {
       q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
       q.endpoint().history_memory_policy = fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
     }
-    // DDS-NOTES fix 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
+    // docs/dds.md, interoperability 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
     q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
     // A heartbeat piggybacked on every fragment of a large sample announces it before it is
     // complete; Cyclone DDS 0.10 then acknowledged it early and dropped it once reassembled
     // (samples of ~100 kB and more from Fast DDS to Cyclone were lost in about half the runs).
     // Periodic heartbeats only.
     q.reliable_writer_qos().disable_heartbeat_piggyback = true;
-    // DDS-NOTES fix 4: XCDR1 only; fastcdr 1.0 cannot encode XCDR2.
+    // docs/dds.md, interoperability 4: XCDR1 only; fastcdr 1.0 cannot encode XCDR2.
     q.representation().m_value.clear();
     q.representation().m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
     writer_ = publisher->create_datawriter(topic, q);
@@ -485,7 +485,7 @@ class FastBus final : public Bus {
  public:
   explicit FastBus(const BusOptions& options) : options_(options) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
-    // DDS-NOTES trap: the XML default profile applies only through get_default_*_qos().
+    // docs/dds.md, the default-profile trap: the XML default profile applies only through get_default_*_qos().
     factory->load_profiles();
     // In-process delivery off: Fast DDS 2.9 delivers nothing in-process from a transient-local
     // writer to a volatile reader, as call and bid writers are (FastWriter). Samples

@@ -164,7 +164,7 @@ TEST(Builders, UnknownBuilderNameIsRefused) {
   EXPECT_THROW(bt::build_tree("fancy", b.graph), std::invalid_argument);
 }
 
-// --- Groot2 / BehaviorTree.CPP v4 XML, checked against what the library accepts (GROOT-NOTES) --
+// --- Groot2 / BehaviorTree.CPP v4 XML, checked against what the library accepts (docs/groot.md) --
 
 namespace {
 

@@ -92,7 +92,7 @@ TEST_P(VolatileLateJoiner, ACallReaderThatJoinsLateGetsNoCallWrittenBeforeIt) {
     c.action = "move";
     return c;
   };
-  // In step with the early reader first (a sample just after a match can be lost, DDS-NOTES fact 8).
+  // In step with the early reader first (a sample just after a match can be lost, docs/dds.md, interoperability 8).
   const auto deadline = std::chrono::steady_clock::now() + 20s;
   while (early.samples().empty() && std::chrono::steady_clock::now() < deadline) {
     writer->write(call("sync"));

@@ -23,7 +23,7 @@ class Liveliness : public ::testing::TestWithParam<Combo> {};
 constexpr auto kLease = 500ms;
 // Detection may take up to one lease after the last assertion; the margin absorbs a loaded
 // 2-core machine (the vendors check leases on their own timer threads). Fast DDS may report the
-// loss only at the participant's lease (DDS-NOTES fact 10; the bus sets it to at least 2 s):
+// loss only at the participant's lease (docs/dds.md, interoperability 10; the bus sets it to at least 2 s):
 // Fast DDS to Fast DDS, under a parallel ctest, the loss was once not seen in 3.5 s (sanitized
 // pass) and once not in 6.5 s (release); alone it comes after about 500 ms.
 constexpr auto kMargin = 10000ms;

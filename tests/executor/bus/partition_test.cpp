@@ -86,7 +86,7 @@ TEST_P(AgentChannel, ACallToOneAgentReachesOnlyThatAgent) {
   }
   ASSERT_EQ(to_a1->matched_readers(), 2) << "a1's channel should match a1's reader and the observer only";
   ASSERT_EQ(fleet->matched_readers(), 4);
-  // In step (a sample just after a match can be lost, DDS-NOTES fact 8): write until each arrived.
+  // In step (a sample just after a match can be lost, docs/dds.md, interoperability 8): write until each arrived.
   while ((with_prefix(at_a1, "sync-a1") == 0 || with_prefix(at_a2, "sync-all") == 0 || with_prefix(at_fleet_only, "sync-all") == 0 ||
           with_prefix(at_observer, "sync-a1") == 0) &&
          std::chrono::steady_clock::now() < deadline) {

@@ -123,7 +123,7 @@ TEST_P(Renew, ItsReadersMeetTheirWritersAgainAndGetTheirHistory) {
   ASSERT_TRUE(agents.wait_for(2, 10s)) << "the renewed reader did not get the agent's announcement again";
   EXPECT_EQ(agents.samples().back().agent_id, "r7");
   ASSERT_TRUE(wait_matched(*bid_reader, 1, 10s));
-  // A volatile sample written right after a match may be lost (DDS-NOTES fact 8): write until one comes.
+  // A volatile sample written right after a match may be lost (docs/dds.md, interoperability 8): write until one comes.
   const auto until = std::chrono::steady_clock::now() + 10s;
   while (got_bids.samples().empty() && std::chrono::steady_clock::now() < until) {
     bids->write({"11111111-0000-4000-8000-000000000001", 3, "call-3", "r7", 2.5});

@@ -26,7 +26,7 @@ TEST(BusValidation, OversizeKeyIsRefusedOnBothVendors) {
     auto b = bus::make_bus(vendor, {test::domain::id(), "", 1000ms, {}});
     auto w = b->writer<bus::ActionStatus>();
     bus::ActionStatus s;
-    s.run_id = std::string(300, 'k');  // over 255 would crash Fast DDS readers (DDS-NOTES fix 6)
+    s.run_id = std::string(300, 'k');  // over 255 would crash Fast DDS readers (docs/dds.md, interoperability 6)
     try {
       w->write(s);
       FAIL() << "wrote an oversize key on " << bus::to_string(vendor);

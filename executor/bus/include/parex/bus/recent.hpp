@@ -90,8 +90,8 @@ class RecentMap {
 // id), and the writer holds at most `keep` groups. It writes through one of two generations of
 // vendor writers; when the current one holds keep/2 groups it becomes the previous one, and
 // the previous one is deleted: its instances leave every reader, and late joiners get only
-// the newer runs. Deleting the writer is what both vendors' late joiners handle (DDS-NOTES
-// fact 5: unregister and dispose alone are not).
+// the newer runs. Deleting the writer is what both vendors' late joiners handle (docs/dds.md
+// interoperability 5: unregister and dispose alone are not).
 // A group that is still written to while others come and go (a long run beside many short
 // ones) would lose the instances it has in the generation deleted: a group written to the
 // generation that becomes the previous one, with instances in the one deleted, is copied whole

@@ -63,7 +63,7 @@ struct Assignment {
 };
 
 // The channel of calls to one agent, used once the agent answered a ping written on it: a
-// call written just after a match can be lost (DDS-NOTES fact 8).
+// call written just after a match can be lost (docs/dds.md, interoperability 8).
 struct Direct {
   std::unique_ptr<bus::Writer<bus::Call>> writer;
   bool ready = false;  // the agent answered a ping written here

@@ -37,7 +37,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Before a run when nobody said how many agents to wait for: listens on parex/agent until no
   // new agent has appeared for `quiet` (at most `limit`), then handshakes (pings) the agents
   // seen until each has answered, within `limit` in all — so that the run's first calls do not
-  // go to agents whose readers are not matched yet (DDS-NOTES fact 8). Returns the agents that
+  // go to agents whose readers are not matched yet (docs/dds.md, interoperability 8). Returns the agents that
   // answered.
   int settle_discovery(std::chrono::milliseconds quiet, std::chrono::milliseconds limit);
   // Starts the plan clock and (unless resuming) announces the run's steps as PENDING: when the

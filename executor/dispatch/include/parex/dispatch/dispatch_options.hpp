@@ -17,7 +17,7 @@ struct DispatchOptions {
   int bid_retries = 3;      // calls for bids after the first, before the step fails
   // A call for bids is written again to the agents that have not answered yet, first after
   // this, then at doubling intervals (up to the bid timeout): a call written just after
-  // discovery can be lost (DDS-NOTES fact 8), and a re-send fetches it in milliseconds.
+  // discovery can be lost (docs/dds.md, interoperability 8), and a re-send fetches it in milliseconds.
   std::chrono::milliseconds first_resend{20};
   // Bidding ahead: a step the runtime prepares (its START waits only on work under way) is
   // auctioned then; the winner holds it, and start() is one message. Reservations are
@@ -44,7 +44,7 @@ struct DispatchOptions {
   // Calls to one agent (assignments, reservations, starts, cancels, and calls for bids that
   // only a few agents can answer) go on that agent's channel (Bus::call_writer_to) once it
   // answered a ping there, so the other agents' participants never receive them. Off: every
-  // call goes to the whole fleet, as before (for comparison in benchmarks).
+  // call goes to the whole fleet (parex-bench fleet --no-direct-calls compares the two).
   bool direct_calls = true;
   // A step that more agents can do is called for bids from at most this many of them, each on
   // its channel: first those that would be free when the step can start (now, or when its
@@ -58,10 +58,9 @@ struct DispatchOptions {
   // call to all is 100 bids, and a layer of 100 calls 10,000. 0: every capable agent.
   int max_bidders = 8;
   // ... but a step that at most this many (or max_bidders, if that is more) can do is called of
-  // all of them. Asking a few of 10 or 20 interchangeable agents took 1.02-1.06 x the critical
-  // path against 1.03-1.13 asking all, at about two thirds of the executor's CPU per step
-  // (README); asking a few of 100, 1.10-1.15 (Cyclone DDS) and 1.23-1.38 (Fast DDS) against
-  // 4.24-4.63 and failures.
+  // all of them. Even among 10 or 20 interchangeable agents, asking a few keeps the makespan
+  // closer to the critical path than asking all, at less of the executor's CPU per step: every
+  // bid is a sample the executor reads (parex-bench fleet --ask-all-up-to N compares).
   int ask_all_up_to = 8;
 };
 
