@@ -156,6 +156,7 @@ template <> struct Wire<AgentInfo> {
     put(w.run_id, s.run_id);
     w.current_step = s.current_step;
     w.concurrency = s.concurrency;
+    put(w.parex_version, s.parex_version);
     f(&w);
   }
   static AgentInfo from(const parex_AgentInfo& w) {
@@ -169,6 +170,7 @@ template <> struct Wire<AgentInfo> {
     s.run_id = get(w.run_id);
     s.current_step = w.current_step;
     s.concurrency = w.concurrency;
+    s.parex_version = get(w.parex_version);
     return s;
   }
 };
@@ -277,10 +279,11 @@ template <> struct Wire<DaemonInfo> {
     w.queued = queued.seq;
     w.runs_finished = s.runs_finished;
     w.started = s.started;
+    put(w.parex_version, s.parex_version);
     f(&w);
   }
   static DaemonInfo from(const parex_DaemonInfo& w) {
-    return DaemonInfo{get(w.name), get(w.host), w.pid, w.max_runs, get(w.running), get(w.queued), w.runs_finished, w.started};
+    return DaemonInfo{get(w.name), get(w.host), w.pid, w.max_runs, get(w.running), get(w.queued), w.runs_finished, w.started, get(w.parex_version)};
   }
 };
 

@@ -139,6 +139,7 @@ void to_wire(const AgentInfo& s, parex::AgentInfo& w) {
   w.run_id(fixed(s.run_id));
   w.current_step(s.current_step);
   w.concurrency(s.concurrency);
+  w.parex_version(fixed_string<16>(s.parex_version));
 }
 void from_wire(const parex::AgentInfo& w, AgentInfo& s) {
   s.agent_id = w.agent_id().to_string();
@@ -150,6 +151,7 @@ void from_wire(const parex::AgentInfo& w, AgentInfo& s) {
   s.run_id = w.run_id().to_string();
   s.current_step = w.current_step();
   s.concurrency = w.concurrency();
+  s.parex_version = w.parex_version().to_string();
 }
 
 void to_wire(const PlanStatus& s, parex::PlanStatus& w) {
@@ -228,10 +230,11 @@ void to_wire(const DaemonInfo& s, parex::DaemonInfo& w) {
   w.queued(s.queued);
   w.runs_finished(s.runs_finished);
   w.started(s.started);
+  w.parex_version(fixed_string<16>(s.parex_version));
 }
 void from_wire(const parex::DaemonInfo& w, DaemonInfo& s) {
   s = DaemonInfo{w.name().to_string(), w.host().to_string(), w.pid(), w.max_runs(), w.running(), w.queued(),
-                 w.runs_finished(), w.started()};
+                 w.runs_finished(), w.started(), w.parex_version().to_string()};
 }
 
 void to_wire(const KnowledgeState& s, parex::KnowledgeState& w) {

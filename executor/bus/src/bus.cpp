@@ -119,6 +119,7 @@ void validate(const AgentInfo& s) {
   check_id("agent.agent_id", s.agent_id);
   check_id("agent.run_id", s.run_id);
   for (const auto& c : s.capabilities) check_id("agent.capability.action", c.action);
+  check_text("agent.parex_version", s.parex_version, kVersionMax);
 }
 
 void validate(const PlanStatus& s) { check_id("plan.run_id", s.run_id); }
@@ -154,6 +155,7 @@ void validate(const DaemonInfo& s) {
   check_id("daemon.host", s.host);
   for (const auto& r : s.running) check_id("daemon.running", r);
   for (const auto& r : s.queued) check_id("daemon.queued", r);
+  check_text("daemon.parex_version", s.parex_version, kVersionMax);
 }
 
 void validate(const KnowledgeState& s) { check_id("facts.run_id", s.run_id); }

@@ -6,6 +6,12 @@
 
 namespace parex::bus {
 
+std::string version_mismatch(const std::string& who, const std::string& theirs) {
+  if (theirs == kParexVersion) return "";
+  return who + " runs parex " + (theirs.empty() ? std::string("(no version announced)") : theirs) + ", this program parex " +
+         kParexVersion + ": the wire may differ between releases; run one parex release across the fleet";
+}
+
 bool matches(const Capability& c, const std::string& action, const std::vector<std::string>& args) {
   if (c.action != action || c.arg_patterns.size() != args.size()) return false;
   for (std::size_t i = 0; i < args.size(); ++i) {

@@ -7,11 +7,13 @@
 #include <unistd.h>
 
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 
 namespace parex::client {
@@ -84,6 +86,7 @@ class Client::Impl {
     requests_ = bus_->writer<bus::PlanRequest>();
     controls_ = bus_->writer<bus::RunControl>();
     daemon_reader_ = bus_->reader<bus::DaemonInfo>({[this](const bus::DaemonInfo& d) {
+                                                      warn_on_version(d);
                                                       update([&] { daemons_[d.name] = {d, true, {}}; });
                                                     },
                                                     [this](const bus::DaemonInfo& d) {
@@ -290,6 +293,21 @@ class Client::Impl {
   const std::string& daemon() const { return daemon_; }
 
  private:
+  // Once per daemon name and release: a daemon of another parex release is named with both.
+  void warn_on_version(const bus::DaemonInfo& d) {
+    const std::string warning = bus::version_mismatch("daemon " + d.name, d.parex_version);
+    if (warning.empty()) return;
+    {
+      std::lock_guard lock(mutex_);
+      if (!version_warned_.insert(d.name + "\n" + d.parex_version).second) return;
+    }
+    if (options_.on_version_mismatch) {
+      options_.on_version_mismatch(warning);
+    } else {
+      std::fprintf(stderr, "parex client: %s\n", warning.c_str());
+    }
+  }
+
   template <class F>
   void update(F&& f) {
     {
@@ -409,6 +427,7 @@ class Client::Impl {
   std::mutex mutex_;  // guards the maps below; DDS callbacks take it only to store a sample
   std::condition_variable cv_;
   std::map<std::string, DaemonSeen> daemons_;
+  std::set<std::string> version_warned_;  // daemon name and release, once each
   // The newest keep_runs of each: a mission controller submits for days.
   bus::RecentMap<std::string, bus::RequestReply> replies_{options_.keep_runs};
   bus::RecentMap<std::string, bus::PlanStatus> plans_{options_.keep_runs};

@@ -263,6 +263,10 @@ void DdsDispatcher::process(const Item& item) {
     a.capabilities = seen->info.capabilities;
     a.state = seen->info.state;
     a.concurrency = std::max(1, static_cast<int>(seen->info.concurrency));
+    if (a.parex_version != seen->info.parex_version) {
+      a.parex_version = seen->info.parex_version;
+      if (const auto warning = bus::version_mismatch("agent " + a.id, a.parex_version); !warning.empty()) spdlog::warn("{}", warning);
+    }
     const bool back = !a.alive;
     a.alive = true;
     if (seen->info.state != bus::AgentState::offline) lost_since_.erase(a.id);  // there again: its steps stay

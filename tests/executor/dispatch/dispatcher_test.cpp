@@ -1,7 +1,10 @@
 // The DDS dispatcher against a scripted agent in this process (another participant, other
 // vendor): duplicated, stale and foreign status samples move no step; one done per step.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <functional>
 #include <limits>
@@ -10,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -984,4 +988,54 @@ TEST(DdsDispatcher, StepsAreAnnouncedPendingWhenIdleAndNeverAfterTheirCall) {
   EXPECT_EQ(pending(0), 0u) << "step 0, called for bids before its turn came, was announced PENDING";
   EXPECT_GE(seen.count_if([](const bus::ActionStatus& s) { return s.step_id == 0 && s.state == bus::ActionState::bidding; }), 1u);
   reader.reset();
+}
+
+// An agent that announces another parex release is named in one warning with both releases,
+// however often it announces itself; an agent of this release is not.
+TEST(DdsDispatcher, AnAgentOfAnotherParexReleaseIsNamedWithBothReleasesOnce) {
+  const int d = test::domain::id();
+  auto exec_bus = bus::make_bus(bus::Vendor::cyclonedds, {d, "", 1000ms});
+  auto agent_bus = bus::make_bus(bus::Vendor::fastdds, {d, "", 1000ms});
+  std::ostringstream log;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
+  spdlog::default_logger()->sinks().push_back(sink);
+  dispatch::DispatchOptions o;
+  o.run_id = "5a1b2c3d-0000-4000-8000-00000000a1b2";
+  dispatch::DdsDispatcher dispatcher(*exec_bus, o);
+
+  auto info = agent_bus->writer<bus::AgentInfo>();
+  bus::AgentInfo older{"older-release-agent", {{"move", {"*"}}}, bus::AgentState::idle, "", -1};
+  older.parex_version = "0.0.9";
+  const bus::AgentInfo current{"this-release-agent", {{"move", {"*"}}}, bus::AgentState::idle, "", -1};
+  auto seen = [&] {
+    std::map<std::string, std::string> versions;
+    for (const auto& a : dispatcher.agents()) versions[a.id] = a.parex_version;
+    return versions;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (seen().size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    info->write(older);  // written again until seen: a sample just after a match can be lost
+    info->write(current);
+    std::this_thread::sleep_for(50ms);
+    dispatcher.drain();
+  }
+  older.state = bus::AgentState::busy;  // announced again: no second warning
+  info->write(older);
+  for (int i = 0; i < 10; ++i) {
+    std::this_thread::sleep_for(30ms);
+    dispatcher.drain();
+  }
+  auto& sinks = spdlog::default_logger()->sinks();
+  sinks.erase(std::remove(sinks.begin(), sinks.end(), sink), sinks.end());
+
+  const auto versions = seen();
+  ASSERT_EQ(versions.size(), 2u);
+  EXPECT_EQ(versions.at("older-release-agent"), "0.0.9");
+  EXPECT_EQ(versions.at("this-release-agent"), bus::kParexVersion);
+  const std::string text = log.str();
+  const std::string warning = std::string("agent older-release-agent runs parex 0.0.9, this program parex ") + bus::kParexVersion;
+  std::size_t count = 0;
+  for (auto at = text.find(warning); at != std::string::npos; at = text.find(warning, at + 1)) ++count;
+  EXPECT_EQ(count, 1u) << text;
+  EXPECT_EQ(text.find("this-release-agent runs parex"), std::string::npos) << text;
 }

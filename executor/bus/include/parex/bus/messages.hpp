@@ -6,10 +6,13 @@
 #include <string>
 #include <vector>
 
+#include "parex/bus/version.hpp"
+
 namespace parex::bus {
 
 // Every id field (run, call, agent, action names) is bounded on the wire: string<64>.
 inline constexpr std::size_t kIdMax = 64;
+inline constexpr std::size_t kVersionMax = 16;  // parex_version: string<16>
 
 // reserve: the auction's winner holds the step (it counts in its backlog) until `start`.
 enum class CallKind : std::int32_t { call_for_bids = 0, assign = 1, cancel = 2, reserve = 3, start = 4 };
@@ -85,6 +88,7 @@ struct AgentInfo {
   std::string run_id;  // current work, empty when idle
   std::int32_t current_step = -1;
   std::int32_t concurrency = 1;  // steps it runs at once
+  std::string parex_version = kParexVersion;  // of the writer (at most 16 bytes)
 
   bool operator==(const AgentInfo&) const = default;
 };
@@ -167,6 +171,7 @@ struct DaemonInfo {
   std::vector<std::string> queued;
   std::int32_t runs_finished = 0;
   double started = 0.0;
+  std::string parex_version = kParexVersion;  // of the writer (at most 16 bytes)
 
   bool operator==(const DaemonInfo&) const = default;
 };
@@ -204,6 +209,11 @@ const char* to_string(PlanState state);
 // True when `next` may replace `current` for one step: action states only move forward.
 bool is_forward(ActionState current, ActionState next);
 bool is_terminal(ActionState state);
+
+// A peer (`who`: "agent robot1", "daemon kitchen") announced `theirs` as its parex_version: a
+// warning that names both releases when it is not this one's, empty when they agree. Releases
+// may differ on the wire, so a fleet should run one.
+std::string version_mismatch(const std::string& who, const std::string& theirs);
 
 // The message of the ASSIGNED sample the executor writes when it awards a step. An agent's own
 // ASSIGNED, its acknowledgement, says "" or "reserved"; the award is never an acknowledgement.

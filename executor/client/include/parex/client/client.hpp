@@ -63,6 +63,9 @@ struct ClientOptions {
   // A daemon that is lost and announced again within this long was renewing its participant
   // (parex-executor --renew-every): it is lost for good only after that.
   std::chrono::milliseconds daemon_grace{5000};
+  // Told once per daemon that announces another parex release than this one's (a message naming
+  // both); empty: written to stderr. Called on a DDS thread: keep it short.
+  std::function<void(const std::string&)> on_version_mismatch;
 };
 
 // What wait() reports while a run goes on: the run's progress, or one step's new state.

@@ -69,6 +69,7 @@ struct AgentView {
   std::vector<bus::Capability> capabilities;
   bus::AgentState state = bus::AgentState::idle;
   int concurrency = 1;  // steps it runs at once (its announcement)
+  std::string parex_version;  // the release it announced (a warning when it is not ours)
   bool alive = true;
   bool answered_ping = false;
   bool answered = false;  // it has bid (or answered a ping) on this dispatcher's calls: calls reach it
