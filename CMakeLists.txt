@@ -10,6 +10,19 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The libraries a robot program links (core, bus, agents, client) are shared: an installed program
+# and the robot programs built against the package then load one copy, and their vendor libraries
+# stay private to them. Everything else is static and position independent (it links into those).
+set(PAREX_LIBRARY_TYPE SHARED)
+# A library of the package: parex::NAME, its file versioned by the release (0.x: major.minor).
+function(parex_public_library target name)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name} VERSION ${PROJECT_VERSION}
+                        SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+endfunction()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
+# Installed programs find the installed libraries next to them, under any prefix.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 option(PAREX_BUILD_TESTS "Build the tests" ON)
 option(PAREX_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" ON)
@@ -49,6 +62,12 @@ add_subdirectory(executor)
 add_subdirectory(action_agents)
 add_subdirectory(planner_bridge)
 add_subdirectory(tools)
+
+add_library(parex_core INTERFACE)
+target_link_libraries(parex_core INTERFACE parex_bt parex_graph parex_pddl)
+set_target_properties(parex_core PROPERTIES EXPORT_NAME core)
+include(cmake/install.cmake)
+include(cmake/package.cmake)
 
 if(PAREX_BUILD_TESTS)
   enable_testing()

@@ -3,13 +3,13 @@
 #   docker build -f docker/Dockerfile -t parex .   (from the repository root)
 #   docker compose -f docker/compose.yaml up                               # multicast discovery
 #   docker compose -f docker/compose.yaml --profile discovery-server up   # through a server
-# With the discovery-server profile, set PAREX_DDS_PROFILE=/opt/parex/configs/dds/fastdds-discovery-compose.xml
+# With the discovery-server profile, set PAREX_DDS_PROFILE=/usr/share/parex/configs/dds/fastdds-discovery-compose.xml
 # (the server is the `discovery` service); multicast is then not needed on the network.
 x-parex: &parex
   image: parex
   networks: [fleet]
   environment:
-    FASTRTPS_DEFAULT_PROFILES_FILE: ${PAREX_DDS_PROFILE:-/opt/parex/configs/dds/fastdds-udp.xml}
+    FASTRTPS_DEFAULT_PROFILES_FILE: ${PAREX_DDS_PROFILE:-/usr/share/parex/configs/dds/fastdds-udp.xml}
   restart: "no"
 
 services:

@@ -21,7 +21,7 @@ add_executable(bus_tests
   executor/bus/daemon_wire_test.cpp
   executor/bus/renew_test.cpp
   executor/dispatch/dispatcher_test.cpp)
-target_link_libraries(bus_tests PRIVATE parex_bus parex_dispatch parex_test_support)
+target_link_libraries(bus_tests PRIVATE parex_bus parex_dispatch parex_test_support spdlog::spdlog)
 target_compile_definitions(bus_tests PRIVATE
   PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PAREX_BUS_PROBE="$<TARGET_FILE:bus_probe>")
@@ -41,6 +41,25 @@ set_tests_properties(bench.dds_rtt_runs_all_four_pairs PROPERTIES
 add_test(NAME layers.every_include_is_within_its_folders_layer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers.every_include_is_within_its_folders_layer PROPERTIES TIMEOUT 60 LABELS unit)
+
+# configs/dds/env.sh in sh, bash and zsh (tests/configs/).
+add_test(NAME configs.env_sh_works_in_sh_bash_and_zsh_and_fails_on_missing_profiles
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/configs/env_sh_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(configs.env_sh_works_in_sh_bash_and_zsh_and_fails_on_missing_profiles PROPERTIES TIMEOUT 60 LABELS unit)
+
+# Installed: a staging prefix, the example robot built against it, SciRoc on both vendors
+# (tests/install/; domain 98). The Debian packages: what they hold and depend on.
+add_test(NAME install.a_robot_built_against_the_staged_package_runs_sciroc_on_both_vendors
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} 98)
+set_tests_properties(install.a_robot_built_against_the_staged_package_runs_sciroc_on_both_vendors PROPERTIES TIMEOUT 600 LABELS dds RUN_SERIAL ON)
+add_test(NAME install.the_debian_packages_hold_the_programs_and_depend_on_debian_runtime_packages
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install.the_debian_packages_hold_the_programs_and_depend_on_debian_runtime_packages PROPERTIES TIMEOUT 600 LABELS unit)
+
+# scripts/figures --quick writes every section of docs/performance.md (domains 93 and 95).
+add_test(NAME figures.a_quick_run_writes_every_section
+         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'Fleets' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
+set_tests_properties(figures.a_quick_run_writes_every_section PROPERTIES TIMEOUT 600 LABELS dds ENVIRONMENT "PAREX_BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # core/pddl: no network, no processes.
 add_executable(pddl_tests

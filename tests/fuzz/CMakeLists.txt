@@ -9,6 +9,8 @@ if(NOT PAREX_ROOT)
 endif()
 
 add_library(parex_warnings INTERFACE)
+function(parex_public_library target name)  # static here: nothing to version
+endfunction()
 add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g -O1)
 add_link_options(-fsanitize=address,undefined)
 add_subdirectory(${PAREX_ROOT}/core/pddl ${CMAKE_BINARY_DIR}/pddl)
