@@ -1,5 +1,5 @@
 # action_agents/: the agent library (one Performer per action) and the simulated robot agent.
-add_library(parex_agents ${PAREX_LIBRARY_TYPE} src/agent.cpp src/fleet.cpp)
+add_library(parex_agents ${PAREX_LIBRARY_TYPE} src/agent.cpp src/fleet.cpp src/command.cpp)
 target_include_directories(parex_agents PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(parex_agents PUBLIC parex_bus Eigen3::Eigen PRIVATE yaml-cpp parex_warnings)
 

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "parex/agents/agent.hpp"
+#include "parex/agents/command.hpp"
 #include "parex/agents/fleet.hpp"
 #include "parex/cli/domain_ports.hpp"
 #include "parex/cli/heap.hpp"
@@ -29,6 +30,16 @@ int main(int argc, char** argv) {
       ->required()
       ->take_all();
   app.add_option("--can", can, "capability pattern, repeatable: 'move robot1 * *' = action then one pattern per argument")->allow_extra_args(false);
+  std::vector<std::string> exec;
+  app.add_option("--exec", exec,
+                 "a command runs these steps, repeatable: 'move robot1 * *=./drive.sh {1} {2}' ({0} action, {N} N-th argument, {run}, "
+                 "{step}; no shell unless it says sh -c). Its stdout lines 'progress 0.4' and 'message TEXT' are reported; exit 0 "
+                 "succeeds. The agent can do what it has a command for, and its --can (simulated)")
+      ->allow_extra_args(false);
+  double cancel_grace = 5.0;
+  app.add_option("--cancel-grace", cancel_grace, "seconds between SIGTERM and SIGKILL to a cancelled command's process group")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   app.add_option("--fleet", fleet_path, "YAML fleet file with this agent's settings (and a map)")->check(CLI::ExistingFile);
   app.add_option("--dds", vendor, "DDS vendor")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
   app.add_option("--domain-id", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
@@ -69,6 +80,7 @@ int main(int argc, char** argv) {
     struct Planned {
       agents::AgentOptions options;
       agents::SimulatedWork work;
+      std::vector<agents::CommandRule> commands;
     };
     std::vector<Planned> planned;
     for (const auto& id : ids) {
@@ -101,6 +113,7 @@ int main(int argc, char** argv) {
           return 2;
         }
         options.capabilities = fa->capabilities;
+        for (const auto& spec : fa->exec) p.commands.push_back(agents::parse_command_rule(spec));
         if (!app.count("--concurrency")) options.concurrency = fa->concurrency;
         if (!app.count("--durations")) work.durations = fa->durations;
         if (!app.count("--seed")) work.seed = fa->seed;
@@ -113,8 +126,17 @@ int main(int argc, char** argv) {
         }
       }
       for (const auto& pattern : can) options.capabilities.push_back(bus::parse_capability(pattern));
+      for (const auto& spec : exec) {
+        try {
+          p.commands.push_back(agents::parse_command_rule(spec));
+        } catch (const std::invalid_argument& e) {
+          fmt::print(stderr, "parex-agent: error: {}\n", e.what());
+          return 2;
+        }
+      }
+      for (const auto& rule : p.commands) options.capabilities.push_back(rule.pattern);
       if (options.capabilities.empty()) {
-        fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN or --fleet FILE\n", id);
+        fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN, --exec 'PATTERN=COMMAND' or --fleet FILE\n", id);
         return 2;
       }
       p.options.announce_every = std::chrono::milliseconds(announce_every);
@@ -143,7 +165,17 @@ int main(int argc, char** argv) {
     if (renews && vendor == "cyclonedds") cli::few_malloc_arenas();
     auto b = bus::make_bus(bus::parse_vendor(vendor), bo);
     Crew crew;
-    for (auto& p : planned) crew.members.push_back(std::make_unique<agents::Agent>(*b, p.options, agents::simulated_performers(p.work)));
+    for (auto& p : planned) {
+      agents::PerformerFactory performers = agents::simulated_performers(p.work);
+      if (!p.commands.empty()) {
+        agents::CommandOptions co;
+        co.agent_id = p.options.id;
+        co.time_scale = time_scale;
+        co.cancel_grace = std::chrono::milliseconds(static_cast<long>(cancel_grace * 1000.0));
+        performers = agents::command_performers(p.commands, co, std::move(performers));
+      }
+      crew.members.push_back(std::make_unique<agents::Agent>(*b, p.options, std::move(performers)));
+    }
     {
       const cli::SignalTarget<Crew>::Bound bound(active, crew);
       for (const auto& p : planned) {

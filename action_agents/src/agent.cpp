@@ -130,7 +130,8 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
 
 bool Agent::started_and_cancelled(const bus::Call& c) const {
   if (!accepted_.count({c.run_id, c.step_id}) || finished_.count({c.run_id, c.step_id})) return false;
-  return std::none_of(work_.begin(), work_.end(), [&](const Work& w) { return w.call.run_id == c.run_id && w.call.step_id == c.step_id; });
+  return std::none_of(work_.begin(), work_.end(),
+                      [&](const Work& w) { return w.call.run_id == c.run_id && w.call.step_id == c.step_id && !w.cancelling; });
 }
 
 void Agent::bid(const bus::Call& c) {
@@ -175,7 +176,7 @@ void Agent::accept(const bus::Call& c) {
     // before (the executor lost us for a while and called again). Never run it twice: report
     // under the call the executor now waits on.
     for (auto& w : work_) {
-      if (w.call.run_id == c.run_id && w.call.step_id == c.step_id) {
+      if (w.call.run_id == c.run_id && w.call.step_id == c.step_id && !w.cancelling) {
         w.call.call_id = c.call_id;
         if (c.kind == bus::CallKind::reserve && w.held) w.held_until = Clock::now() + options_.hold_timeout;  // renewed
         if (c.kind != bus::CallKind::reserve) w.held = false;
@@ -196,8 +197,13 @@ void Agent::accept(const bus::Call& c) {
   }
   Work w;
   w.call = c;
-  w.performer = factory_(c);
-  w.estimate = w.performer->estimate(c);
+  try {
+    w.performer = factory_(c);
+    w.estimate = w.performer->estimate(c);
+  } catch (const std::exception& e) {
+    report(w, bus::ActionState::failed, 0.0, std::string("the agent could not take the step: ") + e.what());
+    return;
+  }
   w.held = c.kind == bus::CallKind::reserve;
   w.held_until = Clock::now() + options_.hold_timeout;
   w.last_report = Clock::now();
@@ -224,7 +230,11 @@ void Agent::begin(Work& w) {
   ++started_;
   w.running = true;
   w.started = Clock::now();
-  w.performer->start(w.call);
+  try {
+    w.performer->start(w.call);
+  } catch (const std::exception& e) {
+    w.failure = std::string("the performer could not start: ") + e.what();
+  }
   report(w, bus::ActionState::running, 0.0);
   w.last_report = w.started;
   announce();
@@ -268,8 +278,29 @@ void Agent::poll_work() {
       ++it;
       continue;
     }
+    if (it->cancelling) {
+      // Cancelled while running: CANCELLED once the performer has stopped (its processes gone).
+      if (it->performer->stopped()) {
+        report(*it, bus::ActionState::cancelled, 0.0, "cancelled by the executor");
+        it = work_.erase(it);
+        announce();
+      } else {
+        ++it;
+      }
+      continue;
+    }
     double progress = 0.0;
-    if (auto outcome = it->performer->poll(progress)) {
+    std::optional<Outcome> outcome;
+    if (it->failure) {
+      outcome = Outcome{false, *it->failure, std::nullopt};
+    } else {
+      try {
+        outcome = it->performer->poll(progress);
+      } catch (const std::exception& e) {
+        outcome = Outcome{false, std::string("the performer failed: ") + e.what(), std::nullopt};
+      }
+    }
+    if (outcome) {
       const double worked = outcome->work_time ? *outcome->work_time * options_.time_scale
                                                : std::chrono::duration<double>(Clock::now() - it->started).count();
       report(*it, outcome->succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, outcome->succeeded ? 1.0 : progress,
@@ -282,7 +313,7 @@ void Agent::poll_work() {
       announce();
     } else {
       if (Clock::now() - it->last_report >= options_.progress_period) {
-        report(*it, bus::ActionState::running, progress);
+        report(*it, bus::ActionState::running, progress, it->performer->message());
         it->last_report = Clock::now();
       }
       ++it;
@@ -308,8 +339,14 @@ void Agent::on_call(const bus::Call& c) {
     case bus::CallKind::cancel:
       if (c.target_agent != options_.id) break;
       for (auto it = work_.begin(); it != work_.end(); ++it) {
-        if (it->call.run_id == c.run_id && it->call.step_id == c.step_id && it->call.call_id == c.call_id) {
-          if (it->running) it->performer->cancel();
+        if (it->call.run_id == c.run_id && it->call.step_id == c.step_id && it->call.call_id == c.call_id && !it->cancelling) {
+          if (it->running) {
+            it->performer->cancel();
+            if (!it->performer->stopped()) {  // reported CANCELLED by poll_work once it has
+              it->cancelling = true;
+              break;
+            }
+          }
           // Never started: it may be given to us again (a re-auction); started work never twice.
           if (!it->running) accepted_.erase({it->call.run_id, it->call.step_id});
           report(*it, bus::ActionState::cancelled, 0.0, "cancelled by the executor");
@@ -331,7 +368,7 @@ void Agent::run() {
     for (const auto& w : work_) {
       until = std::min(until, w.last_report + options_.progress_period);
       if (!w.running) continue;  // queued: it starts when running work ends (a wake below)
-      const auto hint = w.performer->next_change();
+      const auto hint = w.cancelling ? std::nullopt : w.performer->next_change();  // stopping: looked at each poll period
       until = std::min(until, hint ? *hint : Clock::now() + options_.poll_period);
     }
     {

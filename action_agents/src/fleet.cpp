@@ -1,6 +1,8 @@
 // Fleet files: yaml-cpp, with every error located at file:line:col.
 #include "parex/agents/fleet.hpp"
 
+#include "parex/agents/command.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <set>
@@ -76,6 +78,17 @@ Fleet load_fleet(const std::string& path) {
             fail(path, p.Mark(), e.what());
           }
         }
+      } else if (key == "exec") {
+        if (!v.IsSequence()) fail(path, v.Mark(), "'exec' must be a list of rules such as \"move robot1 * *=./drive.sh {2} {3}\"");
+        for (const auto& r : v) {
+          const std::string spec = scalar<std::string>(path, r, "command rule");
+          try {
+            parse_command_rule(spec);
+          } catch (const std::invalid_argument& e) {
+            fail(path, r.Mark(), e.what());
+          }
+          fa.exec.push_back(spec);
+        }
       } else if (key == "concurrency") {
         fa.concurrency = scalar<int>(path, v, "concurrency");
         if (fa.concurrency < 1) fail(path, v.Mark(), "concurrency must be at least 1");
@@ -85,11 +98,11 @@ Fleet load_fleet(const std::string& path) {
       } else if (key == "seed") {
         fa.seed = scalar<std::uint64_t>(path, v, "seed");
       } else {
-        fail(path, kv.first.Mark(), "unknown agent key '" + key + "' (expected id, can, concurrency, durations, seed)");
+        fail(path, kv.first.Mark(), "unknown agent key '" + key + "' (expected id, can, exec, concurrency, durations, seed)");
       }
     }
     if (fa.id.empty()) fail(path, a.Mark(), "agent without an id");
-    if (fa.capabilities.empty()) fail(path, a.Mark(), "agent '" + fa.id + "' can do nothing: add 'can'");
+    if (fa.capabilities.empty() && fa.exec.empty()) fail(path, a.Mark(), "agent '" + fa.id + "' can do nothing: add 'can' or 'exec'");
     if (!ids.insert(fa.id).second) fail(path, a.Mark(), "agent '" + fa.id + "' is listed twice");
     fleet.agents.push_back(std::move(fa));
   }

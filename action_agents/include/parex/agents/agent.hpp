@@ -33,16 +33,25 @@ struct Outcome {
 };
 
 // What a user writes per action: start the work, say how it goes, stop it on request.
-// All calls come from the agent's one thread.
+// All calls come from the agent's one thread, in this order: estimate() when a call for bids or
+// an assignment comes (the performer is made for that step), start() once the step may begin,
+// then poll() until it returns an Outcome, or cancel() and then stopped() until it is true. The
+// agent starts a step at most once per run, whatever the wire repeats; cancel() comes only after
+// start(). An exception thrown by start() or poll() fails the step with its text.
 class Performer {
  public:
   virtual ~Performer() = default;
-  // Expected duration of this call in plan seconds (the bid's cost adds the agent's backlog).
+  // Expected duration of this call in plan seconds: the agent bids it plus the work ahead of it.
   virtual double estimate(const bus::Call& call) const { return call.expected_duration; }
   virtual void start(const bus::Call& call) = 0;
   // nullopt while running; `progress` in [0, 1].
   virtual std::optional<Outcome> poll(double& progress) = 0;
   virtual void cancel() = 0;
+  // After cancel(): whether the work has stopped (a process group gone, say). The agent reports
+  // the step CANCELLED only then, and asks again at its poll period meanwhile.
+  virtual bool stopped() { return true; }
+  // What the step is doing, for its RUNNING reports (shown by parex-spy and parex-ctl); empty: nothing.
+  virtual std::string message() const { return {}; }
   // When poll() may next have news (the agent sleeps until then, or until a call arrives);
   // nullopt: poll at the agent's poll period.
   virtual std::optional<std::chrono::steady_clock::time_point> next_change() const { return std::nullopt; }
@@ -102,6 +111,8 @@ class Agent {
     double estimate = 0.0;
     bool running = false;
     bool held = false;  // reserved: not to be started before the executor's start call
+    bool cancelling = false;  // cancelled while running: reported CANCELLED once the performer stopped
+    std::optional<std::string> failure;  // start() threw: the step fails with this
     std::chrono::steady_clock::time_point held_until;
     std::chrono::steady_clock::time_point last_report;
   };

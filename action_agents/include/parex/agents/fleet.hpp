@@ -8,6 +8,7 @@
 //   agents:
 //     - id: robot1
 //       can: ["move robot1 * *", "serve robot1 *"]
+//       exec: ["move robot1 * *=./drive.sh {2} {3}"]   # steps a command runs (see command.hpp)
 //       concurrency: 1
 //       durations: paper       # or fixed
 //       seed: 1
@@ -26,7 +27,8 @@ namespace parex::agents {
 
 struct FleetAgent {
   std::string id;
-  std::vector<bus::Capability> capabilities;
+  std::vector<bus::Capability> capabilities;  // simulated ("can")
+  std::vector<std::string> exec;              // 'PATTERN=COMMAND' rules ("exec"), checked as parse_command_rule does
   int concurrency = 1;
   std::string durations = "paper";
   std::uint64_t seed = 1;
