@@ -451,7 +451,7 @@ int main(int argc, char** argv) {
                            if (v.empty() || v.rfind("cmd:", 0) == 0 || std::find(names.begin(), names.end(), v) != names.end()) return std::string();
                            return "'" + v + "' is no planner: builtin, popf, optic, tfd, lpg, fd or cmd:TEMPLATE (give --replan after the files, or --replan=NAME)";
                          });
-  replan->add_option("--max-replans", f.max_replans, "replans per run at most")->check(CLI::Range(0, 100))->capture_default_str();
+  replan->add_option("--max-replans", f.max_replans, "replans per request at most (the whole chain of runs counts)")->check(CLI::Range(0, 100))->capture_default_str();
   replan->add_option("--replan-timeout", f.replan_timeout, "seconds for each replan")->check(CLI::PositiveNumber)->capture_default_str();
   replan->add_option("--planner-path", f.planner_path, "the external planner's binary, when not on PATH");
   app.add_option("--overrun", f.overrun, "cancel and fail a step running longer than its planned duration times this (0: off)")
@@ -483,7 +483,7 @@ int main(int argc, char** argv) {
   if (!f.sim) cli::warn_if_ephemeral_ports("parex-executor", f.domain_id);
   if (replan_opt->count() && f.replan.empty()) f.replan = "builtin";
   if (!f.replan.empty() && f.sim) {
-    fmt::print(stderr, "parex-executor: error: --replan works with runs over DDS (one-shot or --serve), not with --sim yet\n");
+    fmt::print(stderr, "parex-executor: error: --replan works with runs over DDS (one-shot or --serve), not with --sim\n");
     return 2;
   }
   if (f.serve != f.domain.empty() || (!f.serve && (f.problem.empty() || f.plan.empty()))) {

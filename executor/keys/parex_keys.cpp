@@ -85,7 +85,7 @@ std::string utc(std::chrono::system_clock::time_point t) {
   return buf;
 }
 
-// The topics each role may write and read: the wire of DESIGN.md.
+// The topics each role may write and read: the wire of idl/README.md.
 struct Role {
   std::vector<std::string> publish, subscribe;
 };

@@ -247,7 +247,7 @@ nlohmann::ordered_json snapshot_json(const Snapshot& s, const PlanView* plan) {
     j["steps"].push_back({{"run", key.first}, {"step", key.second}, {"state", bus::to_string(st.state)}, {"agent", st.agent_id},
                           {"call", st.call_id}, {"progress", st.progress}, {"start", started == s.started.end() ? 0.0 : started->second},
                           {"end", st.end_time},
-                          {"work", st.work_time}, {"text", text == s.texts.end() ? "" : text->second}});
+                          {"work", st.work_time}, {"message", st.message}, {"text", text == s.texts.end() ? "" : text->second}});
   }
   j["calls"] = nlohmann::ordered_json::array();
   for (const auto& c : s.calls) {
@@ -339,7 +339,10 @@ std::string to_text(const Snapshot& s) {
   }
   for (const auto& [run, list] : active) {
     o += fmt::format("steps in progress or ended badly, run {}\n", run);
-    for (const auto* st : list) o += fmt::format("  {:>4}  {:<10} {:<16} {:.0f}%\n", st->step_id, bus::to_string(st->state), st->agent_id, 100 * st->progress);
+    for (const auto* st : list) {
+      o += fmt::format("  {:>4}  {:<10} {:<16} {:3.0f}%{}\n", st->step_id, bus::to_string(st->state), st->agent_id, 100 * st->progress,
+                       st->message.empty() ? "" : "  " + st->message.substr(0, st->message.find('\n')));
+    }
   }
   o += "latest calls\n";
   for (const auto& c : s.calls) {

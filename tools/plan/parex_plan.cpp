@@ -226,7 +226,7 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
 }
 
 int main(int argc, char** argv) {
-  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check, graph, tree, check-trace, solve)"};
+  CLI::App app{"parex-plan: offline tools for PDDL temporal plans (check, check-trace, graph, tree, report, solve)"};
   app.require_subcommand(1);
 
   std::string domain, problem, plan;

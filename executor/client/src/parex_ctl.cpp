@@ -107,6 +107,7 @@ int submit(const Flags& f) {
   const double t0 = now_epoch();
   int last_done = -1, last_running = -1;
   std::map<int, bus::ActionState> seen;
+  std::map<int, std::string> messages;  // the last message shown per step
   std::string following = run;
   const bus::PlanStatus end = c.wait(run, [&](const client::Feedback& fb) {
     if (!f.follow) return;
@@ -116,6 +117,7 @@ int submit(const Flags& f) {
       following = fb.plan.run_id;
       texts.clear();
       seen.clear();
+      messages.clear();
       fmt::print("[{:7.2f} s] replanned: the request goes on as run {} ({})\n", t, following, fb.plan.message);
     }
     if (fb.kind == client::Feedback::Kind::step) {
@@ -123,11 +125,18 @@ int submit(const Flags& f) {
       // only RUNNING and the ends: bidding and assignment are on the spy
       if (a.state != bus::ActionState::running && !bus::is_terminal(a.state)) return;
       auto [it, inserted] = seen.try_emplace(a.step_id, a.state);
-      if (!inserted && !bus::is_forward(it->second, a.state)) return;
+      const std::string message = a.message.substr(0, a.message.find('\n'));
+      auto& said = messages[a.step_id];
+      const bool news = a.state == bus::ActionState::running && !message.empty() && message != said;  // what the robot says it does
+      if (!inserted && !bus::is_forward(it->second, a.state) && !news) return;
       it->second = a.state;
       auto text = texts.find(a.step_id);
-      fmt::print("[{:7.2f} s] step {} {}{}{}\n", t, a.step_id, bus::to_string(a.state), a.agent_id.empty() ? "" : " on " + a.agent_id,
-                 text == texts.end() ? "" : ": " + text->second);
+      const bool tell = !message.empty() && message != said && a.state != bus::ActionState::succeeded;
+      said = message;
+      fmt::print("[{:7.2f} s] step {} {}{}{}{}\n", t, a.step_id, bus::to_string(a.state), a.agent_id.empty() ? "" : " on " + a.agent_id,
+                 text == texts.end() ? "" : ": " + text->second,
+                 tell ? fmt::format(" — {}{}", message, a.state == bus::ActionState::running ? fmt::format(" ({:.0f}%)", 100 * a.progress) : "")
+                      : "");
     } else if (fb.plan.steps_succeeded != last_done || fb.plan.steps_running != last_running) {
       last_done = fb.plan.steps_succeeded;
       last_running = fb.plan.steps_running;

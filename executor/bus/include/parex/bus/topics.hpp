@@ -1,4 +1,4 @@
-// Topic names and QoS presets of DESIGN.md ("The wire"), one trait per message type.
+// Topic names and QoS presets of the wire (idl/README.md), one trait per message type.
 #pragma once
 
 #include "parex/bus/messages.hpp"
