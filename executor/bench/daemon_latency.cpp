@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <condition_variable>
+#include <exception>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -141,15 +142,25 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
       std::string large_run;
       double large_ms = -1;
       const auto t_large = Clock::now();
+      std::exception_ptr large_failed;
       std::thread submitter([&] {
-        large_run = big.submit(large);
-        large_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_large).count();
+        try {
+          large_run = big.submit(large);
+          large_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_large).count();
+        } catch (...) {
+          large_failed = std::current_exception();
+        }
       });
+      // Joined on every way out: a thread left joinable would end the process.
+      struct Join {
+        std::thread& t;
+        ~Join() {
+          if (t.joinable()) t.join();
+        }
+      } join{submitter};
       {
         std::unique_lock lock(m);
         if (!cv.wait_for(lock, std::chrono::seconds(20), [&] { return large_seen > static_cast<std::size_t>(i); })) {
-          lock.unlock();
-          submitter.join();
           throw std::runtime_error("daemon: the large request never appeared on parex/request");
         }
       }
@@ -157,9 +168,17 @@ DaemonLatency measure_daemon(bus::Vendor client_vendor, bus::Vendor daemon_vendo
       const std::string run = c.submit(plan);
       behind.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       submitter.join();
+      if (large_failed) std::rethrow_exception(large_failed);
       large_accept.push_back(large_ms);
-      c.cancel(run);
-      big.cancel(large_run);
+      // Cancelled, unless it has ended by itself meanwhile (the daemon then refuses the cancel).
+      auto cancel = [](client::Client& by, const std::string& id) {
+        try {
+          by.cancel(id);
+        } catch (const client::Rejected&) {
+        }
+      };
+      cancel(c, run);
+      cancel(big, large_run);
       c.wait(run, {}, std::chrono::milliseconds(20000));
       big.wait(large_run, {}, std::chrono::milliseconds(20000));
     }
