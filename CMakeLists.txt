@@ -62,6 +62,7 @@ add_subdirectory(executor)
 add_subdirectory(action_agents)
 add_subdirectory(planner_bridge)
 add_subdirectory(tools)
+add_subdirectory(python)
 
 add_library(parex_core INTERFACE)
 target_link_libraries(parex_core INTERFACE parex_bt parex_graph parex_pddl)

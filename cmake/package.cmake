@@ -20,13 +20,15 @@ set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME parex)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SHLIBDEPS ON)     # Depends: computed by dpkg-shlibdeps
 # Not libraries the programs link, but programs they run: keys (openssl), the Fast DDS discovery
-# server of the deployment guide (fastdds-tools).
-set(CPACK_DEBIAN_RUNTIME_PACKAGE_RECOMMENDS "openssl, fastdds-tools")
+# server of the deployment guide (fastdds-tools), and the Python the module `parex` is built for
+# (lib/python3/dist-packages/parex).
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_RECOMMENDS "openssl, fastdds-tools, python3 (>= 3.11~), python3 (<< 3.12)")
 set(CPACK_DEBIAN_RUNTIME_DESCRIPTION "executes PDDL temporal plans on robot fleets over DDS
  parex turns a PDDL temporal plan into a causal graph and a behaviour tree, and dispatches every
  action over Fast DDS or Cyclone DDS to the robot agent that wins a bid for it, as early as the
  plan's causal order allows. Programs: parex-executor, parex-agent, parex-ctl, parex-spy,
- parex-plan, parex-keys, parex-bench.")
+ parex-plan, parex-keys, parex-bench; the Python module parex (robot agents,
+ the daemon's client, the plan tools).")
 set(CPACK_DEBIAN_DEVELOPMENT_PACKAGE_NAME parex-dev)
 set(CPACK_DEBIAN_DEVELOPMENT_PACKAGE_SECTION libdevel)
 # find_package(parex) finds these (parexConfig.cmake's find_dependency), and the public headers

@@ -47,6 +47,14 @@ add_test(NAME configs.env_sh_works_in_sh_bash_and_zsh_and_fails_on_missing_profi
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/configs/env_sh_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(configs.env_sh_works_in_sh_bash_and_zsh_and_fails_on_missing_profiles PROPERTIES TIMEOUT 60 LABELS unit)
 
+# The Python module (tests/python/): one ctest per class, the build tree's module, the pooled domains.
+if(PAREX_PYTHON)
+  foreach(case SciRocWithPythonRobots Performers Plans Errors)
+    add_test(NAME python.${case} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_agent.py -v ${case})
+    set_tests_properties(python.${case} PROPERTIES TIMEOUT 300 LABELS dds ENVIRONMENT "PAREX_BUILD_DIR=${CMAKE_BINARY_DIR}")
+  endforeach()
+endif()
+
 # Installed: a staging prefix, the example robot built against it, SciRoc on both vendors
 # (tests/install/; domain 98). The Debian packages: what they hold and depend on.
 add_test(NAME install.a_robot_built_against_the_staged_package_runs_sciroc_on_both_vendors

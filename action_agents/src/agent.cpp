@@ -312,9 +312,14 @@ void Agent::poll_work() {
       it = work_.erase(it);
       announce();
     } else {
-      if (Clock::now() - it->last_report >= options_.progress_period) {
-        report(*it, bus::ActionState::running, progress, it->performer->message());
+      // Progress at the progress period; a new message sooner (a command's "message" line is
+      // news), but not more often than a tenth of the period.
+      const auto since = Clock::now() - it->last_report;
+      std::string message = it->performer->message();
+      if (since >= options_.progress_period || (message != it->last_message && since >= options_.progress_period / 10)) {
+        report(*it, bus::ActionState::running, progress, message);
         it->last_report = Clock::now();
+        it->last_message = std::move(message);
       }
       ++it;
     }

@@ -87,4 +87,16 @@ for vendor in fastdds cyclonedds; do
   [ "$ran" = "$robot_steps" ] || fail "the robots ran $ran steps on $vendor, the plan has $robot_steps robot steps"
   echo "   $(cat "$work/executor-$vendor.out" | tail -1)"
 done
-echo "install: the staged parex and a robot program built against it ran SciRoc on both vendors"
+echo "== the Python module from the stage"
+PYTHONPATH="$stage/lib/python3/dist-packages" python3 - "$stage" "$sciroc" <<'PY' || fail "the staged Python module does not work"
+import sys
+import parex, parex.plan
+stage, sciroc = sys.argv[1], sys.argv[2]
+assert parex.__file__.startswith(stage), parex.__file__
+r = parex.plan.check(f"{sciroc}/domain.pddl", f"{sciroc}/problem-3.pddl", f"{sciroc}/plan-3.plan")
+assert r.valid and len(r.steps) == 26, (r.valid, len(r.steps))
+libs = [line.split()[-1] for line in open("/proc/self/maps") if "libparex_agents" in line]
+assert libs and all(l.startswith(stage) for l in libs), libs
+print(f"parex {parex.__version__} from {parex.__file__}: plan-3 checks, {len(r.steps)} steps")
+PY
+echo "install: the staged parex and a robot program built against it ran SciRoc on both vendors; the Python module loads from the stage"

@@ -30,6 +30,11 @@ for f in /usr/bin/parex-executor /usr/bin/parex-agent /usr/bin/parex-ctl /usr/bi
   grep -qx "$f" "$work/runtime.list" || fail "parex does not hold $f"
 done
 grep -q '^/usr/lib/.*libparex_agents\.so\.[0-9]' "$work/runtime.list" || fail "parex does not hold libparex_agents.so.VERSION"
+for f in /usr/lib/python3/dist-packages/parex/__init__.py /usr/lib/python3/dist-packages/parex/plan.py; do
+  grep -qx "$f" "$work/runtime.list" || fail "parex does not hold $f"
+done
+grep -q '^/usr/lib/python3/dist-packages/parex/_parex\.cpython-3[0-9]*-.*\.so$' "$work/runtime.list" || fail "parex does not hold the Python module's native part"
+grep -q 'python3 (>= 3' <<<"$(dpkg-deb -f "$runtime" Recommends)" || fail "parex does not recommend the python3 its module is built for"
 for f in /usr/include/parex/agents/agent.hpp /usr/lib/cmake/parex/parexConfig.cmake /usr/share/doc/parex-dev/copyright; do
   grep -qx "$f" "$work/dev.list" || fail "parex-dev does not hold $f"
 done
@@ -39,4 +44,7 @@ dpkg-deb -x "$runtime" "$work/root"
 for p in "$work"/root/usr/bin/*; do
   "$p" --help >/dev/null 2>&1 || fail "$(basename "$p") --help fails from the unpacked package"
 done
+# The module from the unpacked tree: its native part finds the unpacked libraries (RPATH).
+PYTHONPATH="$work/root/usr/lib/python3/dist-packages" python3 -c 'import parex; print("python: import parex", parex.__version__)' ||
+  fail "import parex fails from the unpacked package"
 echo "package: both packages hold what they should, and the programs start"

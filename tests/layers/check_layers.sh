@@ -19,6 +19,7 @@ declare -A allowed=(
   [core/bench]="$core"
   [planner_bridge]="$core planner"
   [tools]="$core planner"
+  [python]="$core planner $bus agents client"
   [executor/bus]="$bus"
   [executor/groot]="groot"
   [executor/dispatch]="$core planner $bus dispatch"

@@ -128,15 +128,18 @@ class Client::Impl {
         bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& a) {
                                                  update([&] {
                                                    if (watching_.empty() || a.run_id != watching_) return;
-                                                   // Only news: a state further on, or more progress in the same one (a reader
-                                                   // made again repeats what was said, and may say older things late).
+                                                   // Only news: a state further on, or more progress in the same one, or a new
+                                                   // message at no less progress (a reader made again repeats what was said, and
+                                                   // may say older things late).
                                                    const auto key = std::make_pair(a.run_id, a.step_id);
-                                                   auto [it, fresh] = fed_.try_emplace(key, std::make_pair(a.state, a.progress));
-                                                   if (!fresh && !bus::is_forward(it->second.first, a.state) &&
-                                                       !(it->second.first == a.state && a.progress > it->second.second)) {
+                                                   auto [it, fresh] = fed_.try_emplace(key, Fed{a.state, a.progress, a.message});
+                                                   const Fed& was = it->second;
+                                                   const bool same = was.state == a.state;
+                                                   if (!fresh && !bus::is_forward(was.state, a.state) && !(same && a.progress > was.progress) &&
+                                                       !(same && a.progress >= was.progress && a.message != was.message)) {
                                                      return;
                                                    }
-                                                   it->second = {a.state, a.progress};
+                                                   it->second = Fed{a.state, a.progress, a.message};
                                                    feedback_.push_back({Feedback::Kind::step, {}, a});
                                                  });
                                                },
@@ -433,7 +436,12 @@ class Client::Impl {
   bus::RecentMap<std::string, bus::PlanStatus> plans_{options_.keep_runs};
   bus::RecentMap<std::string, bus::KnowledgeState> facts_{options_.keep_runs};
   std::string watching_;
-  std::map<std::pair<std::string, int>, std::pair<bus::ActionState, double>> fed_;  // the watched run's steps' last feedback
+  struct Fed {
+    bus::ActionState state;
+    double progress;
+    std::string message;
+  };
+  std::map<std::pair<std::string, int>, Fed> fed_;  // the watched run's steps' last feedback
   std::deque<Feedback> feedback_;
   std::string daemon_;
   // The readers after what their callbacks touch (destroyed first, also if the constructor

@@ -66,7 +66,7 @@ struct AgentOptions {
   int concurrency = 1;
   int crash_after = 0;      // abort the process during its N-th action (tests); 0 = never
   std::chrono::milliseconds poll_period{10};
-  std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working
+  std::chrono::milliseconds progress_period{500};  // RUNNING samples with progress, while working (a new message: sooner)
   std::chrono::milliseconds idle_wake{200};        // the longest sleep with nothing due (a stop is looked at)
   // Busy and idle (parex/agent) are announced at most this often: a change within the period
   // goes out at its end, as the agent then is. A fleet of a hundred agents announcing each step's
@@ -115,6 +115,7 @@ class Agent {
     std::optional<std::string> failure;  // start() threw: the step fails with this
     std::chrono::steady_clock::time_point held_until;
     std::chrono::steady_clock::time_point last_report;
+    std::string last_message;  // in the last RUNNING report
   };
 
   void on_call(const bus::Call& c);
