@@ -3,7 +3,7 @@
 # is importable (PYTHONPATH=build/python), and installed to lib/python3/dist-packages/parex.
 # The system's Python (the one the Debian package is for), when no other is asked for.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module parex is built for")
 endif()
 find_package(Python3 COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG)
@@ -20,7 +20,7 @@ set_target_properties(parex_python PROPERTIES OUTPUT_NAME _parex LIBRARY_OUTPUT_
                       # Installed in PREFIX/lib/python3/dist-packages/parex: the libraries are in PREFIX/LIBDIR.
                       INSTALL_RPATH "$ORIGIN/../../../../${CMAKE_INSTALL_LIBDIR}")
 target_link_libraries(parex_python PRIVATE parex_agents parex_client parex_pddl parex_planner parex_warnings)
-set(python_sources __init__.py plan.py)
+set(python_sources __init__.py __main__.py plan.py)
 foreach(f ${python_sources})
   configure_file(parex/${f} ${package_dir}/${f} COPYONLY)
 endforeach()

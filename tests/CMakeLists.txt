@@ -66,7 +66,7 @@ set_tests_properties(install.the_debian_packages_hold_the_programs_and_depend_on
 
 # scripts/figures --quick writes every section of docs/performance.md (domains 93 and 95).
 add_test(NAME figures.a_quick_run_writes_every_section
-         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'Fleets' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
+         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'own actions' 'Fleets' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
 set_tests_properties(figures.a_quick_run_writes_every_section PROPERTIES TIMEOUT 600 LABELS dds ENVIRONMENT "PAREX_BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # core/pddl: no network, no processes.
@@ -186,9 +186,18 @@ set_tests_properties(bench.keymap_runs PROPERTIES TIMEOUT 120 LABELS dds
 add_test(NAME bench.dispatch_secure_runs
          COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' && $<TARGET_FILE:parex-keys> init '${CMAKE_CURRENT_BINARY_DIR}/bench-keys' >/dev/null && $<TARGET_FILE:parex-bench> dispatch --samples 10 --domain-id 85 --rtt-domain-id 91 --security '${CMAKE_CURRENT_BINARY_DIR}/bench-keys'")
 set_tests_properties(bench.dispatch_secure_runs PROPERTIES TIMEOUT 180 LABELS dds
-  PASS_REGULAR_EXPRESSION "cyclonedds -> cyclonedds +[0-9.]+ ms.*fastdds -> cyclonedds +secure across vendors"
+  PASS_REGULAR_EXPRESSION "cyclonedds -> cyclonedds +sim +[0-9.]+ ms.*fastdds -> cyclonedds +secure across vendors"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")
-add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 84 --rtt-domain-id 89)
-set_tests_properties(bench.dispatch_latency_runs PROPERTIES TIMEOUT 180 LABELS dds
-  PASS_REGULAR_EXPRESSION "cyclonedds -> fastdds +[0-9.]+ ms"
+# Every performer: the simulator, a command per step, a Python agent (python3 -m parex, the build
+# tree's module; not under the sanitizers: a python3 that did not load ASan first cannot load it).
+if(PAREX_PYTHON AND NOT PAREX_SANITIZE)
+  set(bench_performers sim,exec,python)
+  set(bench_performers_regex "cyclonedds -> fastdds +sim +[0-9.]+ ms.*cyclonedds -> fastdds +exec +[0-9.]+ ms.*cyclonedds -> fastdds +python +[0-9.]+ ms")
+else()
+  set(bench_performers sim,exec)
+  set(bench_performers_regex "cyclonedds -> fastdds +sim +[0-9.]+ ms.*cyclonedds -> fastdds +exec +[0-9.]+ ms")
+endif()
+add_test(NAME bench.dispatch_latency_runs COMMAND parex-bench dispatch --samples 10 --domain-id 84 --rtt-domain-id 89 --performer ${bench_performers})
+set_tests_properties(bench.dispatch_latency_runs PROPERTIES TIMEOUT 300 LABELS dds
+  PASS_REGULAR_EXPRESSION "${bench_performers_regex}"
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/configs/dds/cyclonedds-loopback.xml;FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/configs/dds/fastdds-loopback.xml")

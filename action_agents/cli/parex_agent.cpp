@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 #include <stdexcept>
@@ -134,7 +135,11 @@ int main(int argc, char** argv) {
           return 2;
         }
       }
-      for (const auto& rule : p.commands) options.capabilities.push_back(rule.pattern);
+      for (const auto& rule : p.commands) {  // a pattern said by --can too is announced once
+        if (std::find(options.capabilities.begin(), options.capabilities.end(), rule.pattern) == options.capabilities.end()) {
+          options.capabilities.push_back(rule.pattern);
+        }
+      }
       if (options.capabilities.empty()) {
         fmt::print(stderr, "parex-agent: error: agent '{}' can do nothing: give --can PATTERN, --exec 'PATTERN=COMMAND' or --fleet FILE\n", id);
         return 2;

@@ -123,6 +123,9 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
     s.end_time = s.start_time;
   }
   s.work_time = work_time;
+  s.action = "(" + w.call.action;
+  for (const auto& a : w.call.args) s.action += " " + a;
+  s.action += ")";
   // A step held for later says so: a resumed executor must not take it for work under way.
   s.message = message.empty() && w.held && state == bus::ActionState::assigned ? bus::kReserved : message;
   status_->write(s);
@@ -207,8 +210,14 @@ void Agent::accept(const bus::Call& c) {
   w.held = c.kind == bus::CallKind::reserve;
   w.held_until = Clock::now() + options_.hold_timeout;
   w.last_report = Clock::now();
+  // Work that starts in this pass (a free slot, nothing queued before it) says RUNNING at once:
+  // an ASSIGNED sample just ahead of it would only be one more for the executor to take in
+  // while the performer starts (a command's fork/exec waits for a CPU on a small machine).
+  int ahead = 0;
+  for (const auto& other : work_) ahead += other.running || !other.held ? 1 : 0;
+  const bool starts_now = !w.held && ahead < options_.concurrency;
   work_.push_back(std::move(w));
-  report(work_.back(), bus::ActionState::assigned, 0.0);
+  if (!starts_now) report(work_.back(), bus::ActionState::assigned, 0.0);
 }
 
 void Agent::release(const bus::Call& c) {

@@ -31,17 +31,28 @@ void ensure_credentials(const std::string& dir, const std::string& bin_dir) {
 }
 
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security, Pinger* rtt, double action_seconds) {
+                                 const std::string& security, Pinger* rtt, double action_seconds, const std::string& performer) {
+  if (performer != "sim" && performer != "exec" && performer != "python") throw std::invalid_argument("performer: sim, exec or python");
   const std::string agent_keys = security.empty() ? "" : security + "/bench-agent";
+  // The build tree's module (bin/../python) before an installed one.
+  const std::filesystem::path build_python = std::filesystem::path(bin_dir).parent_path() / "python";
+  if (performer == "python" && std::filesystem::exists(build_python / "parex" / "__init__.py")) {
+    const char* was = std::getenv("PYTHONPATH");
+    ::setenv("PYTHONPATH", (build_python.string() + (was != nullptr && *was != '\0' ? std::string(":") + was : "")).c_str(), 1);
+  }
   const pid_t pid = fork();
   if (pid == 0) {
-    const std::string exe = bin_dir + "/parex-agent";
+    const std::string exe = performer == "python" ? "python3" : bin_dir + "/parex-agent";
     const std::string d = std::to_string(domain);
-    std::vector<const char*> argv{exe.c_str(), "--id", "bench-agent", "--can", "noop", "--dds", bus::to_string(agent), "--domain-id", d.c_str(),
-                                  "--durations", "fixed"};
+    std::vector<const char*> argv{exe.c_str()};
+    if (performer == "python") argv.insert(argv.end(), {"-m", "parex"});
+    argv.insert(argv.end(), {"--id", "bench-agent", "--can", "noop", "--dds", bus::to_string(agent), "--domain-id", d.c_str()});
+    if (performer != "python") argv.insert(argv.end(), {"--durations", "fixed"});
+    // The step's planned duration, as a program: sleep's own start is part of the action.
+    if (performer == "exec") argv.insert(argv.end(), {"--exec", "noop=sh -c 'exec sleep \"$PAREX_DURATION\"'"});
     if (!agent_keys.empty()) argv.insert(argv.end(), {"--security", agent_keys.c_str()});
     argv.push_back(nullptr);
-    execv(exe.c_str(), const_cast<char* const*>(argv.data()));
+    execvp(exe.c_str(), const_cast<char* const*>(argv.data()));
     _exit(127);
   }
   struct Reap {
@@ -57,7 +68,7 @@ DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int do
   o.run_id = "7d4e0b9a-5c3f-4e21-9a8b-0c1d2e3f4a5b";
   o.assign_sole_agent = false;  // one agent: "auctioned at start" must still be an auction
   dispatch::DdsDispatcher d(*b, o);
-  if (!d.wait_for_agents(1, std::chrono::seconds(30))) throw std::runtime_error("dispatch: the agent process never answered");
+  if (!d.wait_for_agents(1, std::chrono::seconds(30))) throw std::runtime_error("dispatch: the agent process (" + performer + ") never answered");
   const int warmup = 20;
   d.begin(2 * (samples + warmup));
   auto percentile = [](std::vector<double> v, double q) {

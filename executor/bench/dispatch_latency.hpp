@@ -28,8 +28,13 @@ struct DispatchLatency {
 // action does.
 // `security`: a fleet's credentials folder (parex-keys init), empty for a plain domain; the
 // executor side uses DIR/bench-executor and the agent DIR/bench-agent (see ensure_credentials).
+// `performer`: how the agent runs the action: sim (parex-agent's simulator), exec (parex-agent
+// --exec, `sleep` as a program of its own per step: a fork/exec in each start) or python (an
+// agent of the Python module, python3 -m parex, whose performer is a Python object: the GIL and
+// a Python call in each start and poll).
 DispatchLatency measure_dispatch(bus::Vendor executor, bus::Vendor agent, int domain, int samples, const std::string& bin_dir,
-                                 const std::string& security = {}, Pinger* rtt = nullptr, double action_seconds = 0.0);
+                                 const std::string& security = {}, Pinger* rtt = nullptr, double action_seconds = 0.0,
+                                 const std::string& performer = "sim");
 
 // Makes DIR/bench-executor (role executor) and DIR/bench-agent (role agent) with parex-keys
 // when they are missing; throws when DIR is not a fleet's folder.

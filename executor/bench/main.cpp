@@ -79,6 +79,13 @@ int main(int argc, char** argv) {
   dispatch_cmd->add_option("--rtt-domain-id", dispatch_rtt_domain, "DDS domain id of the raw round trip, timed between the dispatches")
       ->check(CLI::Range(0, 232))
       ->capture_default_str();
+  std::vector<std::string> dispatch_performers{"sim"};
+  dispatch_cmd->add_option("--performer", dispatch_performers,
+                           "how the agent runs each action: sim (the simulator), exec (a program per step: fork/exec), python "
+                           "(a Python performer: python3 -m parex); several: a row each")
+      ->check(CLI::IsMember({"sim", "exec", "python"}))
+      ->delimiter(',')
+      ->capture_default_str();
   std::string dispatch_security;
   dispatch_cmd->add_option("--security", dispatch_security,
                            "DDS Security: a fleet's credentials folder (parex-keys init DIR); DIR/bench-executor and DIR/bench-agent are made if missing")
@@ -228,8 +235,8 @@ int main(int argc, char** argv) {
       fmt::print("dispatch latency (start -> RUNNING seen), {} dispatches per pair and way of {} ms actions, beside the status ping-pong{}:\n"
                  "auctioned at start, and won ahead (reserved before; start is one message)\n", dispatch_samples, dispatch_action_ms,
                  dispatch_security.empty() ? "" : ", DDS Security (" + dispatch_security + ")");
-      fmt::print("{:<26} {:>14} {:>14} {:>14} {:>14} {:>12} {:>12} {:>11}\n", "executor -> agent", "dispatch p50", "dispatch p99", "ahead p50",
-                 "ahead p99", "rtt p50", "rtt p99", "ahead/rtt");
+      fmt::print("{:<26} {:<9} {:>14} {:>14} {:>14} {:>14} {:>12} {:>12} {:>11}\n", "executor -> agent", "performer", "dispatch p50",
+                 "dispatch p99", "ahead p50", "ahead p99", "rtt p50", "rtt p99", "ahead/rtt");
       for (auto [ex, ag] : kVendorPairs) {
         if (!dispatch_security.empty() && ex != ag) {
           // Fast DDS 2.9.1 and Cyclone DDS 0.10.2 authenticate each other only when Cyclone
@@ -238,16 +245,18 @@ int main(int argc, char** argv) {
                      fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)));
           continue;
         }
-        fmt::print(stderr, "measuring {} -> {} ...\n", bus::to_string(ex), bus::to_string(ag));
-        // The reference on its own domain, kept up beside the dispatch and timed between its
-        // samples: one moment of a noisy host is in both figures, or in neither.
-        bench::Pinger pinger(ex, ag, rtt);
-        const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security, &pinger,
-                                                dispatch_action_ms / 1000);
-        fmt::print("{:<26} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
-                   fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms, dl.ahead_p99_ms,
-                   dl.rtt_p50_ms, dl.rtt_p99_ms, dl.ahead_p50_ms / dl.rtt_p50_ms);
-        std::fflush(stdout);
+        for (const auto& performer : dispatch_performers) {
+          fmt::print(stderr, "measuring {} -> {} ({}) ...\n", bus::to_string(ex), bus::to_string(ag), performer);
+          // The reference on its own domain, kept up beside the dispatch and timed between its
+          // samples: one moment of a noisy host is in both figures, or in neither.
+          bench::Pinger pinger(ex, ag, rtt);
+          const auto dl = bench::measure_dispatch(ex, ag, dispatch_domain, dispatch_samples, bin, dispatch_security, &pinger,
+                                                  dispatch_action_ms / 1000, performer);
+          fmt::print("{:<26} {:<9} {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>11.3f} ms {:>9.3f} ms {:>9.3f} ms {:>11.2f}\n",
+                     fmt::format("{} -> {}", bus::to_string(ex), bus::to_string(ag)), performer, dl.p50_ms, dl.p99_ms, dl.ahead_p50_ms,
+                     dl.ahead_p99_ms, dl.rtt_p50_ms, dl.rtt_p99_ms, dl.ahead_p50_ms / dl.rtt_p50_ms);
+          std::fflush(stdout);
+        }
       }
       return 0;
     }

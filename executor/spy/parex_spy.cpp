@@ -37,7 +37,7 @@ struct Snapshot {
   std::map<std::pair<std::string, int>, bus::ActionStatus> steps;
   std::deque<bus::Call> calls;
   std::deque<bus::Bid> bids;
-  std::map<std::pair<std::string, int>, std::string> texts;  // (run, step) -> "(move r1 a b)", from the calls
+  std::map<std::pair<std::string, int>, std::string> texts;  // (run, step) -> "(move r1 a b)", from the calls or the statuses
   std::map<std::pair<std::string, int>, double> started;     // (run, step) -> its first RUNNING sample's time
 };
 
@@ -79,6 +79,8 @@ class Spy {
                                             if (st.state == bus::ActionState::running) {
                                               s_.started.try_emplace({st.run_id, st.step_id}, st.start_time);
                                             }
+                                            // Its action, from the status when no call for it was seen (the spy came late).
+                                            if (!st.action.empty()) s_.texts.try_emplace({st.run_id, st.step_id}, st.action);
                                             auto [it, inserted] = s_.steps.try_emplace({st.run_id, st.step_id}, st);
                                             // states only move forward, whoever wrote them
                                             if (!inserted && bus::is_forward(it->second.state, st.state)) it->second = st;
@@ -340,7 +342,9 @@ std::string to_text(const Snapshot& s) {
   for (const auto& [run, list] : active) {
     o += fmt::format("steps in progress or ended badly, run {}\n", run);
     for (const auto* st : list) {
-      o += fmt::format("  {:>4}  {:<10} {:<16} {:3.0f}%{}\n", st->step_id, bus::to_string(st->state), st->agent_id, 100 * st->progress,
+      const auto text = s.texts.find({run, st->step_id});
+      o += fmt::format("  {:>4}  {:<10} {:<16} {:3.0f}%  {}{}\n", st->step_id, bus::to_string(st->state), st->agent_id, 100 * st->progress,
+                       text == s.texts.end() ? "(?)" : text->second,
                        st->message.empty() ? "" : "  " + st->message.substr(0, st->message.find('\n')));
     }
   }

@@ -146,15 +146,13 @@ class Agent:
         for capability in options.capabilities:
             _parex.matches(capability, "", [])
 
-        def make(call):
-            for pattern, factory in python:
-                if _parex.matches(pattern, call.action, list(call.args)):
-                    if isinstance(factory, type):
-                        return factory()
-                    return factory(call)
-            return None
-
-        self._impl = _parex.Agent(options, make)
+        made = []
+        for pattern, factory in python:
+            is_class = isinstance(factory, type)
+            # The base's estimate is the planned duration: the agent answers it without Python.
+            estimates = not is_class or getattr(factory, "estimate", Performer.estimate) is not Performer.estimate
+            made.append(_parex.PythonPerformers(pattern, factory, is_class, estimates))
+        self._impl = _parex.Agent(options, made)
         self.id = id
         _live_agents.add(self)
 
@@ -245,6 +243,10 @@ class Client:
 
     def status(self, run_id, wait=1.0):
         return self._impl.status(run_id, float(wait))
+
+    def steps(self, run_id, wait=2.0, settle=0.3):
+        """Each step's latest StepStatus (with its action and message), by step id."""
+        return self._impl.steps(run_id, float(wait), float(settle))
 
     def cancel(self, run_id):
         return self._impl.cancel(run_id)

@@ -87,16 +87,33 @@ struct Held {
   }
 };
 
-// A performer written in Python (a parex.Performer), seen by the agent as a C++ one.
+// How a Python performer is made: a parex.Performer subclass (called with no argument) or a
+// callable taking the Call; `estimates`: whether it has an estimate() of its own (the base's
+// is the planned duration, answered here without the GIL).
+struct PythonFactory {
+  bus::Capability pattern;
+  std::shared_ptr<Held> make;
+  bool is_class = true;
+  bool estimates = false;
+};
+
+// A performer written in Python (a parex.Performer), seen by the agent as a C++ one. The Python
+// object is made when it is first needed: at start(), or for an estimate() of its own. A bid
+// on a step that goes to another robot then costs no Python call.
 class PythonPerformer final : public agents::Performer {
  public:
-  explicit PythonPerformer(py::object performer) : held_(std::move(performer)) {}
+  PythonPerformer(const PythonFactory& factory, const bus::Call& call) : factory_(factory), call_(call) {}
+
+  ~PythonPerformer() override {
+    if (!held_) return;
+    held_.reset();  // Held takes the GIL
+  }
 
   double estimate(const bus::Call& call) const override {
+    if (!factory_.estimates) return call.expected_duration;
     py::gil_scoped_acquire gil;
     try {
-      if (!py::hasattr(held_.object, "estimate")) return call.expected_duration;
-      py::object r = held_.object.attr("estimate")(call);
+      py::object r = object().attr("estimate")(call);
       return r.is_none() ? call.expected_duration : r.cast<double>();
     } catch (const py::error_already_set& e) {
       throw std::runtime_error("estimate() raised " + describe(e));
@@ -108,7 +125,7 @@ class PythonPerformer final : public agents::Performer {
   void start(const bus::Call& call) override {
     py::gil_scoped_acquire gil;
     try {
-      held_.object.attr("start")(call);
+      object().attr("start")(call);
     } catch (const py::error_already_set& e) {
       throw std::runtime_error("start() raised " + describe(e));
     }
@@ -118,8 +135,8 @@ class PythonPerformer final : public agents::Performer {
     py::gil_scoped_acquire gil;
     py::object r;
     try {
-      r = held_.object.attr("poll")();
-      py::object p = py::getattr(held_.object, "progress", py::float_(0.0));
+      r = object().attr("poll")();
+      py::object p = py::getattr(object(), "progress", py::float_(0.0));
       progress = p.is_none() ? 0.0 : std::clamp(p.cast<double>(), 0.0, 1.0);
     } catch (const py::error_already_set& e) {
       throw std::runtime_error("poll() raised " + describe(e));
@@ -134,9 +151,10 @@ class PythonPerformer final : public agents::Performer {
   }
 
   void cancel() override {
+    if (!held_) return;
     py::gil_scoped_acquire gil;
     try {
-      held_.object.attr("cancel")();
+      held_->object.attr("cancel")();
     } catch (const py::error_already_set& e) {
       // The agent goes on: the step is reported CANCELLED once stopped() says so.
       std::fprintf(stderr, "parex: a performer's cancel() raised %s\n", describe(e).c_str());
@@ -144,9 +162,10 @@ class PythonPerformer final : public agents::Performer {
   }
 
   bool stopped() override {
+    if (!held_) return true;
     py::gil_scoped_acquire gil;
     try {
-      return !py::hasattr(held_.object, "stopped") || py::bool_(held_.object.attr("stopped")());
+      return !py::hasattr(held_->object, "stopped") || py::bool_(held_->object.attr("stopped")());
     } catch (const py::error_already_set& e) {
       std::fprintf(stderr, "parex: a performer's stopped() raised %s; taken as stopped\n", describe(e).c_str());
       return true;
@@ -154,9 +173,10 @@ class PythonPerformer final : public agents::Performer {
   }
 
   std::string message() const override {
+    if (!held_) return {};
     py::gil_scoped_acquire gil;
     try {
-      py::object m = py::getattr(held_.object, "message", py::none());
+      py::object m = py::getattr(held_->object, "message", py::none());
       return m.is_none() ? std::string() : std::string(py::str(m));
     } catch (const py::error_already_set&) {
       return {};
@@ -164,7 +184,24 @@ class PythonPerformer final : public agents::Performer {
   }
 
  private:
-  Held held_;
+  // The Python object, made on first use. With the GIL held.
+  py::object& object() const {
+    if (!held_) {
+      py::object made;
+      try {
+        made = factory_.is_class ? factory_.make->object() : factory_.make->object(call_);
+      } catch (const py::error_already_set& e) {
+        throw std::runtime_error("making its performer raised " + describe(e));
+      }
+      if (made.is_none()) throw std::runtime_error("no performer for " + call_.action + " (its factory returned None)");
+      held_ = std::make_unique<Held>(std::move(made));
+    }
+    return held_->object;
+  }
+
+  const PythonFactory& factory_;  // the agent's, which outlives its performers
+  bus::Call call_;
+  mutable std::unique_ptr<Held> held_;
 };
 
 // parex._parex.Agent: the C++ agent on a thread of its own, with its bus.
@@ -187,7 +224,14 @@ class PyAgent {
     double progress_period = 0.5;
   };
 
-  PyAgent(Options o, py::object factory) : id_(o.id) {
+  struct Python {
+    std::string pattern;
+    py::object make;
+    bool is_class = true;
+    bool estimates = false;
+  };
+
+  PyAgent(Options o, std::vector<Python> python) : id_(o.id) {
     if (o.id.empty()) throw py::value_error("an agent needs an id");
     if (o.time_scale <= 0) throw py::value_error("time_scale must be positive");
     if (o.concurrency < 1) throw py::value_error("concurrency must be at least 1");
@@ -209,18 +253,22 @@ class PyAgent {
     std::vector<bus::Capability> simulated;
     for (const auto& s : o.simulate) simulated.push_back(parse(s));
 
-    // The factory: commands first, then the Python performers, then the simulator.
-    auto held = std::make_shared<Held>(std::move(factory));
-    agents::PerformerFactory performers = [held](const bus::Call& call) -> std::unique_ptr<agents::Performer> {
-      py::gil_scoped_acquire gil;
-      py::object p;
-      try {
-        p = held->object(call);
-      } catch (const py::error_already_set& e) {
-        throw std::runtime_error("making its performer raised " + describe(e));
+    // The factory: commands first, then the Python performers (the first pattern that
+    // matches), then the simulator.
+    factories_ = std::make_shared<std::vector<PythonFactory>>();
+    for (auto& p : python) {
+      PythonFactory f;
+      f.pattern = parse(p.pattern);
+      f.make = std::make_shared<Held>(std::move(p.make));
+      f.is_class = p.is_class;
+      f.estimates = p.estimates;
+      factories_->push_back(std::move(f));
+    }
+    agents::PerformerFactory performers = [factories = factories_](const bus::Call& call) -> std::unique_ptr<agents::Performer> {
+      for (const auto& f : *factories) {
+        if (bus::matches(f.pattern, call.action, call.args)) return std::make_unique<PythonPerformer>(f, call);
       }
-      if (p.is_none()) throw std::runtime_error("no performer for " + call.action);
-      return std::make_unique<PythonPerformer>(std::move(p));
+      throw std::runtime_error("no performer for " + call.action);
     };
     if (!simulated.empty()) {
       agents::SimulatedWork sim;
@@ -327,6 +375,7 @@ class PyAgent {
   }
 
   std::string id_;
+  std::shared_ptr<std::vector<PythonFactory>> factories_;  // before the agent: its performers point into it
   std::unique_ptr<bus::Bus> bus_;
   std::unique_ptr<agents::Agent> agent_;
   std::thread thread_;
@@ -496,6 +545,7 @@ PYBIND11_MODULE(_parex, m) {
       .def_readonly("start_time", &bus::ActionStatus::start_time)
       .def_readonly("end_time", &bus::ActionStatus::end_time)
       .def_readonly("message", &bus::ActionStatus::message)
+      .def_readonly("action", &bus::ActionStatus::action, "the ground action, '(move r a b)'; empty when its writer did not say")
       .def("__repr__", [](const bus::ActionStatus& s) {
         return "<parex.StepStatus run " + s.run_id + " step " + std::to_string(s.step_id) + " " + bus::to_string(s.state) +
                (s.agent_id.empty() ? "" : " on " + s.agent_id) + ">";
@@ -567,8 +617,14 @@ PYBIND11_MODULE(_parex, m) {
       .def_readwrite("poll_period", &PyAgent::Options::poll_period)
       .def_readwrite("progress_period", &PyAgent::Options::progress_period);
 
+  py::class_<PyAgent::Python>(m, "PythonPerformers")
+      .def(py::init([](std::string pattern, py::object make, bool is_class, bool estimates) {
+             return PyAgent::Python{std::move(pattern), std::move(make), is_class, estimates};
+           }),
+           py::arg("pattern"), py::arg("make"), py::arg("is_class"), py::arg("estimates"));
+
   py::class_<PyAgent>(m, "Agent")
-      .def(py::init<PyAgent::Options, py::object>())
+      .def(py::init<PyAgent::Options, std::vector<PyAgent::Python>>())
       .def("start", &PyAgent::start)
       .def("wait", &PyAgent::wait, py::arg("timeout"))
       .def("stop", &PyAgent::stop)
@@ -635,6 +691,13 @@ PYBIND11_MODULE(_parex, m) {
             return c.facts(run, python::to_ms(wait));
           },
           py::arg("run_id"), py::arg("wait") = 1.0)
+      .def(
+          "steps",
+          [](client::Client& c, const std::string& run, double wait, double settle) {
+            py::gil_scoped_release release;
+            return c.steps(run, python::to_ms(wait), python::to_ms(settle));
+          },
+          py::arg("run_id"), py::arg("wait") = 2.0, py::arg("settle") = 0.3)
       .def(
           "runs",
           [](client::Client& c, double settle) {

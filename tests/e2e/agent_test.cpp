@@ -92,15 +92,17 @@ TEST(AgentQueue, AStepQueuedBehindAnotherStartsWhenItEnds) {
     return std::nullopt;
   };
   const std::string run = "run-queue-0001-aaaa";
-  // Assigned (again until the agent says so: a first call to a new reader may be lost).
+  // Assigned (again until the agent says so: a first call to a new reader may be lost). A step
+  // that starts at once says RUNNING, one that queues ASSIGNED.
+  auto acknowledged = [&](int step) { return first(step, bus::ActionState::assigned) || first(step, bus::ActionState::running); };
   auto assign = [&](int step) {
     const bus::Call c = assignment(run, step, "queue-call", ao.id);  // 1 plan s: 0.3 s
     const auto deadline = Clock::now() + 30s;
-    while (!first(step, bus::ActionState::assigned) && Clock::now() < deadline) {
+    while (!acknowledged(step) && Clock::now() < deadline) {
       calls->write(c);
       std::this_thread::sleep_for(50ms);
     }
-    return first(step, bus::ActionState::assigned).has_value();
+    return acknowledged(step);
   };
   ASSERT_TRUE(assign(0));
   ASSERT_TRUE(assign(1));

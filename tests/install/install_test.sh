@@ -99,4 +99,29 @@ libs = [line.split()[-1] for line in open("/proc/self/maps") if "libparex_agents
 assert libs and all(l.startswith(stage) for l in libs), libs
 print(f"parex {parex.__version__} from {parex.__file__}: plan-3 checks, {len(r.steps)} steps")
 PY
-echo "install: the staged parex and a robot program built against it ran SciRoc on both vendors; the Python module loads from the stage"
+echo "== SciRoc, 3 robots of examples/python_robot (the staged module) and the installed diners, on cyclonedds"
+for r in robot1 robot2 robot3; do
+  PYTHONPATH="$stage/lib/python3/dist-packages" python3 "$source/examples/python_robot/robot.py" "$r" --dds cyclonedds --domain-id "$domain" \
+    --time-scale 0.05 >"$work/py-$r.out" 2>"$work/py-$r.err" &
+  pids+=($!)
+done
+"$stage/bin/parex-agent" --fleet "$sciroc/fleet.yaml" --id diners --dds cyclonedds --domain-id "$domain" --time-scale 0.05 \
+  >/dev/null 2>"$work/diners-py.err" &
+pids+=($!)
+status=0
+timeout 120 "$stage/bin/parex-executor" "$sciroc/domain.pddl" "$sciroc/problem-3.pddl" "$sciroc/plan-3.plan" --dds cyclonedds \
+  --domain-id "$domain" --time-scale 0.05 --wait-agents 4 --agent-timeout 60 --trace "$work/trace-py.jsonl" -q \
+  >"$work/executor-py.out" 2>"$work/executor-py.err" || status=$?
+stop_all
+[ "$status" = 0 ] || { cat "$work/executor-py.err" "$work"/py-robot*.err; fail "the executor exited $status with the Python robots"; }
+"$stage/bin/parex-plan" check-trace "$sciroc/domain.pddl" "$sciroc/problem-3.pddl" "$work/trace-py.jsonl" >"$work/check-py.out" ||
+  { cat "$work/check-py.out"; fail "the Python robots' trace does not re-validate"; }
+ran=0
+for r in robot1 robot2 robot3; do
+  line=$(grep -E "^$r: [0-9]+ steps run" "$work/py-$r.out" || true)
+  [ -n "$line" ] || fail "$r (Python) did not say what it ran: $(cat "$work/py-$r.out" "$work/py-$r.err")"
+  ran=$((ran + $(sed -E 's/^[^:]*: ([0-9]+) steps.*/\1/' <<<"$line")))
+  echo "   $line"
+done
+[ "$ran" = "$robot_steps" ] || fail "the Python robots ran $ran steps, the plan has $robot_steps robot steps"
+echo "install: the staged parex and a robot program built against it ran SciRoc on both vendors, and so did Python robots on the staged module"

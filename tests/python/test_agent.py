@@ -4,8 +4,11 @@ performer that raises, one that runs until it is cancelled, the daemon's client,
 Run by ctest (python.*); alone: PAREX_BUILD_DIR=build python3 -m unittest tests/python/test_agent.py
 """
 
+import json
 import os
+import re
 import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -82,6 +85,33 @@ class SciRocWithPythonRobots(unittest.TestCase):
         # plan-3: 11 moves, and 14 other robot steps (the diners' wait_table steps aside)
         self.assertEqual(sum(1 for line in ran if " move " in line), 11)
         self.assertEqual(end.steps_total - end.steps_succeeded, 0)
+
+        # Afterwards, every step is named with its action and its last message, by the client,
+        # parex-ctl status, a spy that came late, and the report.
+        steps = client.steps(run)
+        self.assertEqual([s.step_id for s in steps], list(range(end.steps_total)))
+        plan = parex.plan.check(SCIROC / "domain.pddl", SCIROC / "problem-3.pddl", SCIROC / "plan-3.plan").steps
+        for s in steps:
+            self.assertEqual(s.state, "SUCCEEDED")
+            self.assertEqual(s.action, f"({' '.join([plan[s.step_id].action, *plan[s.step_id].args])})")
+            if plan[s.step_id].action == "move":
+                self.assertTrue(s.message.startswith("driving from"), s)
+        first = f"({' '.join([plan[0].action, *plan[0].args])})"
+        ctl = subprocess.run([BIN / "parex-ctl", "--dds", vendor, "--domain-id", str(d), "status", run], capture_output=True, text=True,
+                             timeout=60)
+        self.assertEqual(ctl.returncode, 0, ctl.stderr)
+        self.assertRegex(ctl.stdout, r"step +0 +SUCCEEDED +robot\d +100%  " + re.escape(first) + "  driving from")
+        self.assertEqual(ctl.stdout.count("SUCCEEDED"), end.steps_total + 1, ctl.stdout)
+        spy = subprocess.run([BIN / "parex-spy", "--dds", vendor, "--domain-id", str(d), "--once", "--json", "--wait", "2"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(spy.returncode, 0, spy.stderr)
+        named = {s["step"]: s["text"] for s in json.loads(spy.stdout)["steps"] if s["run"] == run}
+        self.assertEqual(len(named), end.steps_total)
+        self.assertTrue(all(named.values()), named)
+        report = counts.dir / "run.html"
+        subprocess.run([BIN / "parex-plan", "report", SCIROC / "domain.pddl", SCIROC / "problem-3.pddl", traces / f"{run}.jsonl", "-o",
+                        report], check=True, capture_output=True, timeout=60)
+        self.assertIn(": driving from", report.read_text())
 
     def test_fastdds(self):
         self.run_sciroc("fastdds")

@@ -64,10 +64,10 @@ inline std::vector<bus::Bid> sample_bids() {
 inline std::vector<bus::ActionStatus> sample_statuses() {
   using bus::ActionState;
   return {
-      {kRunId, 0, "call-0000000000001", ActionState::running, "robot1", 0.5, 1700000000.25, 0.0, 0.0, ""},
-      {kRunId, 1, "call-0000000000002", ActionState::succeeded, "robot2", 1.0, 1.0, 2.0, 0.987654321, kUtf8},
-      {kRunId, 2, "call-0000000000003", ActionState::failed, bound_id('g'), 0.0, 0.0, 0.0, 1e-9, std::string(70000, 'x')},
-      {"0a1b2c3d-4e5f-6071-8293-a4b5c6d7e8f9", 0, "", ActionState::pending, "", 0.0, 0.0, 0.0, 86400.5, "pending"},
+      {kRunId, 0, "call-0000000000001", ActionState::running, "robot1", 0.5, 1700000000.25, 0.0, 0.0, "", "(move robot1 kitchen table_a)"},
+      {kRunId, 1, "call-0000000000002", ActionState::succeeded, "robot2", 1.0, 1.0, 2.0, 0.987654321, kUtf8, kUtf8},
+      {kRunId, 2, "call-0000000000003", ActionState::failed, bound_id('g'), 0.0, 0.0, 0.0, 1e-9, std::string(70000, 'x'), std::string(5000, 'a')},
+      {"0a1b2c3d-4e5f-6071-8293-a4b5c6d7e8f9", 0, "", ActionState::pending, "", 0.0, 0.0, 0.0, 86400.5, "pending", ""},
   };
 }
 

@@ -340,7 +340,7 @@ void Runtime::handle(const StepEvent& e) {
       r.done = loop_.now();
       r.work = e.work;
       changed_ = true;
-      trace("done", e.step, r.agent, "", e.work);
+      trace("done", e.step, r.agent, e.message, e.work);  // the performer's last word, if any
       break;
     case StepEvent::Kind::failed:
       if (r.state != StepState::running) return;

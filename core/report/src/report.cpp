@@ -72,6 +72,7 @@ RunView view_of(const std::string& domain_path, const std::string& domain_text, 
     if (r.event == "done") {
       s.done = r.t;
       s.work = r.work;
+      if (!r.message.empty()) s.message = r.message;  // the performer's last message
     }
     if (r.event == "end") s.end = r.t;
     if (r.event == "fail") {
@@ -191,7 +192,7 @@ std::string gantt(const RunView& v, double horizon) {
     if (s.call >= 0) tip += "\ncall for bids " + num(s.call);
     if (s.assign >= 0) tip += "\nassigned " + num(s.assign);
     if (s.start >= 0) tip += "\nSTART " + num(s.start);
-    if (s.done >= 0) tip += "\ndone " + num(s.done) + (s.work >= 0 ? " (worked " + num(s.work) + ")" : "");
+    if (s.done >= 0) tip += "\ndone " + num(s.done) + (s.work >= 0 ? " (worked " + num(s.work) + ")" : "") + (s.failed < 0 && !s.message.empty() ? ": " + s.message : "");
     if (s.end >= 0) tip += "\nEND " + num(s.end);
     if (s.failed >= 0) tip += "\nFAILED " + num(s.failed) + (s.message.empty() ? "" : ": " + s.message);
     if (s.cancelled >= 0) tip += "\ncancelled " + num(s.cancelled);

@@ -125,12 +125,13 @@ template <> struct Wire<ActionStatus> {
     w.end_time = s.end_time;
     w.work_time = s.work_time;
     w.message = borrow(s.message);
+    w.action = borrow(s.action);
     f(&w);
   }
   static ActionStatus from(const parex_ActionStatus& w) {
     return ActionStatus{get(w.run_id), w.step_id, get(w.call_id), static_cast<ActionState>(w.state),
                         get(w.agent_id), w.progress, w.start_time, w.end_time, w.work_time,
-                        w.message ? w.message : ""};
+                        w.message ? w.message : "", w.action ? w.action : ""};
   }
 };
 

@@ -111,6 +111,7 @@ void to_wire(const ActionStatus& s, parex::ActionStatus& w) {
   w.end_time(s.end_time);
   w.work_time(s.work_time);
   w.message(s.message);
+  w.action(s.action);
 }
 void from_wire(const parex::ActionStatus& w, ActionStatus& s) {
   s.run_id = w.run_id().to_string();
@@ -123,6 +124,7 @@ void from_wire(const parex::ActionStatus& w, ActionStatus& s) {
   s.end_time = w.end_time();
   s.work_time = w.work_time();
   s.message = w.message();
+  s.action = w.action();
 }
 
 void to_wire(const AgentInfo& s, parex::AgentInfo& w) {

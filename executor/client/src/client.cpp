@@ -293,6 +293,31 @@ class Client::Impl {
     return it->second;
   }
 
+  std::vector<bus::ActionStatus> steps(const std::string& run_id, std::chrono::milliseconds wait, std::chrono::milliseconds settle) {
+    // A reader of its own: parex/status is transient-local, so it is given every writer's
+    // latest sample of each step, whenever the run was.
+    std::mutex m;
+    std::condition_variable cv;
+    std::map<int, bus::ActionStatus> latest;
+    auto reader = bus_->reader<bus::ActionStatus>({[&](const bus::ActionStatus& a) {
+                                                     if (a.run_id != run_id) return;
+                                                     std::lock_guard lock(m);
+                                                     auto [it, fresh] = latest.try_emplace(a.step_id, a);
+                                                     if (!fresh && bus::is_forward(it->second.state, a.state)) it->second = a;
+                                                     if (!fresh && it->second.state == a.state && it->second.action.empty()) it->second.action = a.action;
+                                                     cv.notify_all();
+                                                   },
+                                                   {}});
+    {
+      std::unique_lock lock(m);
+      if (cv.wait_for(lock, wait, [&] { return !latest.empty(); })) cv.wait_for(lock, settle, [] { return false; });
+    }
+    reader.reset();
+    std::vector<bus::ActionStatus> out;
+    for (auto& [step, s] : latest) out.push_back(std::move(s));
+    return out;
+  }
+
   const std::string& daemon() const { return daemon_; }
 
  private:
@@ -469,6 +494,9 @@ std::optional<bus::PlanStatus> Client::status(const std::string& run_id, std::ch
 std::vector<bus::PlanStatus> Client::runs(std::chrono::milliseconds settle) { return impl_->runs(settle); }
 std::optional<bus::KnowledgeState> Client::facts(const std::string& run_id, std::chrono::milliseconds wait) {
   return impl_->facts(run_id, wait);
+}
+std::vector<bus::ActionStatus> Client::steps(const std::string& run_id, std::chrono::milliseconds wait, std::chrono::milliseconds settle) {
+  return impl_->steps(run_id, wait, settle);
 }
 const std::string& Client::daemon() const { return impl_->daemon(); }
 

@@ -176,6 +176,14 @@ int status(const Flags& f) {
       return 2;
     }
     fmt::print("{}\n", summary(*p));
+    // Each step as parex/status last said it: its action, who ran it, and its message (a
+    // performer's progress note, or why it failed).
+    for (const auto& s : c.steps(f.run, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)))) {
+      std::string line = fmt::format("  step {:>4}  {:<10} {:<16} {:3.0f}%  {}", s.step_id, bus::to_string(s.state),
+                                     s.agent_id.empty() ? "-" : s.agent_id, 100 * s.progress, s.action.empty() ? "(?)" : s.action);
+      if (!s.message.empty()) line += "  " + s.message.substr(0, s.message.find('\n'));
+      fmt::print("{}\n", line);
+    }
     return 0;
   }
   for (const auto& p : c.runs()) fmt::print("{}\n", summary(p));

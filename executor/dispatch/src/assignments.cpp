@@ -104,7 +104,7 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
     case bus::ActionState::succeeded:
       finish(s.step_id, a);
       // The agent's own working time (wall seconds on its clock) in plan seconds.
-      emit({bt::StepEvent::Kind::done, s.step_id, now(), a.agent, 1.0, "", std::max(0.0, s.work_time) / options_.time_scale});
+      emit({bt::StepEvent::Kind::done, s.step_id, now(), a.agent, 1.0, s.message, std::max(0.0, s.work_time) / options_.time_scale});
       break;
     case bus::ActionState::failed:
       finish(s.step_id, a);

@@ -162,9 +162,10 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
   record(std::move(a));
 }
 
-void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>> after) {
+void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>> after, std::vector<std::string> texts) {
   t0_ = Clock::now();
   after_ = std::move(after);
+  texts_ = std::move(texts);
   called_duration_.assign(static_cast<std::size_t>(std::max(0, steps)), -1.0);
   announce_next_ = 0;
   announce_end_ = announce ? std::max(0, steps) : 0;
@@ -249,6 +250,7 @@ void DdsDispatcher::write_status(int step, bus::ActionState state, const std::st
   s.agent_id = agent;
   s.start_time = wall_seconds();
   s.message = message;
+  if (step >= 0 && static_cast<std::size_t>(step) < texts_.size()) s.action = texts_[static_cast<std::size_t>(step)];
   status_->write(s);
 }
 

@@ -64,7 +64,9 @@ PlanRunOutcome run_plan(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const 
   status.steps_total = total;
   status.start_time = wall_seconds();
   if (!settings.replans.empty()) status.message = "replans run " + settings.replans + (settings.replan_reason.empty() ? "" : ": " + settings.replan_reason);
-  d.begin(total, settings.announce_steps, ends_before_starts(g));
+  std::vector<std::string> texts;
+  for (const auto& s : loaded.ground.steps) texts.push_back(s.text);
+  d.begin(total, settings.announce_steps, ends_before_starts(g), std::move(texts));
   settings.plans->write(status);
 
   bt::Runtime runtime(loaded.task, loaded.ground, g, d, d);

@@ -71,7 +71,7 @@
       r.setAttribute('class', 'bar-' + st.state);
       r.dataset.step = String(st.step);
       var title = document.createElementNS(NS, 'title');
-      title.textContent = 'step ' + st.step + ' ' + (st.text || '') + ': ' + st.state;
+      title.textContent = 'step ' + st.step + ' ' + (st.text || '') + ': ' + st.state + (st.message ? ' (' + st.message + ')' : '');
       r.appendChild(title);
       svg.appendChild(r);
     });
@@ -110,7 +110,8 @@
     if (!run) return;
     var steps = s.steps.filter(function (st) { return st.run === run.run; });
     fill('steps', steps.map(function (st) { st.key = String(st.step); return st; }), function (st) {
-      return [[String(st.step)], [st.text || ''], [st.state, 'st-' + st.state], [st.agent]];
+      return [[String(st.step)], [st.text || ''], [st.state, 'st-' + st.state], [st.agent],
+              [st.state === 'RUNNING' ? Math.round(100 * st.progress) + ' %' : ''], [(st.message || '').split('\n')[0]]];
     });
     gantt(s, run);
     tree(s, run);

@@ -41,7 +41,7 @@ TEST_P(LateJoiner, GetsTheLatestSampleOfEachOf200KeysAndNothingOlder) {
   for (auto state : versions) {
     for (int k = 0; k < kKeys; ++k) {
       writer->write({run_id(k % 7), k, "call-" + std::to_string(k), state, "robot1", 0.0, 0.0, 0.0, 0.0,
-                     std::string("v") + bus::to_string(state)});
+                     std::string("v") + bus::to_string(state), ""});
     }
   }
 

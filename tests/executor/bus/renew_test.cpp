@@ -21,7 +21,7 @@ class Renew : public ::testing::TestWithParam<bus::Vendor> {};
 int domain_for(bus::Vendor peer) { return test::domain::id(peer == bus::Vendor::fastdds ? 1 : 0); }
 
 bus::ActionStatus status(int step, bus::ActionState state = bus::ActionState::succeeded) {
-  return {"11111111-0000-4000-8000-000000000001", step, "c" + std::to_string(step), state, "r1", 1.0, 0.0, 0.0, 0.0, ""};
+  return {"11111111-0000-4000-8000-000000000001", step, "c" + std::to_string(step), state, "r1", 1.0, 0.0, 0.0, 0.0, "", ""};
 }
 
 std::set<int> steps_of(const std::vector<bus::ActionStatus>& samples) {

@@ -68,6 +68,7 @@ struct ActionStatus {
   double end_time = 0.0;
   double work_time = 0.0;  // wall seconds the agent worked on it (final samples); 0 before
   std::string message;
+  std::string action;  // the ground action, "(move robot1 kitchen table_a)"; empty when the writer did not say
 
   bool operator==(const ActionStatus&) const = default;
 };

@@ -103,6 +103,12 @@ class Client {
   // The run's published knowledge base, waiting up to `wait` for it.
   std::optional<bus::KnowledgeState> facts(const std::string& run_id, std::chrono::milliseconds wait);
 
+  // The latest report of each of the run's steps that parex/status still holds (its writers
+  // keep their newest runs), by step id: waits up to `wait` for a first one, then `settle` for
+  // the others. Each names its action ("(move r a b)") when its writer said it.
+  std::vector<bus::ActionStatus> steps(const std::string& run_id, std::chrono::milliseconds wait = std::chrono::milliseconds(2000),
+                                       std::chrono::milliseconds settle = std::chrono::milliseconds(300));
+
   // The daemon requests go to (resolved by the first submit or cancel).
   const std::string& daemon() const;
 

@@ -48,7 +48,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // ahead, a step cannot start before they end, so an offer to be free sooner counts as one to
   // be free then; and of equal offers the award goes first to an agent that runs one of them,
   // which is free when the step is enabled (an agent busy with other work may not be).
-  void begin(int steps, bool announce = true, std::vector<std::vector<int>> after = {});
+  // `texts[s]`: step s's ground action, "(move r a b)", carried in its status samples (a reader
+  // that saw no call for it can name it); empty: not said.
+  void begin(int steps, bool announce = true, std::vector<std::vector<int>> after = {}, std::vector<std::string> texts = {});
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
   void reset(DispatchOptions options);
@@ -230,6 +232,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // left, reservations after their own predecessors (`depth` levels), steps still being
   // auctioned by their whole duration.
   double enabled_in(int step, int depth = 1) const;
+  std::vector<std::string> texts_;  // per step, its ground action (begin)
   std::vector<double> called_duration_;  // per step, the duration of its last call for bids (-1: never called)
   double left_of(const Assignment& a) const;  // plan seconds of its expected duration still to go
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
