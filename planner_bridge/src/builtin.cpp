@@ -54,11 +54,14 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
   if (out.kind != BuiltinOutcome::Kind::plan || search.candidates_.empty()) return out;  // (empty: the goal holds already)
   out.plans_found = static_cast<int>(search.candidates_.size());
   out.proven_best = search.proven_;
+  out.lower_bound = search.lower_bound_;
+  out.first_seconds = search.found_at_.empty() ? 0.0 : search.found_at_.front();
   // Every plan found, checked, then scheduled as early as its planning graph allows (kept when
   // that checks too): the shortest wins; the search's own makespan is reported beside it.
   bool any = false;
   std::string first_failure;
-  for (auto steps : search.candidates_) {
+  for (std::size_t i = 0; i < search.candidates_.size(); ++i) {
+    auto steps = search.candidates_[i];
     std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
     const std::string found = plan_text(task, search.actions(), steps);
     Checked first = check_text(task, found);
@@ -81,9 +84,11 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
         // keep the search's schedule, which checked
       }
     }
+    if (i == 0) out.first_makespan = best;
     if (!any || best < out.makespan - 1e-9) {
       out.plan = best_text;
       out.makespan = best;
+      out.best_seconds = i < search.found_at_.size() ? search.found_at_[i] : 0.0;
       double sm = 0.0;
       for (const auto& st : steps) sm = std::max(sm, st.start + st.duration);
       out.search_makespan = sm;

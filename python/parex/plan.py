@@ -65,6 +65,10 @@ class Solution:
     expanded: int
     plans_found: int
     proven_best: bool
+    lower_bound: float     # no plan is shorter: the temporal relaxation's critical path
+    first_makespan: float  # the first plan found
+    first_seconds: float   # when it was found
+    best_seconds: float    # when the plan returned was found
 
     @property
     def found(self):
@@ -77,7 +81,11 @@ def check(domain, problem, plan, *, tolerance=0.001, strict=False):
     return _parex.check(str(domain), str(problem), str(plan), float(tolerance), bool(strict))
 
 
-def solve(domain, problem, *, timeout=60.0, heuristic="temporal", improve_states=100000, avoid=()):
-    """Plans with the embedded temporal planner; every plan returned has been checked."""
+def solve(domain, problem, *, timeout=60.0, heuristic="temporal", improve_states=100000, improve_weights=(), avoid=()):
+    """Plans with the embedded temporal planner; every plan returned has been checked.
+
+    improve_weights: the improving passes' orders (parex-plan solve --improve-weights), the
+    planner's default when empty. avoid: ground actions left out, "(move r a b)"."""
     from . import _parex
-    return _parex.solve(str(domain), str(problem), float(timeout), heuristic, int(improve_states), list(avoid))
+    return _parex.solve(str(domain), str(problem), float(timeout), heuristic, int(improve_states),
+                        [float(w) for w in improve_weights], list(avoid))

@@ -450,10 +450,11 @@ const char* kind_name(planner::BuiltinOutcome::Kind k) {
 }
 
 py::object solve(const std::string& domain, const std::string& problem, double timeout, const std::string& heuristic,
-                 std::size_t improve_states, const std::vector<std::string>& avoid) {
+                 std::size_t improve_states, const std::vector<double>& improve_weights, const std::vector<std::string>& avoid) {
   planner::BuiltinOptions bo;
   bo.timeout = to_ms(timeout);
   bo.improve_states = improve_states;
+  if (!improve_weights.empty()) bo.improve_weights = improve_weights;
   bo.avoid = avoid;
   if (heuristic == "temporal") {
     bo.heuristic = planner::BuiltinOptions::Heuristic::temporal;
@@ -478,7 +479,7 @@ py::object solve(const std::string& domain, const std::string& problem, double t
   if (loaded) steps = steps_of(loaded->plan, loaded->ground);
   py::object Solution = py::module_::import("parex.plan").attr("Solution");
   return Solution(kind_name(out.kind), out.message, steps, out.plan, out.makespan, out.stats.seconds, out.stats.expanded,
-                  out.plans_found, out.proven_best);
+                  out.plans_found, out.proven_best, out.lower_bound, out.first_makespan, out.first_seconds, out.best_seconds);
 }
 
 std::string feedback_kind(const client::Feedback& f) { return f.kind == client::Feedback::Kind::plan ? "plan" : "step"; }
@@ -717,5 +718,6 @@ PYBIND11_MODULE(_parex, m) {
   m.def("check", &python::check, py::arg("domain"), py::arg("problem"), py::arg("plan"), py::arg("tolerance") = 0.001,
         py::arg("strict") = false);
   m.def("solve", &python::solve, py::arg("domain"), py::arg("problem"), py::arg("timeout") = 60.0, py::arg("heuristic") = "temporal",
-        py::arg("improve_states") = 100000, py::arg("avoid") = std::vector<std::string>{});
+        py::arg("improve_states") = 100000, py::arg("improve_weights") = std::vector<double>{},
+        py::arg("avoid") = std::vector<std::string>{});
 }

@@ -85,6 +85,34 @@ TEST(BuiltinPlanner, MoreRobotsMakeTheSciRocPlanShorter) {
   EXPECT_LT(four.makespan, one.makespan) << one.plan << "\n" << four.plan;
 }
 
+// What the planner says of its plan: a lower bound no plan beats, the first plan and when it came.
+TEST(BuiltinPlanner, SaysHowGoodItsPlanIs) {
+  for (int robots : {1, 3}) {
+    SCOPED_TRACE(robots);
+    const auto o = solve(kSciroc / "domain.pddl", kSciroc / ("problem-" + std::to_string(robots) + ".pddl"));
+    ASSERT_EQ(o.kind, planner::BuiltinOutcome::Kind::plan) << o.message;
+    // SciRoc's longest chain of one table: move, ask, move, prepare, move, serve, wait, collect.
+    EXPECT_NEAR(o.lower_bound, 22.0, 0.05);
+    EXPECT_LE(o.lower_bound, o.makespan);
+    EXPECT_GE(o.first_makespan, o.makespan - 1e-9);
+    EXPECT_LE(o.first_seconds, o.best_seconds + 1e-9);
+    EXPECT_LE(o.best_seconds, o.stats.seconds + 1e-6);
+  }
+}
+
+// Improving passes of different orders share the bound: two robots, 2 then 1.5, reach a plan
+// shorter than the paper's (39.012) that weight 2 alone does not find in as many states.
+TEST(BuiltinPlanner, ImprovingPassesOfTwoOrdersFindAShorterSciRocPlan) {
+  pddl::Task task = load(kSciroc / "domain.pddl", kSciroc / "problem-2.pddl");
+  planner::BuiltinOptions o;
+  o.timeout = std::chrono::seconds(120);
+  o.improve_states = 300000;
+  o.improve_weights = {2.0, 1.5};
+  const auto two = planner::solve_builtin(task, o);
+  expect_valid(kSciroc / "domain.pddl", kSciroc / "problem-2.pddl", two);
+  EXPECT_LT(two.makespan, 39.012);
+}
+
 TEST(BuiltinPlanner, FindsAPlanThatNeedsOneActionInsideAnother) {
   const auto o = solve(kData / "cellar-domain.pddl", kData / "cellar-3fuses.pddl");
   expect_valid(kData / "cellar-domain.pddl", kData / "cellar-3fuses.pddl", o);

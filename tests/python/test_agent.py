@@ -237,6 +237,8 @@ class Plans(unittest.TestCase):
             f.flush()
             self.assertTrue(parex.plan.check(SCIROC / "domain.pddl", SCIROC / "problem-1.pddl", f.name).valid)
         self.assertAlmostEqual(s.makespan, max(st.start + st.duration for st in s.steps), places=3)
+        self.assertLessEqual(s.lower_bound, s.makespan)
+        self.assertGreaterEqual(s.first_makespan, s.makespan)
 
 
 class Errors(unittest.TestCase):

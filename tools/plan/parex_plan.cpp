@@ -140,7 +140,7 @@ std::string read_text(const std::string& path) {
 }
 
 int run_solve(const std::string& domain, const std::string& problem, const std::string& planner_spec, const std::string& planner_path,
-              double timeout_s, std::size_t improve_states, const std::string& out_path) {
+              double timeout_s, std::size_t improve_states, const std::vector<double>& improve_weights, const std::string& out_path) {
   using namespace parex;
   // The input first: a located error before any planner runs.
   pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
@@ -149,12 +149,14 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
   planner::ExternalOutcome o;
   planner::ExternalPlanner p;
   std::function<void()> report_planner;
-  std::string detail;  // the embedded planner's figures
+  std::string detail;   // the embedded planner's figures
+  std::string quality;  // ... and how good its plan is
   if (planner_spec == "builtin") {
     p.name = "builtin";
     planner::BuiltinOptions bo;
     bo.timeout = timeout;
     bo.improve_states = improve_states;
+    bo.improve_weights = improve_weights;
     bo.progress = [tty](const planner::SearchProgress& s) {
       if (tty) fmt::print(stderr, "\r  planning: {:.0f} s, {} states expanded, {} generated, best h {:.1f}", s.seconds, s.expanded, s.generated, s.best_h);
     };
@@ -178,6 +180,10 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
     o.seconds = b.stats.seconds;
     detail = fmt::format("; {} ground actions, {} states expanded, {} plan(s) found{}", b.ground_actions, b.stats.expanded, b.plans_found,
                          b.proven_best ? ", none shorter in the search's model of time" : "");
+    quality = fmt::format("  makespan {:.3f}, lower bound {:.3f} (the temporal relaxation's critical path), ratio {}; first plan {:.3f} after {:.2f} s, "
+                          "the best after {:.2f} s\n",
+                          b.makespan, b.lower_bound, b.lower_bound > 0 ? fmt::format("{:.3f}", b.makespan / b.lower_bound) : std::string("-"),
+                          b.first_makespan, b.first_seconds, b.best_seconds);
   } else {
     p = planner::external_planner(planner_spec, planner_path);
     const auto progress = [tty](double s) {
@@ -222,6 +228,7 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
   }
   fmt::print(stderr, "VALID plan: {} steps, makespan {:.3f} ({} in {:.2f} s{}){}\n", loaded.ground.steps.size(), r.makespan, p.name,
              o.seconds, detail, out_path.empty() ? "" : ", written to " + out_path);
+  if (!quality.empty()) fmt::print(stderr, "{}", quality);
   return 0;
 }
 
@@ -288,6 +295,7 @@ int main(int argc, char** argv) {
   std::string planner_spec = "builtin", planner_path, out_path;
   double timeout_s = 60.0;
   std::size_t improve_states = parex::planner::BuiltinOptions{}.improve_states;
+  std::vector<double> improve_weights = parex::planner::BuiltinOptions{}.improve_weights;
   auto* solve_cmd = app.add_subcommand("solve", "make a plan (the embedded planner, or an external one) and check it before printing it");
   solve_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
@@ -298,6 +306,12 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--timeout", timeout_s, "seconds for the search (an external planner: for its whole process group)")->check(CLI::PositiveNumber)->capture_default_str();
   solve_cmd->add_option("--improve", improve_states,
                         "builtin: states the search may expand after its first plan, looking for a shorter makespan (0: the first plan)")
+      ->capture_default_str();
+  solve_cmd->add_option("--improve-weights", improve_weights,
+                        "builtin: the improving passes, one per weight (time passed + weight x the bound on the time left), "
+                        "sharing --improve's states: 2,1.5 tries two orders")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
   solve_cmd->add_option("-o,--out", out_path, "write the plan here (default: standard output)");
 
@@ -313,7 +327,7 @@ int main(int argc, char** argv) {
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
     if (*report_cmd) return run_report(domain, problem, trace_file, report_run, report_out);
-    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, out_path);
+    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, improve_weights, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;

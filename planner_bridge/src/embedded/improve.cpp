@@ -1,14 +1,29 @@
-// Makespan improvement after the first plan: branch and bound on the temporal relaxation's bound.
+// Makespan improvement after the first plan: branch and bound on the temporal relaxation's bound,
+// in passes of different orders.
+#include <algorithm>
+
 #include "search.hpp"
 
 namespace parex::planner::embedded {
 
 void Search::improve(std::size_t max_nodes) {
+  if (options_.improve_states == 0 || options_.improve_weights.empty()) return;
+  const std::size_t share = std::max<std::size_t>(1, options_.improve_states / options_.improve_weights.size());
+  bool proven = false;
+  for (double weight : options_.improve_weights) {
+    // A pass that ran out of states proved the bound: later passes cannot beat it.
+    if (proven) break;
+    proven = improve_pass(max_nodes, share, weight);
+  }
+  proven_ = proven;
+}
+
+bool Search::improve_pass(std::size_t max_nodes, std::size_t states, double weight) {
   const auto until = t0_ + options_.timeout;
-  if (options_.improve_states == 0) return;
-  const std::size_t stop = expanded_ + options_.improve_states;
+  const std::size_t stop = expanded_ + states;
   reset();
   improving_ = true;
+  improve_weight_ = weight;
   State init;
   init.kb = KnowledgeBase(task_);
   const auto r0 = evaluate(init);
@@ -16,7 +31,7 @@ void Search::improve(std::size_t max_nodes) {
   auto last_report = Clock::now();
   while (!open_all_.empty() && nodes_.size() < max_nodes) {
     const auto now = Clock::now();
-    if (now >= until || expanded_ >= stop) return;
+    if (now >= until || expanded_ >= stop) return false;
     if (options_.progress && now - last_report >= std::chrono::seconds(1)) {
       options_.progress(stats());
       last_report = now;
@@ -28,7 +43,7 @@ void Search::improve(std::size_t max_nodes) {
     ++expanded_;
     expand(e.node);
   }
-  proven_ = open_all_.empty();
+  return open_all_.empty();
 }
 
 }  // namespace parex::planner::embedded

@@ -149,7 +149,9 @@ BuiltinOutcome Search::run() {
     reset();
     State init;
     init.kb = KnowledgeBase(task_);
-    auto r0 = evaluate(init);
+    double b0 = 0.0;
+    auto r0 = evaluate(init, &b0);
+    lower_bound_ = std::isfinite(b0) ? b0 : 0.0;
     if (!std::isfinite(r0.h)) {
       out.kind = BuiltinOutcome::Kind::unsolvable;
       out.message = "the goal is unreachable, even when deletes are ignored";
@@ -168,6 +170,7 @@ BuiltinOutcome Search::run() {
       out.kind = BuiltinOutcome::Kind::plan;
       extract(goal, out);
       candidates_.push_back(steps_);
+      found_at_.push_back(std::chrono::duration<double>(Clock::now() - t0_).count());
       bound_ = nodes_[static_cast<std::size_t>(goal)].state.last;
       improve(max_nodes);
       out.stats = stats();
@@ -285,7 +288,7 @@ bool Search::add(State s, int parent, Happening how, const Heuristic::Result& r,
   if (improving_) {
     // Weighted on time: what has passed plus w times the bound of what is left.
     const double now = std::isfinite(nodes_.back().state.last) ? nodes_.back().state.last : 0.0;
-    open_all_.push({now + options_.improve_weight * (f - now), r.h, order_++, id});
+    open_all_.push({now + improve_weight_ * (f - now), r.h, order_++, id});
     return true;
   }
   open_all_.push({r.h, 0.0, order_++, id});
@@ -399,6 +402,7 @@ int Search::consider(State c, int parent, Happening how, bool preferred) {
     BuiltinOutcome scratch;
     extract(id, scratch);
     candidates_.push_back(steps_);
+    found_at_.push_back(std::chrono::duration<double>(Clock::now() - t0_).count());
     return -1;
   }
   return id;

@@ -117,9 +117,14 @@ class Search {
   // makespan bound of time_estimate (ties: the relaxed plan's size), every state that cannot beat
   // the best plan found pruned. Each better plan found is kept (candidates_).
   void improve(std::size_t max_nodes);
+  // One pass of it, ordered with `weight`, for at most `states` expanded; true when it ran out of
+  // states (no better plan in the search's model of time).
+  bool improve_pass(std::size_t max_nodes, std::size_t states, double weight);
 
  public:
   std::vector<std::vector<Step>> candidates_;  // plans found, each better than the one before
+  std::vector<double> found_at_;               // seconds from the search's start to each
+  double lower_bound_ = 0.0;                   // time_estimate of the initial state
   bool proven_ = false;  // the improving phase ran out of states: no better plan in this model
 
  private:
@@ -149,6 +154,7 @@ class Search {
   std::priority_queue<TimedFact, std::vector<TimedFact>, std::greater<>> heap_;
   // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan
   bool improving_ = false;
+  double improve_weight_ = 2.0;  // the pass under way
   BuiltinOptions::Heuristic heuristic_ = BuiltinOptions::Heuristic::temporal;
   double bound_ = std::numeric_limits<double>::infinity();
   std::vector<Node> nodes_;

@@ -38,7 +38,11 @@ struct BuiltinOptions {
   // expanded (a count, not a time, so that one input gives one plan; the timeout still ends it);
   // 0 returns the first plan.
   std::size_t improve_states = 100000;
-  double improve_weight = 2.0;  // its order: time passed + weight x the bound on the time left
+  // Its passes, one per weight, in this order, each with an equal share of the states and the
+  // best makespan found so far as its bound: each orders states by time passed + weight x the
+  // bound on the time left. Different weights find different plans (SciRoc with two robots:
+  // 41.010 with 2, 36.011 with 1.5, both at 300,000 states); the shortest of all is kept.
+  std::vector<double> improve_weights{2.0};
   // temporal: the relaxed plan of a temporal relaxation (each fact's achiever the earliest in
   // time: idle robots before busy ones); ff: FF's layered relaxed plan, time ignored.
   enum class Heuristic { temporal, ff };
@@ -60,6 +64,14 @@ struct BuiltinOutcome {
   double search_makespan = 0.0;  // before rescheduling
   int plans_found = 0;           // the first and each better one the improving phase found
   bool proven_best = false;      // the improving phase ran out of states (best in its model of time)
+  // How good the plan is: a lower bound on any plan's makespan (the temporal relaxation's
+  // critical path from the initial state: deletes ignored, each action at its duration), the
+  // first plan's makespan (rescheduled, as the plan printed), and when the first and the best
+  // plan were found (seconds from the start of the search).
+  double lower_bound = 0.0;
+  double first_makespan = 0.0;
+  double first_seconds = 0.0;
+  double best_seconds = 0.0;
 };
 
 // The task is not changed except for interning the atoms of the actions it grounds.
