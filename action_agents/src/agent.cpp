@@ -312,6 +312,8 @@ void Agent::poll_work() {
     if (outcome) {
       const double worked = outcome->work_time ? *outcome->work_time * options_.time_scale
                                                : std::chrono::duration<double>(Clock::now() - it->started).count();
+      // The outcome's message, or else the performer's last one: the step's last word.
+      if (outcome->message.empty()) outcome->message = it->performer->message();
       report(*it, outcome->succeeded ? bus::ActionState::succeeded : bus::ActionState::failed, outcome->succeeded ? 1.0 : progress,
              outcome->message, worked);
       Outcome kept = *outcome;

@@ -5,11 +5,15 @@
 
 Replace the bodies of start/poll/cancel with calls to your robot's own API (a ROS action
 client, a vendor SDK, a serial line); the rest stays. The moves here drive on the SciRoc map
-at 1 m/s, the other actions take their planned duration. Run with the SciRoc fleet:
+at 1 m/s, the other actions take their planned duration. Run with the SciRoc fleet, every
+process with the same --time-scale and --domain-id (the vendors may differ: they interoperate);
+S is configs/sciroc in a checkout (with PYTHONPATH=build/python and build/bin on PATH), or
+/usr/share/parex/configs/sciroc once the package is installed:
 
-    parex-agent --fleet /usr/share/parex/configs/sciroc/fleet.yaml --id diners &
-    python3 robot.py robot1 & python3 robot.py robot2 & python3 robot.py robot3 &
-    parex-executor .../domain.pddl .../problem-3.pddl .../plan-3.plan --wait-agents 4
+    S=/usr/share/parex/configs/sciroc
+    parex-agent --fleet $S/fleet.yaml --id diners --time-scale 0.1 &
+    for r in robot1 robot2 robot3; do python3 robot.py $r --time-scale 0.1 & done
+    parex-executor $S/domain.pddl $S/problem-3.pddl $S/plan-3.plan --time-scale 0.1 --wait-agents 4
 """
 
 import argparse

@@ -113,6 +113,13 @@ class SciRocWithPythonRobots(unittest.TestCase):
                         report], check=True, capture_output=True, timeout=60)
         self.assertIn(": driving from", report.read_text())
 
+        # The robots gone (their samples with them), the daemon still says how each step ended.
+        for p in robots:
+            p.stop()
+        after = client.steps(run)
+        self.assertEqual([(s.step_id, s.state) for s in after], [(i, "SUCCEEDED") for i in range(end.steps_total)])
+        self.assertTrue(all(s.action and s.agent_id for s in after), after)
+
     def test_fastdds(self):
         self.run_sciroc("fastdds")
 
@@ -161,9 +168,9 @@ class Performers(unittest.TestCase):
         d = support.domain_id(2)
         tmp = Path(tempfile.mkdtemp(prefix="parex-py-"))
         self.addCleanup(shutil.rmtree, tmp, True)
+        os.environ["PAREX_TEST_COUNTS"] = str(tmp)  # drive.sh counts its runs there
         r = parex.Agent("r", {"move r * *": Raises}, domain_id=d, time_scale=0.05)
         s = parex.Agent("s", {"move s * *": parex.Command(f"{DATA / 'exec' / 'drive.sh'} {{2}} {{3}}")}, domain_id=d, time_scale=0.05)
-        os.environ.setdefault("PAREX_TEST_COUNTS", str(tmp))
         with r, s:
             with self.executor(d, tmp / "trace.jsonl") as ex:
                 code = ex.wait(60)

@@ -83,6 +83,13 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
     }
     return;
   }
+  // The step's end, written again on our own writer: an agent's samples leave with it (a
+  // transient-local history goes with its writer), and a late reader (parex-ctl status, a spy)
+  // would then see our ASSIGNED as the step's last word. Once per call (read back, it is ours).
+  if (bus::is_terminal(s.state) && ended_[s.step_id] != s.call_id) {
+    ended_[s.step_id] = s.call_id;
+    status_->write(s);
+  }
   if (a.finished) return;
   // Our own award, read back (a participant's readers get its writers' samples): it says
   // nothing of the agent. Taken for an acknowledgement, a lost assignment was never sent again.

@@ -227,6 +227,8 @@ void DdsDispatcher::reset(DispatchOptions options) {
   timers_.clear();
   ready_.clear();
   reports_.clear();
+  ended_.clear();
+  texts_.clear();
   call_counter_ = 0;
   bid_round_ = 0.0;  // plan seconds: the time scale may differ
   // The bus was renewed since the last run (Bus::renew): each channel's writer is new to its

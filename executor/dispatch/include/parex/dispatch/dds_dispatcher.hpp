@@ -233,6 +233,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // auctioned by their whole duration.
   double enabled_in(int step, int depth = 1) const;
   std::vector<std::string> texts_;  // per step, its ground action (begin)
+  std::map<int, std::string> ended_;  // step -> the call whose end we wrote again (on_status)
   std::vector<double> called_duration_;  // per step, the duration of its last call for bids (-1: never called)
   double left_of(const Assignment& a) const;  // plan seconds of its expected duration still to go
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
