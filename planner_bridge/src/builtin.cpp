@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "embedded/grounding.hpp"
+#include "embedded/polish.hpp"
 #include "embedded/schedule.hpp"
 #include "embedded/search.hpp"
 
@@ -17,6 +18,7 @@ using embedded::Checked;
 using embedded::ground_all;
 using embedded::GroundAction;
 using embedded::plan_text;
+using embedded::polish;
 using embedded::reachable_actions;
 using embedded::reschedule;
 using embedded::Search;
@@ -60,6 +62,7 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
   // that checks too): the shortest wins; the search's own makespan is reported beside it.
   bool any = false;
   std::string first_failure;
+  std::vector<Search::Step> chosen;
   for (std::size_t i = 0; i < search.candidates_.size(); ++i) {
     auto steps = search.candidates_[i];
     std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.start < b.start; });
@@ -71,6 +74,7 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     }
     std::string best_text = found;
     double best = first.makespan;
+    std::vector<Search::Step> best_steps = steps;
     if (options.reschedule && !steps.empty()) {
       try {
         const auto early = reschedule(task, *first.ground, steps, options.separation);
@@ -79,6 +83,7 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
         if (second.valid && second.makespan <= first.makespan + 1e-9) {
           best_text = text;
           best = second.makespan;
+          best_steps = early;
         }
       } catch (const std::exception&) {
         // keep the search's schedule, which checked
@@ -88,6 +93,7 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     if (!any || best < out.makespan - 1e-9) {
       out.plan = best_text;
       out.makespan = best;
+      chosen = best_steps;
       out.best_seconds = i < search.found_at_.size() ? search.found_at_[i] : 0.0;
       double sm = 0.0;
       for (const auto& st : steps) sm = std::max(sm, st.start + st.duration);
@@ -100,6 +106,24 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     out.kind = BuiltinOutcome::Kind::unsolvable;
     out.message = "internal error: the plan the search found does not check (" + first_failure + "); please report it";
     out.plan.clear();
+    return out;
+  }
+  // Then the plan itself improved: steps left out, runs of one object's steps given to another.
+  if (options.polish_evaluations > 0 && options.reschedule) {
+    const auto polished = polish(task, search.actions(), chosen, options.separation, options.polish_evaluations,
+                                 search.started() + options.timeout);
+    out.polish_evaluations = polished.evaluations;
+    out.polish_improvements = polished.improvements;
+    if (polished.improvements > 0) {
+      const std::string text = plan_text(task, search.actions(), polished.steps);
+      const Checked c = check_text(task, text);
+      if (c.valid && c.makespan <= out.makespan + 1e-9) {  // (it checked them all; and once more here)
+        out.plan = text;
+        out.makespan = c.makespan;
+        out.best_seconds = search.seconds();
+      }
+    }
+    out.stats.seconds = search.seconds();  // the whole of it
   }
   return out;
 }

@@ -81,11 +81,13 @@ def check(domain, problem, plan, *, tolerance=0.001, strict=False):
     return _parex.check(str(domain), str(problem), str(plan), float(tolerance), bool(strict))
 
 
-def solve(domain, problem, *, timeout=60.0, heuristic="temporal", improve_states=100000, improve_weights=(), avoid=()):
+def solve(domain, problem, *, timeout=60.0, heuristic="temporal", improve_states=100000, improve_weights=(), polish=20000,
+          avoid=()):
     """Plans with the embedded temporal planner; every plan returned has been checked.
 
     improve_weights: the improving passes' orders (parex-plan solve --improve-weights), the
-    planner's default when empty. avoid: ground actions left out, "(move r a b)"."""
+    planner's default when empty. polish: neighbours the plan-space search may try (--polish).
+    avoid: ground actions left out, "(move r a b)"."""
     from . import _parex
     return _parex.solve(str(domain), str(problem), float(timeout), heuristic, int(improve_states),
-                        [float(w) for w in improve_weights], list(avoid))
+                        [float(w) for w in improve_weights], int(polish), list(avoid))

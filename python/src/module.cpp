@@ -450,11 +450,13 @@ const char* kind_name(planner::BuiltinOutcome::Kind k) {
 }
 
 py::object solve(const std::string& domain, const std::string& problem, double timeout, const std::string& heuristic,
-                 std::size_t improve_states, const std::vector<double>& improve_weights, const std::vector<std::string>& avoid) {
+                 std::size_t improve_states, const std::vector<double>& improve_weights, std::size_t polish,
+                 const std::vector<std::string>& avoid) {
   planner::BuiltinOptions bo;
   bo.timeout = to_ms(timeout);
   bo.improve_states = improve_states;
   if (!improve_weights.empty()) bo.improve_weights = improve_weights;
+  bo.polish_evaluations = polish;
   bo.avoid = avoid;
   if (heuristic == "temporal") {
     bo.heuristic = planner::BuiltinOptions::Heuristic::temporal;
@@ -719,5 +721,5 @@ PYBIND11_MODULE(_parex, m) {
         py::arg("strict") = false);
   m.def("solve", &python::solve, py::arg("domain"), py::arg("problem"), py::arg("timeout") = 60.0, py::arg("heuristic") = "temporal",
         py::arg("improve_states") = 100000, py::arg("improve_weights") = std::vector<double>{},
-        py::arg("avoid") = std::vector<std::string>{});
+        py::arg("polish") = planner::BuiltinOptions{}.polish_evaluations, py::arg("avoid") = std::vector<std::string>{});
 }

@@ -85,6 +85,41 @@ TEST(BuiltinPlanner, MoreRobotsMakeTheSciRocPlanShorter) {
   EXPECT_LT(four.makespan, one.makespan) << one.plan << "\n" << four.plan;
 }
 
+// With its defaults (as parex-plan solve runs it), the planner's SciRoc plans are no longer than
+// the paper's listings (configs/sciroc/plan-N.plan), and no robot moves from a place to itself.
+TEST(BuiltinPlanner, SciRocPlansAreNoLongerThanThePapersWithTheDefaults) {
+  const double paper[] = {52.017, 39.012, 36.009, 36.009};
+  for (int robots = 1; robots <= 4; ++robots) {
+    SCOPED_TRACE(robots);
+    const fs::path domain = kSciroc / "domain.pddl", problem = kSciroc / ("problem-" + std::to_string(robots) + ".pddl");
+    pddl::Task task = load(domain, problem);
+    planner::BuiltinOptions defaults;
+    defaults.timeout = std::chrono::seconds(600);  // counts bound the work; the time only a loaded machine's worst case
+    const auto o = planner::solve_builtin(task, defaults);
+    expect_valid(domain, problem, o);
+    EXPECT_LE(o.makespan, paper[robots - 1] + 1e-6) << o.plan;
+    EXPECT_LE(o.makespan, o.first_makespan + 1e-9);
+    for (const std::string place : {"kitchen", "table_a", "table_b", "table_c"}) {
+      EXPECT_EQ(o.plan.find(" " + place + " " + place + ")"), std::string::npos) << o.plan;
+    }
+  }
+}
+
+// The plan-space search gives a run of one robot's work to another and repairs the moves: with
+// the search's improvement off, three robots still get a plan shorter than the search's own.
+TEST(BuiltinPlanner, ThePlanSpaceSearchSharesOneRobotsWorkWithTheOthers) {
+  pddl::Task task = load(kSciroc / "domain.pddl", kSciroc / "problem-3.pddl");
+  planner::BuiltinOptions o;
+  o.timeout = std::chrono::seconds(600);
+  o.improve_states = 0;
+  const auto first = planner::solve_builtin(task, [&] { auto p = o; p.polish_evaluations = 0; return p; }());
+  pddl::Task again = load(kSciroc / "domain.pddl", kSciroc / "problem-3.pddl");
+  const auto polished = planner::solve_builtin(again, o);
+  expect_valid(kSciroc / "domain.pddl", kSciroc / "problem-3.pddl", polished);
+  EXPECT_GT(polished.polish_improvements, 0);
+  EXPECT_LT(polished.makespan, first.makespan - 5.0) << first.plan << "\n" << polished.plan;
+}
+
 // What the planner says of its plan: a lower bound no plan beats, the first plan and when it came.
 TEST(BuiltinPlanner, SaysHowGoodItsPlanIs) {
   for (int robots : {1, 3}) {

@@ -140,7 +140,8 @@ std::string read_text(const std::string& path) {
 }
 
 int run_solve(const std::string& domain, const std::string& problem, const std::string& planner_spec, const std::string& planner_path,
-              double timeout_s, std::size_t improve_states, const std::vector<double>& improve_weights, const std::string& out_path) {
+              double timeout_s, std::size_t improve_states, const std::vector<double>& improve_weights, std::size_t polish,
+              const std::string& out_path) {
   using namespace parex;
   // The input first: a located error before any planner runs.
   pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
@@ -157,6 +158,7 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
     bo.timeout = timeout;
     bo.improve_states = improve_states;
     bo.improve_weights = improve_weights;
+    bo.polish_evaluations = polish;
     bo.progress = [tty](const planner::SearchProgress& s) {
       if (tty) fmt::print(stderr, "\r  planning: {:.0f} s, {} states expanded, {} generated, best h {:.1f}", s.seconds, s.expanded, s.generated, s.best_h);
     };
@@ -178,8 +180,9 @@ int run_solve(const std::string& domain, const std::string& problem, const std::
     o.kind = planner::ExternalOutcome::Kind::plan;
     o.plan = b.plan;
     o.seconds = b.stats.seconds;
-    detail = fmt::format("; {} ground actions, {} states expanded, {} plan(s) found{}", b.ground_actions, b.stats.expanded, b.plans_found,
-                         b.proven_best ? ", none shorter in the search's model of time" : "");
+    detail = fmt::format("; {} ground actions, {} states expanded, {} plan(s) found{}; {} change(s) to the plan kept of {} tried",
+                         b.ground_actions, b.stats.expanded, b.plans_found, b.proven_best ? ", none shorter in the search's model of time" : "",
+                         b.polish_improvements, b.polish_evaluations);
     quality = fmt::format("  makespan {:.3f}, lower bound {:.3f} (the temporal relaxation's critical path), ratio {}; first plan {:.3f} after {:.2f} s, "
                           "the best after {:.2f} s\n",
                           b.makespan, b.lower_bound, b.lower_bound > 0 ? fmt::format("{:.3f}", b.makespan / b.lower_bound) : std::string("-"),
@@ -296,6 +299,7 @@ int main(int argc, char** argv) {
   double timeout_s = 60.0;
   std::size_t improve_states = parex::planner::BuiltinOptions{}.improve_states;
   std::vector<double> improve_weights = parex::planner::BuiltinOptions{}.improve_weights;
+  std::size_t polish = parex::planner::BuiltinOptions{}.polish_evaluations;
   auto* solve_cmd = app.add_subcommand("solve", "make a plan (the embedded planner, or an external one) and check it before printing it");
   solve_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
@@ -313,6 +317,10 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::Range(1.0, 100.0))
       ->capture_default_str();
+  solve_cmd->add_option("--polish", polish,
+                        "builtin: neighbours of the plan the local search may check after the search (a step left out, a run of one "
+                        "object's steps given to another of its type, a step moved in the order; 0: none)")
+      ->capture_default_str();
   solve_cmd->add_option("-o,--out", out_path, "write the plan here (default: standard output)");
 
   try {
@@ -327,7 +335,7 @@ int main(int argc, char** argv) {
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
     if (*report_cmd) return run_report(domain, problem, trace_file, report_run, report_out);
-    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, improve_weights, out_path);
+    if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, improve_weights, polish, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());
     return 2;

@@ -60,6 +60,26 @@ bool same_state(const State& a, const State& b, bool with_time) {
 
 }  // namespace
 
+double action_duration(const GroundAction& g, const KnowledgeBase& kb, double eps) {
+  if (g.duration.empty()) return 0.0;
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+  bool has_lo = false;
+  for (const auto& d : g.duration) {
+    const double v = kb.evaluate(d.value);
+    if (std::isnan(v)) return kNaN;
+    switch (d.op) {
+      case pddl::Comparison::eq: lo = std::max(lo, v), hi = std::min(hi, v), has_lo = true; break;
+      case pddl::Comparison::ge: lo = std::max(lo, v), has_lo = true; break;
+      case pddl::Comparison::gt: lo = std::max(lo, v + eps), has_lo = true; break;
+      case pddl::Comparison::le: hi = std::min(hi, v); break;
+      case pddl::Comparison::lt: hi = std::min(hi, v - eps); break;
+    }
+  }
+  const double d = has_lo ? lo : hi;
+  if (!std::isfinite(d) || d > hi + 1e-9 || d < lo - 1e-9) return kNaN;
+  return d;
+}
+
 Search::Search(pddl::Task& task, std::vector<GroundAction> actions, const BuiltinOptions& options) : task_(task), actions_(std::move(actions)), options_(options) {
   eps_ = options.separation;
   tils_ = task.timed_facts();
@@ -256,25 +276,7 @@ bool Search::invariants_hold(const State& s, int except) const {
   return true;
 }
 
-double Search::duration_of(const GroundAction& g, const KnowledgeBase& kb) const {
-  if (g.duration.empty()) return 0.0;
-  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
-  bool has_lo = false;
-  for (const auto& d : g.duration) {
-    const double v = kb.evaluate(d.value);
-    if (std::isnan(v)) return kNaN;
-    switch (d.op) {
-      case pddl::Comparison::eq: lo = std::max(lo, v), hi = std::min(hi, v), has_lo = true; break;
-      case pddl::Comparison::ge: lo = std::max(lo, v), has_lo = true; break;
-      case pddl::Comparison::gt: lo = std::max(lo, v + eps_), has_lo = true; break;
-      case pddl::Comparison::le: hi = std::min(hi, v); break;
-      case pddl::Comparison::lt: hi = std::min(hi, v - eps_); break;
-    }
-  }
-  const double d = has_lo ? lo : hi;
-  if (!std::isfinite(d) || d > hi + 1e-9 || d < lo - 1e-9) return kNaN;
-  return d;
-}
+double Search::duration_of(const GroundAction& g, const KnowledgeBase& kb) const { return action_duration(g, kb, eps_); }
 
 bool Search::add(State s, int parent, Happening how, const Heuristic::Result& r, bool preferred, double f) {
   const std::size_t key = hash_state(s, with_time_);

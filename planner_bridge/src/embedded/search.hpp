@@ -18,6 +18,11 @@
 
 namespace parex::planner::embedded {
 
+// The duration an action takes in a state: the fixed one, else the smallest the constraints
+// allow (the largest when there is only an upper bound; `eps` apart from a strict bound). NaN
+// when none fits.
+double action_duration(const GroundAction& g, const KnowledgeBase& kb, double eps);
+
 struct Running {
   int action = 0;
   double start = 0.0;
@@ -133,6 +138,8 @@ class Search {
  public:
   std::vector<Step> steps_;  // the plan found: its STARTs in order
   const std::vector<GroundAction>& actions() const { return actions_; }
+  Clock::time_point started() const { return t0_; }
+  double seconds() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
 
  private:
   pddl::Task& task_;

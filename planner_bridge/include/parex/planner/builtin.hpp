@@ -43,6 +43,10 @@ struct BuiltinOptions {
   // bound on the time left. Different weights find different plans (SciRoc with two robots:
   // 41.010 with 2, 36.011 with 1.5, both at 300,000 states); the shortest of all is kept.
   std::vector<double> improve_weights{2.0};
+  // Then the plan itself: local search over its steps for at most this many neighbours checked
+  // (a step left out; a run of one object's steps given to another object of its type, repaired
+  // where it does not fit), each scheduled on its planning graph; 0: none.
+  std::size_t polish_evaluations = 20000;
   // temporal: the relaxed plan of a temporal relaxation (each fact's achiever the earliest in
   // time: idle robots before busy ones); ff: FF's layered relaxed plan, time ignored.
   enum class Heuristic { temporal, ff };
@@ -72,6 +76,8 @@ struct BuiltinOutcome {
   double first_makespan = 0.0;
   double first_seconds = 0.0;
   double best_seconds = 0.0;
+  std::size_t polish_evaluations = 0;  // neighbours the plan-space search checked
+  int polish_improvements = 0;         // changes it kept
 };
 
 // The task is not changed except for interning the atoms of the actions it grounds.
