@@ -123,9 +123,7 @@ void Agent::report(const Work& w, bus::ActionState state, double progress, const
     s.end_time = s.start_time;
   }
   s.work_time = work_time;
-  s.action = "(" + w.call.action;
-  for (const auto& a : w.call.args) s.action += " " + a;
-  s.action += ")";
+  s.action = bus::action_text(w.call);
   // A step held for later says so: a resumed executor must not take it for work under way.
   s.message = message.empty() && w.held && state == bus::ActionState::assigned ? bus::kReserved : message;
   status_->write(s);

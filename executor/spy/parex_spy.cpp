@@ -91,11 +91,7 @@ class Spy {
                                     std::lock_guard l(m_);
                                     s_.calls.push_back(c);
                                     if (s_.calls.size() > 10) s_.calls.pop_front();
-                                    if (seen(c.run_id)) {
-                                      std::string text = "(" + c.action;
-                                      for (const auto& a : c.args) text += " " + a;
-                                      s_.texts[{c.run_id, c.step_id}] = text + ")";
-                                    }
+                                    if (seen(c.run_id)) s_.texts[{c.run_id, c.step_id}] = bus::action_text(c);
                                   },
                                   {}},
                                  {"*"});

@@ -20,7 +20,7 @@ using embedded::GroundAction;
 using embedded::plan_text;
 using embedded::polish;
 using embedded::reachable_actions;
-using embedded::reschedule;
+using embedded::reschedule_checked;
 using embedded::Search;
 
 BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
@@ -76,17 +76,12 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     double best = first.makespan;
     std::vector<Search::Step> best_steps = steps;
     if (options.reschedule && !steps.empty()) {
-      try {
-        const auto early = reschedule(task, *first.ground, steps, options.separation);
-        const std::string text = plan_text(task, search.actions(), early);
-        Checked second = check_text(task, text);
-        if (second.valid && second.makespan <= first.makespan + 1e-9) {
-          best_text = text;
-          best = second.makespan;
-          best_steps = early;
-        }
-      } catch (const std::exception&) {
-        // keep the search's schedule, which checked
+      // (when the earliest schedule does not check, the search's, which did, is kept)
+      auto early = reschedule_checked(task, search.actions(), first, steps, options.separation);
+      if (early && early->makespan <= first.makespan + 1e-9) {
+        best_text = std::move(early->text);
+        best = early->makespan;
+        best_steps = std::move(early->steps);
       }
     }
     if (i == 0) out.first_makespan = best;

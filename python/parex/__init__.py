@@ -139,12 +139,9 @@ class Agent:
         options.progress_period = float(progress_period)
         python = [(p, f) for p, f in performers.items() if not isinstance(f, Command)]
         for pattern, factory in python:
-            _parex.matches(pattern, "", [])  # a bad pattern is refused here, not at the first call
             if not callable(factory):
                 raise TypeError(f"agent {id}: the performer for '{pattern}' must be a parex.Performer subclass, "
                                 f"a callable or a parex.Command, not {type(factory).__name__}")
-        for capability in options.capabilities:
-            _parex.matches(capability, "", [])
 
         made = []
         for pattern, factory in python:

@@ -522,9 +522,7 @@ PYBIND11_MODULE(_parex, m) {
       .def_readonly("expected_duration", &bus::Call::expected_duration, "planned duration, plan seconds")
       .def_readonly("target_agent", &bus::Call::target_agent)
       .def("__repr__", [](const bus::Call& c) {
-        std::string args;
-        for (const auto& a : c.args) args += " " + a;
-        return "<parex.Call run " + c.run_id + " step " + std::to_string(c.step_id) + " (" + c.action + args + ")>";
+        return "<parex.Call run " + c.run_id + " step " + std::to_string(c.step_id) + " " + bus::action_text(c) + ">";
       });
 
   py::class_<agents::Outcome>(m, "Outcome", "What a performer's poll() returns when the step is over.")
@@ -594,14 +592,6 @@ PYBIND11_MODULE(_parex, m) {
       .def_property_readonly("kind", &python::feedback_kind)
       .def_readonly("run", &client::Feedback::plan)
       .def_readonly("step", &client::Feedback::step);
-
-  m.def("matches", [](const std::string& pattern, const std::string& action, const std::vector<std::string>& args) {
-    try {
-      return bus::matches(bus::parse_capability(pattern), action, args);
-    } catch (const std::invalid_argument& e) {
-      throw py::value_error(std::string("capability '") + pattern + "': " + e.what());
-    }
-  });
 
   py::class_<PyAgent::Options>(m, "AgentOptions")
       .def(py::init<>())

@@ -38,6 +38,12 @@ std::string to_string(const Capability& c) {
   return s;
 }
 
+std::string action_text(const Call& call) {
+  std::string s = "(" + call.action;
+  for (const auto& a : call.args) s += " " + a;
+  return s + ")";
+}
+
 const char* to_string(CallKind kind) {
   switch (kind) {
     case CallKind::call_for_bids: return "call_for_bids";

@@ -80,7 +80,6 @@ class Polisher {
   // Checked, then scheduled on its planning graph and checked again: the makespan (infinity
   // when it does not check).
   double evaluate(const std::vector<int>& sequence, std::vector<Search::Step>* scheduled) {
-    ++evaluations_;
     std::vector<Search::Step> steps;
     KnowledgeBase kb(task_);
     double t = 0.0;
@@ -93,16 +92,10 @@ class Polisher {
     }
     const Checked first = check_text(task_, plan_text(task_, actions_, steps));
     if (!first.valid) return kInf;
-    std::vector<Search::Step> early;
-    try {
-      early = reschedule(task_, *first.ground, steps, eps_);
-    } catch (const std::exception&) {
-      return kInf;
-    }
-    const Checked second = check_text(task_, plan_text(task_, actions_, early));
-    if (!second.valid) return kInf;
-    if (scheduled) *scheduled = std::move(early);
-    return second.makespan;
+    auto early = reschedule_checked(task_, actions_, first, steps, eps_);
+    if (!early) return kInf;
+    if (scheduled) *scheduled = std::move(early->steps);
+    return early->makespan;
   }
 
   // A different ground action of the same schema with the same additions to the state (a move
@@ -131,10 +124,6 @@ class Polisher {
     return it == by_args_.end() ? -1 : it->second;
   }
 
-  const std::vector<GroundAction>& actions() const { return actions_; }
-  std::size_t evaluations() const { return evaluations_; }
-  pddl::Task& task() { return task_; }
-
   static constexpr double kInf = std::numeric_limits<double>::infinity();
 
  private:
@@ -160,7 +149,6 @@ class Polisher {
   std::map<std::pair<const pddl::Action*, std::vector<FactId>>, std::vector<int>> same_effects_;
   std::map<FactId, std::vector<int>> achievers_;
   std::vector<std::vector<FactId>> adds_, start_req_;
-  std::size_t evaluations_ = 0;
 };
 
 }  // namespace

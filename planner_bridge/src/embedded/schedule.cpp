@@ -83,4 +83,19 @@ std::vector<Search::Step> reschedule(const pddl::Task& task, const pddl::GroundP
   return out;
 }
 
+std::optional<Rescheduled> reschedule_checked(pddl::Task& task, const std::vector<GroundAction>& actions, const Checked& checked,
+                                              const std::vector<Search::Step>& sorted, double eps) {
+  Rescheduled r;
+  try {
+    r.steps = reschedule(task, *checked.ground, sorted, eps);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  r.text = plan_text(task, actions, r.steps);
+  const Checked again = check_text(task, r.text);
+  if (!again.valid) return std::nullopt;
+  r.makespan = again.makespan;
+  return r;
+}
+
 }  // namespace parex::planner::embedded

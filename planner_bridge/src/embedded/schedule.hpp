@@ -26,4 +26,15 @@ Checked check_text(pddl::Task& task, const std::string& text);
 std::vector<Search::Step> reschedule(const pddl::Task& task, const pddl::GroundPlan& ground, const std::vector<Search::Step>& sorted,
                                      double eps);
 
+// A plan that checked (`checked`: its check, `sorted`: its steps by start) scheduled as early as
+// its planning graph allows and checked again; nullopt when that schedule cannot be made or does
+// not check.
+struct Rescheduled {
+  std::vector<Search::Step> steps;
+  std::string text;
+  double makespan = 0.0;
+};
+std::optional<Rescheduled> reschedule_checked(pddl::Task& task, const std::vector<GroundAction>& actions, const Checked& checked,
+                                              const std::vector<Search::Step>& sorted, double eps);
+
 }  // namespace parex::planner::embedded

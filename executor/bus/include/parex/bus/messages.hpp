@@ -201,6 +201,8 @@ bool matches(const Capability& capability, const std::string& action, const std:
 // "move robot1 * *" -> {move, [robot1, *, *]}; throws std::invalid_argument when empty.
 Capability parse_capability(const std::string& pattern);
 std::string to_string(const Capability& capability);
+// The ground action a call is for, as plans and ActionStatus::action write it: "(move r a b)".
+std::string action_text(const Call& call);
 
 const char* to_string(CallKind kind);
 const char* to_string(ActionState state);
