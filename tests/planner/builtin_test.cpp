@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -244,4 +245,17 @@ TEST(PlanSolveBuiltin, ExitCodesForSolvedUnsolvableAndRefused) {
   EXPECT_EQ(refused.code, 2) << refused.out;
   EXPECT_NE(refused.out.find("continuous-domain.pddl:8:35"), std::string::npos) << refused.out;
   EXPECT_NE(refused.out.find("continuous effects"), std::string::npos) << refused.out;
+}
+
+// Pipesworld (IPC 2004) p02 from ../shared/corpus: the improving phase reaches a state it has
+// seen, earlier than when it saw it; dropping it as seen left the plan at 16.007 and claimed it
+// the shortest in the search's model. Kept, the plan is POPF's 12.005.
+TEST(BuiltinPlanner, AStateReachedEarlierThanWhenFirstSeenIsSearchedAgain) {
+  const char* env = std::getenv("PAREX_CORPUS");
+  const fs::path corpus = env ? fs::path(env) : fs::path(PAREX_SOURCE_DIR) / ".." / "shared" / "corpus";
+  const fs::path dir = corpus / "2004-pipesworld-no-tankage-temporal-strips";
+  if (!fs::exists(dir / "p02.pddl")) GTEST_SKIP() << "corpus not found at " << corpus << " (set PAREX_CORPUS to run this)";
+  const auto o = solve(dir / "domain.pddl", dir / "p02.pddl", 100000);
+  expect_valid(dir / "domain.pddl", dir / "p02.pddl", o);
+  EXPECT_LE(o.makespan, 12.005 + 1e-6);
 }

@@ -11,10 +11,18 @@ void Search::improve(std::size_t max_nodes) {
   const std::size_t share = std::max<std::size_t>(1, options_.improve_states / options_.improve_weights.size());
   bool proven = false;
   for (double weight : options_.improve_weights) {
-    // A pass that ran out of states proved the bound: later passes cannot beat it.
-    if (proven) break;
+    // A pass that ran out of states proved the bound, unless it dropped a state it had seen
+    // because it reached it later: then the same pass again, keeping the earlier one.
+    reopen_ = false;
+    earlier_dropped_ = 0;
     proven = improve_pass(max_nodes, share, weight);
+    if (proven && earlier_dropped_ > 0) {
+      reopen_ = true;
+      proven = improve_pass(max_nodes, share, weight);
+    }
+    if (proven) break;  // later passes cannot beat it
   }
+  reopen_ = false;
   proven_ = proven;
 }
 

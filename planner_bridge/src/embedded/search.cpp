@@ -281,10 +281,24 @@ double Search::duration_of(const GroundAction& g, const KnowledgeBase& kb) const
 bool Search::add(State s, int parent, Happening how, const Heuristic::Result& r, bool preferred, double f) {
   const std::size_t key = hash_state(s, with_time_);
   auto& bucket = seen_[key];
-  for (int other : bucket)
-    if (same_state(nodes_[static_cast<std::size_t>(other)].state, s, with_time_)) return false;
   const int id = static_cast<int>(nodes_.size());
-  bucket.push_back(id);
+  bool replaced = false;
+  for (int& other : bucket) {
+    if (!same_state(nodes_[static_cast<std::size_t>(other)].state, s, with_time_)) continue;
+    // Improving, the same state reached earlier is a better one. With reopen_ it replaces the one
+    // seen (which is not expanded again); without, it is dropped and counted.
+    const double then = nodes_[static_cast<std::size_t>(other)].state.last;
+    if (!improving_ || !(std::isfinite(then) && s.last < then - 1e-6)) return false;
+    if (!reopen_) {
+      ++earlier_dropped_;
+      return false;
+    }
+    closed_[static_cast<std::size_t>(other)] = 1;
+    other = id;
+    replaced = true;
+    break;
+  }
+  if (!replaced) bucket.push_back(id);
   nodes_.push_back(Node{std::move(s), parent, how, r.h, f, r.helpful});
   closed_.push_back(0);
   if (improving_) {

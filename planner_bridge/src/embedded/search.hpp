@@ -161,6 +161,11 @@ class Search {
   std::priority_queue<TimedFact, std::vector<TimedFact>, std::greater<>> heap_;
   // the improving phase: best-first on the makespan bound, pruned by the best plan's makespan
   bool improving_ = false;
+  // Improving: whether a state seen before but reached earlier now replaces the one seen. Off in
+  // the first passes (re-expanding costs states); when a pass runs dry having dropped such states
+  // (earlier_dropped_), it has not proved its bound, and a pass with it on follows.
+  bool reopen_ = false;
+  std::size_t earlier_dropped_ = 0;
   double improve_weight_ = 2.0;  // the pass under way
   BuiltinOptions::Heuristic heuristic_ = BuiltinOptions::Heuristic::temporal;
   double bound_ = std::numeric_limits<double>::infinity();
