@@ -118,6 +118,15 @@ endif()
 
 # core/graph and core/bt
 # core/report: a trace as an HTML page (and, with chromium, loaded in a browser).
+# The batch award's solver: DDS-free, checked against LEMON's network simplex (executor/bench).
+add_executable(dispatch_tests executor/dispatch/assignment_test.cpp)
+find_package(LEMON REQUIRED CONFIG NAMES lemon)
+target_include_directories(dispatch_tests SYSTEM PRIVATE ${LEMON_INCLUDE_DIRS})
+target_include_directories(dispatch_tests PRIVATE ${PROJECT_SOURCE_DIR}/executor/bench)
+target_link_libraries(dispatch_tests PRIVATE parex_dispatch GTest::gtest_main parex_warnings)
+set_target_properties(dispatch_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+gtest_discover_tests(dispatch_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS unit)
+
 add_executable(report_tests core/report/report_test.cpp)
 target_link_libraries(report_tests PRIVATE parex_report parex_sim parex_pddl parex_graph GTest::gtest_main parex_warnings)
 target_compile_definitions(report_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -25,6 +25,7 @@ struct FleetOptions {
   bool direct_calls = true;  // calls to one agent on its channel (DispatchOptions::direct_calls)
   int max_bidders = 8;       // DispatchOptions::max_bidders (0: every capable agent)
   int ask_all_up_to = 8;     // DispatchOptions::ask_all_up_to
+  bool batch_award = true;   // DispatchOptions::batch_award
   std::string trace_dir;     // a trace per row there (VENDOR-KIND-AGENTS-STEPS.jsonl), when set
   bool floor = false;        // also a "floor" row per lattice: the host's limit (floor.hpp)
   std::string self_exe;      // parex-bench, for the floor agents

@@ -9,6 +9,7 @@
 
 #include "dds_rtt.hpp"
 #include "soak.hpp"
+#include "award.hpp"
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
@@ -139,6 +140,7 @@ int main(int argc, char** argv) {
   fleet_cmd->add_option("--ask-all-up-to", fleet.ask_all_up_to, "a step that at most this many can do is called of all of them, to compare")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  fleet_cmd->add_flag("!--no-batch-award", fleet.batch_award, "award the windows that close together one at a time, to compare");
   fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
   fleet_cmd->add_flag("--floor", fleet.floor,
                       "also run each lattice with nothing of parex's dispatch: one START to each step's agent and one SUCCEEDED back "
@@ -185,6 +187,14 @@ int main(int argc, char** argv) {
   solve_cmd->add_option("--only", solve.filter, "only the folders whose name contains this");
   solve_cmd->add_option("--out", solve.out_dir, "where solve.csv goes")->capture_default_str();
 
+  bench::AwardOptions award;
+  auto* award_cmd = app.add_subcommand("award", "the batch award's assignment solver alone (steps x agents), beside LEMON's network simplex");
+  award_cmd->add_option("--sizes", award.sizes, "square batches: steps = agents")->check(CLI::Range(1, 5000))->capture_default_str();
+  award_cmd->add_option("--repeats", award.repeats, "matrices per size and share (the median time is printed)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  award_cmd->add_flag("!--no-lemon", award.lemon, "only the award's own solver");
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -203,6 +213,7 @@ int main(int argc, char** argv) {
     if (*echo_cmd) return bench::run_echo(bus::parse_vendor(echo_vendor), echo_domain, echo_security);
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*solve_cmd) return bench::run_solve(solve);
+    if (*award_cmd) return bench::run_award(award);
     if (*keymap_cmd) {
       keymap.vendor = bus::parse_vendor(keymap_vendor);
       return bench::run_keymap(keymap);

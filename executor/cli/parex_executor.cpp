@@ -40,7 +40,7 @@ struct Flags {
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
-  bool sim = false, quiet = false, serve = false, no_bid_ahead = false;
+  bool sim = false, quiet = false, serve = false, no_bid_ahead = false, no_batch_award = false;
   std::string name, trace_dir;
   int max_runs = 1, check_threads = 2;
   int renew_every = 1000;      // --serve on Cyclone DDS: runs between renewals of the bus
@@ -206,6 +206,7 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   o.bid_ahead = !f.no_bid_ahead;
   o.max_bidders = f.max_bidders;
   o.ask_all_up_to = f.ask_all_up_to;
+  o.batch_award = !f.no_batch_award;
   o.silence = std::chrono::milliseconds(f.lease_ms + 1000);
   o.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   return o;
@@ -467,6 +468,9 @@ int main(int argc, char** argv) {
   dds->add_option("--ask-all-up-to", f.ask_all_up_to, "a step that at most this many agents can do is called of all of them (--max-bidders is for bigger fleets)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  dds->add_flag("--no-batch-award", f.no_batch_award,
+                "award the bid windows that close together one at a time in plan order (default: as one minimum-cost assignment of "
+                "steps to bidders where that costs less in all)");
   dds->add_option("--bid-retries", f.bid_retries, "calls for bids after the first before a step fails")->check(CLI::Range(0, 100))->capture_default_str();
   auto* sim = app.add_option_group("Simulation", "in-process execution in virtual time");
   sim->add_flag("--sim", f.sim, "run against simulated agents in virtual time (no DDS)");

@@ -453,7 +453,7 @@ TEST(DdsDispatcher, AStepWonAheadGoesToTheAgentThatRunsTheStepItWaitsFor) {
 
 namespace {
 
-// Agents on `bus`, each with its channel, that can do every move: they bid 1.0 at once (or, for
+// Agents on `bus`, each with its channel, that can do every move: they bid 1.0 (or `price`) at once (or, for
 // a step in `slow_steps`, 300 ms late the first time each is asked) and run what they are
 // assigned until the test ends. What each call reached and who holds each step is recorded.
 struct ScriptedFleet {
@@ -476,7 +476,7 @@ struct ScriptedFleet {
         late = slow.count(c.step_id) && slowed.insert({c.step_id, id}).second;
       }
       if (late) std::this_thread::sleep_for(300ms);
-      const bus::Bid b{c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : 1.0};
+      const bus::Bid b{c.run_id, c.step_id, c.call_id, id, c.step_id < 0 ? 0.0 : price ? price(id, c.step_id) : 1.0};
       {
         std::lock_guard l(m);
         if (hold.count(c.step_id)) {
@@ -534,6 +534,7 @@ struct ScriptedFleet {
     return holder.size();
   }
 
+  std::function<double(const std::string& agent, int step)> price;  // an agent's bid (default 1.0); set before any call
   std::unique_ptr<bus::Writer<bus::AgentInfo>> info;
   std::unique_ptr<bus::Writer<bus::Bid>> bids;
   std::unique_ptr<bus::Writer<bus::ActionStatus>> status;
@@ -1038,4 +1039,50 @@ TEST(DdsDispatcher, AnAgentOfAnotherParexReleaseIsNamedWithBothReleasesOnce) {
   for (auto at = text.find(warning); at != std::string::npos; at = text.find(warning, at + 1)) ++count;
   EXPECT_EQ(count, 1u) << text;
   EXPECT_EQ(text.find("this-release-agent runs parex"), std::string::npos) << text;
+}
+
+// Two steps called at once, both bid on by a1 and a2, their windows closing together: step 0 is
+// a little cheaper on a1 (5 against 6), step 1 far cheaper there (5 against 100). One at a time
+// in plan order, a1 would take step 0 and, its bid not counting that award, step 1 too, with a2
+// idle; awarded together, step 0 goes to a2 and step 1 to a1.
+TEST(DdsDispatcher, StepsWhoseWindowsCloseTogetherAreAwardedAsOneAssignment) {
+  for (const bool together : {true, false}) {
+    SCOPED_TRACE(together ? "batch award" : "one at a time");
+    dispatch::DispatchOptions o = few_bidders(together ? "run-batch-0001-aaaa" : "run-batch-0002-aaaa");
+    o.batch_award = together;
+    Rig rig(o, {"a1", "a2"});
+    auto& dispatcher = rig.dispatcher;
+    auto& fleet = rig.fleet;
+    fleet.price = [](const std::string& agent, int step) { return agent == "a1" ? 5.0 : step == 0 ? 6.0 : 100.0; };
+    wait_for_channels(dispatcher, 2);
+    if (HasFatalFailure()) return;
+
+    dispatcher.begin(2);
+    fleet.hold = {0, 1};
+    dispatcher.start({0, "move", {"r", "x0", "y"}, 1.0});
+    dispatcher.start({1, "move", {"r", "x1", "y"}, 1.0});
+    // Both calls reach both agents; then every bid is written while the dispatcher does not
+    // look, so that one drain() reads them all and closes both windows in one batch.
+    const auto asked_by = std::chrono::steady_clock::now() + 10s;
+    for (;;) {
+      {
+        std::lock_guard l(fleet.m);
+        if (fleet.held.size() >= 4) break;
+      }
+      ASSERT_LT(std::chrono::steady_clock::now(), asked_by) << "the calls did not reach both agents";
+      std::this_thread::sleep_for(10ms);
+    }
+    fleet.release_bids();
+    std::this_thread::sleep_for(500ms);
+    dispatcher.drain();
+    ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 2)) << "not both steps were assigned";
+    std::lock_guard l(fleet.m);
+    if (together) {
+      EXPECT_EQ(fleet.holder[0], "a2");
+      EXPECT_EQ(fleet.holder[1], "a1");
+    } else {
+      EXPECT_EQ(fleet.holder[0], "a1");
+      EXPECT_EQ(fleet.holder[1], "a1") << "one at a time, a1's bid for step 1 wins although a1 was just given step 0";
+    }
+  }
 }

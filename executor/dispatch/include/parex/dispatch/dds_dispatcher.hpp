@@ -133,7 +133,11 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   int announce_end_ = 0;
   void announce_pending(int most);
   void award_closed();
-  void award(const BidWindow& w);
+  // The steps of a batch that a minimum-cost assignment places better than one at a time are
+  // awarded so (DispatchOptions::batch_award); they leave `batch`, the rest stay for award().
+  void award_together(std::vector<BidWindow>& batch);
+  // `agent`: the bidder to award (the batch's assignment chose it); else the cheapest.
+  void award(const BidWindow& w, const std::string* agent = nullptr);
   // The work this dispatcher has given the agent and not seen finished, beyond its concurrency
   // (spread over its slots), in plan seconds; with or without what it only holds.
   double known_backlog(const std::string& agent, bool with_reserved) const;
@@ -149,6 +153,12 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     double before = 0.0;
   };
   Slot slot_for(const std::string& agent, bool ahead, double enabled, double duration) const;
+  // What the step of `w` costs on the agent as this dispatcher counts it: its offer, or later
+  // when the agent is free later (slot_for), plus the duration; the slot in `slot`. `enabled`:
+  // enabled_for(w), taken once for all of a window's bidders.
+  double offer_cost(const BidWindow& w, double enabled, const std::string& agent, const Offer& offer, Slot* slot = nullptr) const;
+  // Plan seconds until the step of `w` can start: now, or (won ahead) when its predecessors end.
+  double enabled_for(const BidWindow& w) const;
   // Unfinished assignments of this dispatcher to the agent: those running or queued, and those
   // it only holds (reservations).
   std::pair<int, int> load(const std::string& agent) const;

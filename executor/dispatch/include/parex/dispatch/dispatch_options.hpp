@@ -62,6 +62,10 @@ struct DispatchOptions {
   // closer to the critical path than asking all, at less of the executor's CPU per step: every
   // bid is a sample the executor reads (parex-bench fleet --ask-all-up-to N compares).
   int ask_all_up_to = 8;
+  // The windows that close together are awarded as one minimum-cost assignment of their steps
+  // to their bidders (each agent one step a round) where that is cheaper in all than one step
+  // at a time in plan order; off: always one at a time (parex-bench fleet --no-batch-award).
+  bool batch_award = true;
 };
 
 struct AgentView {
