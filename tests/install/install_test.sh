@@ -40,8 +40,10 @@ done
 echo "== every installed program starts, and loads nothing of the build tree"
 for p in "$stage"/bin/*; do
   "$p" --help >/dev/null 2>&1 || fail "$(basename "$p") --help failed from the stage"
-  if ldd "$p" | grep -q "$build"; then fail "$(basename "$p") loads from the build tree: $(ldd "$p" | grep "$build")"; fi
-  if ldd "$p" | grep -q 'not found'; then fail "$(basename "$p"): $(ldd "$p" | grep 'not found')"; fi
+  # Captured first: under pipefail, `ldd | grep -q` fails when grep stops reading at its match.
+  libs=$(ldd "$p")
+  if grep -q "$build" <<<"$libs"; then fail "$(basename "$p") loads from the build tree: $(grep "$build" <<<"$libs")"; fi
+  if grep -q 'not found' <<<"$libs"; then fail "$(basename "$p"): $(grep 'not found' <<<"$libs")"; fi
 done
 
 echo "== examples/sciroc_robot against the stage alone"
@@ -51,10 +53,11 @@ env -i PATH=/usr/bin:/bin HOME="$work" cmake -S "$source/examples/sciroc_robot" 
 env -i PATH=/usr/bin:/bin HOME="$work" cmake --build "$work/robot" >"$work/robot-build.log" 2>&1 ||
   { cat "$work/robot-build.log"; fail "the example does not build against the stage"; }
 robot="$work/robot/sciroc-robot"
-if grep -q "$build" "$work/robot/CMakeCache.txt" || readelf -d "$robot" | grep -q "$build"; then
+if grep -q "$build" "$work/robot/CMakeCache.txt" || grep -q "$build" <<<"$(readelf -d "$robot")"; then
   fail "the example's build refers to the build tree"
 fi
-ldd "$robot" | grep -q "$stage/lib/libparex_agents.so" || fail "sciroc-robot does not load the staged libparex_agents: $(ldd "$robot" | grep parex)"
+libs=$(ldd "$robot")
+grep -q "$stage/lib/libparex_agents.so" <<<"$libs" || fail "sciroc-robot does not load the staged libparex_agents: $(grep parex <<<"$libs")"
 
 sciroc="$stage/share/parex/configs/sciroc"
 # shellcheck source=/dev/null

@@ -207,7 +207,8 @@ class Performers(unittest.TestCase):
             client.cancel(run)
             waiter.join(90)
             self.assertFalse(waiter.is_alive())
-            self.assertTrue(UntilCancelled.cancelled.is_set())
+            # The run ends CANCELLED once its cancels are written; the agent takes its own a moment later.
+            self.assertTrue(UntilCancelled.cancelled.wait(10), daemon.output())
             self.assertEqual(seen[0].state, "CANCELLED", seen[0].message)
             status = client.status(run)
             self.assertEqual(status.state, "CANCELLED")
