@@ -1,6 +1,6 @@
 # parex: executes PDDL temporal plans on robot fleets over DDS.
 cmake_minimum_required(VERSION 3.20)
-project(parex VERSION 0.2.0 LANGUAGES C CXX)
+project(parex VERSION 0.3.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

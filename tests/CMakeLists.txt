@@ -66,7 +66,7 @@ set_tests_properties(install.the_debian_packages_hold_the_programs_and_depend_on
 
 # scripts/figures --quick writes every section of docs/performance.md (domains 93 and 95).
 add_test(NAME figures.a_quick_run_writes_every_section
-         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'own actions' 'Fleets' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
+         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'own actions' 'Fleets' 'batch award' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
 set_tests_properties(figures.a_quick_run_writes_every_section PROPERTIES TIMEOUT 600 LABELS dds ENVIRONMENT "PAREX_BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # core/pddl: no network, no processes.

@@ -22,6 +22,7 @@ Agent::Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory)
     : bus_(bus), options_(std::move(options)), factory_(std::move(factory)) {
   info_ = bus_.writer<bus::AgentInfo>();
   bids_ = bus_.writer<bus::Bid>();
+  bid_batches_ = bus_.writer<bus::BidBatch>();
   // Its reports of the newest keep_runs runs stay on parex/status (a resumed executor reads
   // them); older runs' leave with the writer generation that held them.
   status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
@@ -30,12 +31,20 @@ Agent::Agent(bus::Bus& bus, AgentOptions options, PerformerFactory factory)
   calls_ = bus_.call_reader_for({[this](const bus::Call& c) {
                                    {
                                      std::lock_guard lock(mutex_);
-                                     inbox_.push_back(c);
+                                     inbox_.push_back({c, false});
                                    }
                                    cv_.notify_one();
                                  },
                                  {}},
-                                {options_.id});
+                                {options_.id},
+                                // An executor of 0.3.0 or later writes our channel's calls in batches.
+                                [this](const bus::CallBatch& b) {
+                                  {
+                                    std::lock_guard lock(mutex_);
+                                    for (const auto& c : b.calls) inbox_.push_back({c, true});
+                                  }
+                                  cv_.notify_one();
+                                });
   announce();
 }
 
@@ -147,7 +156,38 @@ void Agent::bid(const bus::Call& c) {
     auto probe = factory_(c);
     b.cost = backlog() + probe->estimate(c);
   }
+  if (answering_batch_) {
+    batched_bids_.push_back(std::move(b));
+    return;
+  }
   bids_->write(b);
+}
+
+void Agent::flush_bids() {
+  if (batched_bids_.empty()) return;
+  // One BidBatch per run, in the order the calls came; a single bid goes as a Bid.
+  std::vector<bus::Bid> bids;
+  bids.swap(batched_bids_);
+  std::vector<std::string> runs;
+  for (const auto& b : bids)
+    if (std::find(runs.begin(), runs.end(), b.run_id) == runs.end()) runs.push_back(b.run_id);
+  for (const auto& run : runs) {
+    bus::BidBatch batch;
+    batch.run_id = run;
+    batch.agent_id = options_.id;
+    const bus::Bid* only = nullptr;
+    for (const auto& b : bids) {
+      if (b.run_id != run) continue;
+      only = &b;
+      batch.bids.push_back({b.step_id, b.call_id, b.cost});
+      if (batch.bids.size() == bus::kBatchMax) {
+        bid_batches_->write(batch);
+        batch.bids.clear();
+      }
+    }
+    if (batch.bids.size() == 1 && only) bids_->write(*only);
+    else if (!batch.bids.empty()) bid_batches_->write(batch);
+  }
 }
 
 void Agent::remember_run(const std::string& run_id) {
@@ -375,7 +415,7 @@ void Agent::on_call(const bus::Call& c) {
 
 void Agent::run() {
   for (;;) {
-    std::deque<bus::Call> calls;
+    std::deque<Incoming> calls;
     // Sleep until a call arrives, some work may finish, or a progress report is due.
     auto until = Clock::now() + options_.idle_wake;
     if (announce_due_) until = std::min(until, announced_ + options_.announce_every);
@@ -391,7 +431,12 @@ void Agent::run() {
       if (stop_) return;
       calls.swap(inbox_);
     }
-    for (const auto& c : calls) on_call(c);
+    for (const auto& c : calls) {
+      answering_batch_ = c.batched;
+      on_call(c.call);
+    }
+    answering_batch_ = false;
+    flush_bids();
     poll_work();
     if (announce_due_ && Clock::now() >= announced_ + options_.announce_every) announce_now();
     renew_when_idle();

@@ -6,7 +6,7 @@ project(sciroc_robot LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(parex 0.2 CONFIG REQUIRED)
+find_package(parex 0.3 CONFIG REQUIRED)
 
 add_executable(sciroc-robot robot.cpp)
 target_link_libraries(sciroc-robot PRIVATE parex::agents parex::cli)

@@ -99,6 +99,7 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   dopt.max_bidders = o.max_bidders;
   dopt.ask_all_up_to = o.ask_all_up_to;
   dopt.batch_award = o.batch_award;
+  dopt.batch_calls = o.batch_calls;
   dispatch::DdsDispatcher d(*b, dopt);
   const auto spawned = Clock::now();
   AgentFleet fleet(o, l, agents, vendor, domain, scale);

@@ -26,6 +26,7 @@ struct FleetOptions {
   int max_bidders = 8;       // DispatchOptions::max_bidders (0: every capable agent)
   int ask_all_up_to = 8;     // DispatchOptions::ask_all_up_to
   bool batch_award = true;   // DispatchOptions::batch_award
+  bool batch_calls = true;   // DispatchOptions::batch_calls
   std::string trace_dir;     // a trace per row there (VENDOR-KIND-AGENTS-STEPS.jsonl), when set
   bool floor = false;        // also a "floor" row per lattice: the host's limit (floor.hpp)
   std::string self_exe;      // parex-bench, for the floor agents

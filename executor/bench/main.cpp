@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   fleet_cmd->add_flag("!--no-batch-award", fleet.batch_award, "award the windows that close together one at a time, to compare");
+  fleet_cmd->add_flag("!--no-batch-calls", fleet.batch_calls, "one Call per message to every agent, no CallBatch or BidBatch, to compare");
   fleet_cmd->add_option("--trace-dir", fleet.trace_dir, "write each row's run trace there (VENDOR-KIND-AGENTS-STEPS.jsonl)");
   fleet_cmd->add_flag("--floor", fleet.floor,
                       "also run each lattice with nothing of parex's dispatch: one START to each step's agent and one SUCCEEDED back "

@@ -40,7 +40,7 @@ struct Flags {
   double overrun = 0.0;
   std::vector<std::string> overrides;
   std::uint64_t seed = 1;
-  bool sim = false, quiet = false, serve = false, no_bid_ahead = false, no_batch_award = false;
+  bool sim = false, quiet = false, serve = false, no_bid_ahead = false, no_batch_award = false, no_batch_calls = false;
   std::string name, trace_dir;
   int max_runs = 1, check_threads = 2;
   int renew_every = 1000;      // --serve on Cyclone DDS: runs between renewals of the bus
@@ -207,6 +207,7 @@ dispatch::DispatchOptions dispatch_options(const Flags& f) {
   o.max_bidders = f.max_bidders;
   o.ask_all_up_to = f.ask_all_up_to;
   o.batch_award = !f.no_batch_award;
+  o.batch_calls = !f.no_batch_calls;
   o.silence = std::chrono::milliseconds(f.lease_ms + 1000);
   o.on_agent_loss = f.on_agent_loss == "fail" ? dispatch::DispatchOptions::OnAgentLoss::fail : dispatch::DispatchOptions::OnAgentLoss::rebid;
   return o;
@@ -468,6 +469,9 @@ int main(int argc, char** argv) {
   dds->add_option("--ask-all-up-to", f.ask_all_up_to, "a step that at most this many agents can do is called of all of them (--max-bidders is for bigger fleets)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  dds->add_flag("--no-batch-calls", f.no_batch_calls,
+                "write each call to an agent as a message of its own (default: the calls an agent gets at one moment go as one batch "
+                "to an agent of 0.3.0 or later, and its bids on them come back as one)");
   dds->add_flag("--no-batch-award", f.no_batch_award,
                 "award the bid windows that close together one at a time in plan order (default: as one minimum-cost assignment of "
                 "steps to bidders where that costs less in all)");

@@ -92,14 +92,14 @@ struct Role {
 const std::map<std::string, Role>& roles() {
   static const std::map<std::string, Role> r{
       {"executor",
-       {{"parex/call", "parex/status", "parex/plan", "parex/facts", "parex/reply", "parex/daemon"},
-        {"parex/bid", "parex/status", "parex/agent", "parex/request", "parex/control", "parex/daemon", "parex/plan"}}},
-      {"agent", {{"parex/bid", "parex/status", "parex/agent"}, {"parex/call"}}},
+       {{"parex/call", "parex/calls", "parex/status", "parex/plan", "parex/facts", "parex/reply", "parex/daemon"},
+        {"parex/bid", "parex/bids", "parex/status", "parex/agent", "parex/request", "parex/control", "parex/daemon", "parex/plan"}}},
+      {"agent", {{"parex/bid", "parex/bids", "parex/status", "parex/agent"}, {"parex/call", "parex/calls"}}},
       {"client",
        {{"parex/request", "parex/control"}, {"parex/reply", "parex/plan", "parex/daemon", "parex/status", "parex/facts", "parex/agent"}}},
       {"spy",
        {{},
-        {"parex/call", "parex/bid", "parex/status", "parex/agent", "parex/plan", "parex/request", "parex/reply", "parex/control",
+        {"parex/call", "parex/calls", "parex/bid", "parex/bids", "parex/status", "parex/agent", "parex/plan", "parex/request", "parex/reply", "parex/control",
          "parex/daemon", "parex/facts"}}},
   };
   return r;

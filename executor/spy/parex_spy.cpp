@@ -89,9 +89,7 @@ class Spy {
     // The fleet's calls and those addressed to single agents (their channels).
     calls_ = b.call_reader_for({[this](const bus::Call& c) {
                                     std::lock_guard l(m_);
-                                    s_.calls.push_back(c);
-                                    if (s_.calls.size() > 10) s_.calls.pop_front();
-                                    if (seen(c.run_id)) s_.texts[{c.run_id, c.step_id}] = bus::action_text(c);
+                                    on_call(c);
                                   },
                                   {}},
                                  {"*"});
@@ -101,6 +99,12 @@ class Spy {
                                   if (s_.bids.size() > 10) s_.bids.pop_front();
                                 },
                                 {}});
+    bid_batches_ = b.reader<bus::BidBatch>({[this](const bus::BidBatch& batch) {
+                                              std::lock_guard l(m_);
+                                              for (const auto& i : batch.bids) s_.bids.push_back(bus::Bid{batch.run_id, i.step_id, i.call_id, batch.agent_id, i.cost});
+                                              while (s_.bids.size() > 10) s_.bids.pop_front();
+                                            },
+                                            {}});
   }
   ~Spy() {
     daemons_.reset();
@@ -108,6 +112,7 @@ class Spy {
     plans_.reset();
     steps_.reset();
     calls_.reset();
+    bid_batches_.reset();
     bids_.reset();
   }
   Snapshot snapshot() {
@@ -145,6 +150,13 @@ class Spy {
   std::unique_ptr<bus::RotatingReader<bus::PlanStatus>> plans_;
   std::unique_ptr<bus::RotatingReader<bus::ActionStatus>> steps_;
   std::unique_ptr<bus::Reader<bus::Call>> calls_;
+  std::unique_ptr<bus::Reader<bus::BidBatch>> bid_batches_;
+  // Under m_.
+  void on_call(const bus::Call& c) {
+    s_.calls.push_back(c);
+    if (s_.calls.size() > 10) s_.calls.pop_front();
+    if (seen(c.run_id)) s_.texts[{c.run_id, c.step_id}] = bus::action_text(c);
+  }
   std::unique_ptr<bus::Reader<bus::Bid>> bids_;
 };
 

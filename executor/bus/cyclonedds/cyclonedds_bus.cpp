@@ -109,6 +109,68 @@ template <> struct Wire<Bid> {
   }
 };
 
+template <> struct Wire<CallBatch> {
+  using type = parex_CallBatch;
+  static const dds_topic_descriptor_t* desc() { return &parex_CallBatch_desc; }
+  template <class F>
+  static void with_wire(const CallBatch& s, F&& f) {
+    parex_CallBatch w{};
+    put(w.run_id, s.run_id);
+    put(w.target_agent, s.target_agent);
+    std::vector<StringSeqView> args;
+    args.reserve(s.calls.size());
+    std::vector<parex_Call> calls(s.calls.size());
+    for (std::size_t i = 0; i < calls.size(); ++i) {
+      const Call& c = s.calls[i];
+      put(calls[i].run_id, c.run_id);
+      calls[i].step_id = c.step_id;
+      put(calls[i].call_id, c.call_id);
+      calls[i].kind = static_cast<int32_t>(c.kind);
+      put(calls[i].action, c.action);
+      args.emplace_back(c.args);
+      calls[i].args = args.back().seq;
+      calls[i].expected_duration = c.expected_duration;
+      put(calls[i].target_agent, c.target_agent);
+    }
+    w.calls._maximum = w.calls._length = static_cast<uint32_t>(calls.size());
+    w.calls._buffer = calls.data();
+    w.calls._release = false;
+    f(&w);
+  }
+  static CallBatch from(const parex_CallBatch& w) {
+    CallBatch s{get(w.run_id), get(w.target_agent), {}};
+    s.calls.reserve(w.calls._length);
+    for (uint32_t i = 0; i < w.calls._length; ++i) s.calls.push_back(Wire<Call>::from(w.calls._buffer[i]));
+    return s;
+  }
+};
+
+template <> struct Wire<BidBatch> {
+  using type = parex_BidBatch;
+  static const dds_topic_descriptor_t* desc() { return &parex_BidBatch_desc; }
+  template <class F>
+  static void with_wire(const BidBatch& s, F&& f) {
+    parex_BidBatch w{};
+    put(w.run_id, s.run_id);
+    put(w.agent_id, s.agent_id);
+    std::vector<parex_BidItem> bids(s.bids.size());
+    for (std::size_t i = 0; i < bids.size(); ++i) {
+      bids[i].step_id = s.bids[i].step_id;
+      put(bids[i].call_id, s.bids[i].call_id);
+      bids[i].cost = s.bids[i].cost;
+    }
+    w.bids._maximum = w.bids._length = static_cast<uint32_t>(bids.size());
+    w.bids._buffer = bids.data();
+    w.bids._release = false;
+    f(&w);
+  }
+  static BidBatch from(const parex_BidBatch& w) {
+    BidBatch s{get(w.run_id), get(w.agent_id), {}};
+    for (uint32_t i = 0; i < w.bids._length; ++i) s.bids.push_back(BidItem{w.bids._buffer[i].step_id, get(w.bids._buffer[i].call_id), w.bids._buffer[i].cost});
+    return s;
+  }
+};
+
 template <> struct Wire<ActionStatus> {
   using type = parex_ActionStatus;
   static const dds_topic_descriptor_t* desc() { return &parex_ActionStatus_desc; }
@@ -683,6 +745,14 @@ class CycloneBus final : public Bus, public Home {
     return std::make_unique<CycloneReader<Call>>(*this, partitions, std::move(h));
   }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
+  std::unique_ptr<Writer<BidBatch>> make_writer(Tag<BidBatch>) override { return writer<BidBatch>(); }
+  std::unique_ptr<Reader<BidBatch>> make_reader(Tag<BidBatch>, ReaderHandlers<BidBatch> h) override { return reader<BidBatch>(std::move(h)); }
+  std::unique_ptr<Writer<CallBatch>> make_writer_in(Tag<CallBatch>, const std::vector<std::string>& partitions) override {
+    return std::make_unique<CycloneWriter<CallBatch>>(*this, partitions);
+  }
+  std::unique_ptr<Reader<CallBatch>> make_reader_in(Tag<CallBatch>, ReaderHandlers<CallBatch> h, const std::vector<std::string>& partitions) override {
+    return std::make_unique<CycloneReader<CallBatch>>(*this, partitions, std::move(h));
+  }
   std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(std::move(h)); }
   std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(std::move(h)); }
   std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(std::move(h)); }

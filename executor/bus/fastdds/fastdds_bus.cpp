@@ -85,6 +85,38 @@ void from_wire(const parex::Call& w, Call& s) {
   s.target_agent = w.target_agent().to_string();
 }
 
+void to_wire(const CallBatch& s, parex::CallBatch& w) {
+  w.run_id(fixed(s.run_id));
+  w.target_agent(fixed(s.target_agent));
+  std::vector<parex::Call> calls(s.calls.size());
+  for (std::size_t i = 0; i < calls.size(); ++i) to_wire(s.calls[i], calls[i]);
+  w.calls(std::move(calls));
+}
+void from_wire(const parex::CallBatch& w, CallBatch& s) {
+  s.run_id = w.run_id().to_string();
+  s.target_agent = w.target_agent().to_string();
+  s.calls.assign(w.calls().size(), Call{});
+  for (std::size_t i = 0; i < s.calls.size(); ++i) from_wire(w.calls()[i], s.calls[i]);
+}
+
+void to_wire(const BidBatch& s, parex::BidBatch& w) {
+  w.run_id(fixed(s.run_id));
+  w.agent_id(fixed(s.agent_id));
+  std::vector<parex::BidItem> bids(s.bids.size());
+  for (std::size_t i = 0; i < bids.size(); ++i) {
+    bids[i].step_id(s.bids[i].step_id);
+    bids[i].call_id(fixed(s.bids[i].call_id));
+    bids[i].cost(s.bids[i].cost);
+  }
+  w.bids(std::move(bids));
+}
+void from_wire(const parex::BidBatch& w, BidBatch& s) {
+  s.run_id = w.run_id().to_string();
+  s.agent_id = w.agent_id().to_string();
+  s.bids.clear();
+  for (const auto& b : w.bids()) s.bids.push_back(BidItem{b.step_id(), b.call_id().to_string(), b.cost()});
+}
+
 void to_wire(const Bid& s, parex::Bid& w) {
   w.run_id(fixed(s.run_id));
   w.step_id(s.step_id);
@@ -262,6 +294,8 @@ void from_wire(const parex::KnowledgeState& w, KnowledgeState& s) {
 template <class T> struct Wire;
 template <> struct Wire<Call> { using type = parex::Call; using pubsub = parex::CallPubSubType; };
 template <> struct Wire<Bid> { using type = parex::Bid; using pubsub = parex::BidPubSubType; };
+template <> struct Wire<CallBatch> { using type = parex::CallBatch; using pubsub = parex::CallBatchPubSubType; };
+template <> struct Wire<BidBatch> { using type = parex::BidBatch; using pubsub = parex::BidBatchPubSubType; };
 template <> struct Wire<ActionStatus> { using type = parex::ActionStatus; using pubsub = parex::ActionStatusPubSubType; };
 template <> struct Wire<AgentInfo> { using type = parex::AgentInfo; using pubsub = parex::AgentInfoPubSubType; };
 template <> struct Wire<PlanStatus> { using type = parex::PlanStatus; using pubsub = parex::PlanStatusPubSubType; };
@@ -321,7 +355,7 @@ class FastWriter final : public Writer<T> {
     // Kept samples take their own size, not the type's maximum: a Call (unbounded arguments)
     // is some 26 kB at most, and 1,000 kept calls plus 100 per channel held 65 MB more in the
     // executor with the default preallocated payloads.
-    if constexpr (std::is_same_v<T, Call> || std::is_same_v<T, Bid>) {
+    if constexpr (std::is_same_v<T, Call> || std::is_same_v<T, Bid> || std::is_same_v<T, CallBatch> || std::is_same_v<T, BidBatch>) {
       q.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
       q.endpoint().history_memory_policy = fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
     }
@@ -541,6 +575,8 @@ class FastBus final : public Bus {
 
     topic_for<Call>();
     topic_for<Bid>();
+    topic_for<CallBatch>();
+    topic_for<BidBatch>();
     topic_for<ActionStatus>();
     topic_for<AgentInfo>();
     topic_for<PlanStatus>();
@@ -578,6 +614,14 @@ class FastBus final : public Bus {
     return std::make_unique<FastReader<Call>>(subscriber_in(partitions), topic_for<Call>(), std::move(h), options_.lease, senders_.get());
   }
   std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid> h) override { return reader<Bid>(std::move(h)); }
+  std::unique_ptr<Writer<BidBatch>> make_writer(Tag<BidBatch>) override { return writer<BidBatch>(); }
+  std::unique_ptr<Reader<BidBatch>> make_reader(Tag<BidBatch>, ReaderHandlers<BidBatch> h) override { return reader<BidBatch>(std::move(h)); }
+  std::unique_ptr<Writer<CallBatch>> make_writer_in(Tag<CallBatch>, const std::vector<std::string>& partitions) override {
+    return std::make_unique<FastWriter<CallBatch>>(publisher_in(partitions), topic_for<CallBatch>(), options_.lease);
+  }
+  std::unique_ptr<Reader<CallBatch>> make_reader_in(Tag<CallBatch>, ReaderHandlers<CallBatch> h, const std::vector<std::string>& partitions) override {
+    return std::make_unique<FastReader<CallBatch>>(subscriber_in(partitions), topic_for<CallBatch>(), std::move(h), options_.lease, senders_.get());
+  }
   std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>, ReaderHandlers<ActionStatus> h) override { return reader<ActionStatus>(std::move(h)); }
   std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo> h) override { return reader<AgentInfo>(std::move(h)); }
   std::unique_ptr<Reader<PlanStatus>> make_reader(Tag<PlanStatus>, ReaderHandlers<PlanStatus> h) override { return reader<PlanStatus>(std::move(h)); }

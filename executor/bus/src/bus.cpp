@@ -49,13 +49,56 @@ std::unique_ptr<Writer<Call>> Bus::call_writer_to(const std::string& agent_id) {
   return make_writer_in(Tag<Call>{}, {channel});
 }
 
-std::unique_ptr<Reader<Call>> Bus::call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids) {
+namespace {
+
+// parex/call and parex/calls read as one: what call_reader_for returns.
+class CallsReader final : public Reader<Call> {
+ public:
+  CallsReader(std::unique_ptr<Reader<Call>> calls, std::unique_ptr<Reader<CallBatch>> batches)
+      : calls_(std::move(calls)), batches_(std::move(batches)) {}
+  ~CallsReader() override {
+    batches_.reset();
+    calls_.reset();
+  }
+  int matched_writers() const override { return calls_->matched_writers() + (batches_ ? batches_->matched_writers() : 0); }
+
+ private:
+  std::unique_ptr<Reader<Call>> calls_;
+  std::unique_ptr<Reader<CallBatch>> batches_;
+};
+
+}  // namespace
+
+std::unique_ptr<Reader<Call>> Bus::call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids,
+                                                   std::function<void(const CallBatch&)> on_batch) {
   std::vector<std::string> partitions{options().partition};  // the fleet's calls ("": the default partition)
+  std::vector<std::string> channels;
   for (const auto& id : agent_ids) {
     std::string channel = agent_channel(options().partition, id);
-    if (!channel.empty() && std::find(partitions.begin(), partitions.end(), channel) == partitions.end()) partitions.push_back(std::move(channel));
+    if (!channel.empty() && std::find(channels.begin(), channels.end(), channel) == channels.end()) channels.push_back(std::move(channel));
   }
-  return make_reader_in(Tag<Call>{}, std::move(handlers), partitions);
+  partitions.insert(partitions.end(), channels.begin(), channels.end());
+  std::unique_ptr<Reader<CallBatch>> batches;
+  if (!channels.empty()) {
+    ReaderHandlers<CallBatch> h;
+    if (on_batch) {
+      h.on_sample = std::move(on_batch);
+    } else {
+      h.on_sample = [each = handlers.on_sample](const CallBatch& b) {
+        if (!each) return;
+        for (const auto& c : b.calls) each(c);
+      };
+    }
+    batches = make_reader_in(Tag<CallBatch>{}, std::move(h), channels);
+  }
+  auto calls = make_reader_in(Tag<Call>{}, std::move(handlers), partitions);
+  return std::make_unique<CallsReader>(std::move(calls), std::move(batches));
+}
+
+std::unique_ptr<Writer<CallBatch>> Bus::batch_writer_to(const std::string& agent_id) {
+  const std::string channel = agent_channel(options().partition, agent_id);
+  if (channel.empty() || agent_id == "*") return nullptr;
+  return make_writer_in(Tag<CallBatch>{}, {channel});
 }
 
 SecurityFiles security_files(const std::string& dir_name) {
@@ -109,6 +152,22 @@ void validate(const Bid& s) {
   check_id("bid.agent_id", s.agent_id);
 }
 
+void validate(const CallBatch& s) {
+  check_id("calls.run_id", s.run_id);
+  check_id("calls.target_agent", s.target_agent);
+  if (s.calls.size() > kBatchMax) {
+    throw BusError("a call batch holds " + std::to_string(s.calls.size()) + " calls, over the bound of " + std::to_string(kBatchMax));
+  }
+  for (const auto& c : s.calls) validate(c);
+}
+void validate(const BidBatch& s) {
+  check_id("bids.run_id", s.run_id);
+  check_id("bids.agent_id", s.agent_id);
+  if (s.bids.size() > kBatchMax) {
+    throw BusError("a bid batch holds " + std::to_string(s.bids.size()) + " bids, over the bound of " + std::to_string(kBatchMax));
+  }
+  for (const auto& b : s.bids) check_id("bids.call_id", b.call_id);
+}
 void validate(const ActionStatus& s) {
   check_id("status.run_id", s.run_id);
   check_id("status.call_id", s.call_id);
@@ -165,6 +224,8 @@ std::string instance_key(const AgentInfo& s) { return s.agent_id; }
 std::string instance_key(const PlanStatus& s) { return s.run_id; }
 std::string instance_key(const Call&) { return {}; }
 std::string instance_key(const Bid&) { return {}; }
+std::string instance_key(const CallBatch&) { return {}; }
+std::string instance_key(const BidBatch&) { return {}; }
 std::string instance_key(const PlanRequest&) { return {}; }
 std::string instance_key(const RequestReply& s) { return s.request_id; }
 std::string instance_key(const RunControl&) { return {}; }

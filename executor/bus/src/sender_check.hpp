@@ -35,6 +35,7 @@ std::string certificate_problem(const std::string& file);
 // the dispatcher never takes for an acknowledgement) naming no agent or the assignee; an agent's
 // reports (its ASSIGNED acknowledgement, RUNNING and on) must come from the agent.
 inline std::string claimed_agent(const Bid& s) { return s.agent_id; }
+inline std::string claimed_agent(const BidBatch& s) { return s.agent_id; }
 inline std::string claimed_agent(const AgentInfo& s) { return s.agent_id; }
 inline std::string claimed_agent(const ActionStatus& s) {
   const bool agents = s.state >= ActionState::running || (s.state == ActionState::assigned && s.message != kAwarded);

@@ -20,6 +20,7 @@ void DdsDispatcher::cancel_reservations() {
     finish(step, a);
   }
   for (auto w = windows_.begin(); w != windows_.end();) w = w->second.reserve ? erase_window(w) : std::next(w);
+  flush_calls();
 }
 
 void DdsDispatcher::finish(int step, Assignment& a) {
@@ -62,6 +63,7 @@ void DdsDispatcher::cancel(int step) {
   }
   send(step, it->second, bus::CallKind::cancel);
   finish(step, it->second);
+  flush_calls();  // a run that ends may not wait again
 }
 
 void DdsDispatcher::on_status(const bus::ActionStatus& s) {

@@ -226,7 +226,7 @@ std::string DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, 
   }
   for (const auto& a : window.expected) {
     c.target_agent = a;
-    direct_.at(a).writer->write(c);
+    write_direct(direct_.at(a), c);
   }
   return id;
 }

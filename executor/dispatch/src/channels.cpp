@@ -32,7 +32,7 @@ void DdsDispatcher::send(int step, const Assignment& a, bus::CallKind kind) {
   const bus::Call c = assignment_call(step, a, kind);
   if (a.direct) {
     if (auto it = direct_.find(a.agent); it != direct_.end() && it->second.writer) {
-      it->second.writer->write(c);
+      write_direct(it->second, c);
       return;
     }
   }
@@ -60,7 +60,7 @@ bool DdsDispatcher::direct_ready(const std::string& agent) {
   // Counted at most once per kRecountReaders: a burst of calls asks this of every agent for each.
   const auto t = Clock::now();
   if (t - d.counted < kRecountReaders) return true;
-  if (d.writer->matched_readers() == d.matched) {
+  if (d.matched_readers() == d.matched) {
     d.counted = t;
     return true;
   }
@@ -70,11 +70,12 @@ bool DdsDispatcher::direct_ready(const std::string& agent) {
   return false;
 }
 
-void DdsDispatcher::open_direct(const std::string& agent) {
+void DdsDispatcher::open_direct(const std::string& agent, const std::string& version) {
   if (!options_.direct_calls || direct_.count(agent)) return;
   Direct d;
   d.writer = bus_.call_writer_to(agent);
   if (!d.writer) return;  // an id that cannot name a channel: the fleet's calls only
+  if (options_.batch_calls && bus::reads_call_batches(version)) d.batch = bus_.batch_writer_to(agent);
   d.ask_again(options_.first_resend);
   due_by(d.next_ping);
   direct_.emplace(agent, std::move(d));
@@ -83,7 +84,7 @@ void DdsDispatcher::open_direct(const std::string& agent) {
 void DdsDispatcher::ping_directs(Clock::time_point t) {
   for (auto& [id, d] : direct_) {
     if (d.ready || t < d.next_ping) continue;
-    const int matched = d.writer->matched_readers();
+    const int matched = d.matched_readers();
     if (matched == 0) {
       d.next_ping = t + options_.first_resend;  // not matched yet: look again soon
       continue;
@@ -97,7 +98,33 @@ void DdsDispatcher::ping_directs(Clock::time_point t) {
     ping.call_id = direct_ping_ + id;
     ping.kind = bus::CallKind::call_for_bids;
     ping.target_agent = id;
-    d.writer->write(ping);
+    write_direct(d, ping);
+  }
+}
+
+void DdsDispatcher::write_direct(Direct& d, const bus::Call& c) {
+  if (!d.batch) {
+    d.writer->write(c);
+    return;
+  }
+  d.queued.push_back(c);
+  batches_due_ = true;
+}
+
+void DdsDispatcher::flush_calls() {
+  if (!batches_due_) return;
+  batches_due_ = false;
+  for (auto& [id, d] : direct_) {
+    if (d.queued.empty()) continue;
+    bus::CallBatch b;
+    b.run_id = options_.run_id;
+    b.target_agent = id;
+    for (std::size_t i = 0; i < d.queued.size(); i += bus::kBatchMax) {
+      const auto end = std::min(d.queued.size(), i + bus::kBatchMax);
+      b.calls.assign(d.queued.begin() + static_cast<std::ptrdiff_t>(i), d.queued.begin() + static_cast<std::ptrdiff_t>(end));
+      d.batch->write(b);
+    }
+    d.queued.clear();
   }
 }
 

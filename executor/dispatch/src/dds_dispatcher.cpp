@@ -30,6 +30,15 @@ DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus)
   status_ = std::make_unique<bus::RotatingWriter<bus::ActionStatus>>(bus_, bus_.options().keep_runs,
                                                                      [](const bus::ActionStatus& s) { return s.run_id; });
   bid_reader_ = bus_.reader<bus::Bid>({[this](const bus::Bid& b) { enqueue(b); }, {}});
+  bid_batch_reader_ = bus_.reader<bus::BidBatch>({[this](const bus::BidBatch& batch) {
+                                                    {
+                                                      std::lock_guard lock(inbox_mutex_);
+                                                      for (const auto& b : batch.bids)
+                                                        inbox_.push_back(bus::Bid{batch.run_id, b.step_id, b.call_id, batch.agent_id, b.cost});
+                                                    }
+                                                    inbox_cv_.notify_one();
+                                                  },
+                                                  {}});
   // Made again now and then (Fast DDS readers keep every run's instances otherwise); the
   // repeats that brings are stale or not forward, and on_status drops them.
   status_reader_ = std::make_unique<bus::RotatingReader<bus::ActionStatus>>(
@@ -43,7 +52,13 @@ DdsDispatcher::~DdsDispatcher() {
   // Readers first: no callback may run into a half-destroyed dispatcher.
   agent_reader_.reset();
   status_reader_.reset();
+  bid_batch_reader_.reset();
   bid_reader_.reset();
+  try {
+    flush_calls();  // what is queued still goes
+  } catch (const std::exception& e) {
+    spdlog::warn("calls not written at the end: {}", e.what());
+  }
 }
 
 void DdsDispatcher::enqueue(Item item) {
@@ -111,7 +126,7 @@ bool DdsDispatcher::wait_for_agents(int count, std::chrono::milliseconds timeout
   auto channels_ready = [&] {
     return std::all_of(agents_.begin(), agents_.end(), [&](const auto& a) {
       auto d = direct_.find(a.first);
-      return !a.second.alive || !a.second.answered_ping || d == direct_.end() || d->second.ready || d->second.writer->matched_readers() == 0;
+      return !a.second.alive || !a.second.answered_ping || d == direct_.end() || d->second.ready || d->second.matched_readers() == 0;
     });
   };
   while (!channels_ready() && Clock::now() < channels_by) {
@@ -182,6 +197,7 @@ void DdsDispatcher::announce_pending(int most) {
 }
 
 bool DdsDispatcher::process_until(Clock::time_point until) {
+  flush_calls();  // what this pass wrote goes before the dispatcher waits
   std::deque<Item> items;
   {
     std::unique_lock lock(inbox_mutex_);
@@ -203,6 +219,7 @@ void DdsDispatcher::drain() {
   award_closed();
   release_prepared();
   announce_pending(announce_end_);
+  flush_calls();
 }
 
 bool DdsDispatcher::reserved(int step) const {
@@ -278,7 +295,7 @@ void DdsDispatcher::process(const Item& item) {
       d->second.ask_again(options_.first_resend);  // a restarted agent's reader may not be in step yet
       due_by(d->second.next_ping);
     }
-    if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id);
+    if (seen->info.state != bus::AgentState::offline && !a.capabilities.empty()) open_direct(a.id, a.parex_version);
   } else if (const auto* lost = std::get_if<AgentLost>(&item)) {
     auto it = agents_.find(lost->id);
     if (it != agents_.end()) it->second.alive = false;

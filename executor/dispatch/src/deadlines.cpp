@@ -125,7 +125,7 @@ void DdsDispatcher::check_deadlines() {
         if (w.bids.count(a) || !direct_.count(a)) continue;
         bus::Call c = w.message;
         c.target_agent = a;
-        direct_.at(a).writer->write(c);
+        write_direct(direct_.at(a), c);
       }
     } else if (missing) {
       calls_->write(w.message);

@@ -1086,3 +1086,36 @@ TEST(DdsDispatcher, StepsWhoseWindowsCloseTogetherAreAwardedAsOneAssignment) {
     }
   }
 }
+
+// Agents of this release read batches: the calls a burst of steps makes go to each agent's
+// channel as one CallBatch, not one message per call. Six steps started at once, each called of
+// two of three agents on their channels: each agent gets its calls for bids in one batch (four
+// on average); every step is still assigned.
+TEST(DdsDispatcher, TheCallsOfABurstGoToEachAgentAsOneBatch) {
+  Rig rig(few_bidders("run-burst-0001-aaaa"), {"a1", "a2", "a3"});
+  auto& dispatcher = rig.dispatcher;
+  auto& fleet = rig.fleet;
+  std::mutex m;
+  std::vector<bus::CallBatch> batches;
+  auto observer = rig.agent_bus->call_reader_for({}, {"*"}, [&](const bus::CallBatch& b) {
+    std::lock_guard l(m);
+    batches.push_back(b);
+  });
+  wait_for_channels(dispatcher, 3);
+  if (HasFatalFailure()) return;
+
+  dispatcher.begin(6);
+  for (int step = 0; step < 6; ++step) dispatcher.start({step, "move", {"r", "x" + std::to_string(step), "y"}, 2.0});
+  ASSERT_TRUE(wait_for_holders(dispatcher, fleet, 6)) << "not every step was assigned";
+  std::lock_guard l(m);
+  std::size_t most = 0;
+  for (const auto& b : batches) {
+    std::size_t for_bids = 0;
+    for (const auto& c : b.calls) {
+      EXPECT_EQ(c.target_agent, b.target_agent) << "a call in " << b.target_agent << "'s batch names another agent";
+      for_bids += c.kind == bus::CallKind::call_for_bids && c.step_id >= 0;
+    }
+    most = std::max(most, for_bids);
+  }
+  EXPECT_GE(most, 3u) << "no agent got three or more of its calls for bids in one batch (" << batches.size() << " batches seen)";
+}

@@ -142,14 +142,24 @@ class Agent {
   PerformerFactory factory_;
   std::unique_ptr<bus::Writer<bus::AgentInfo>> info_;
   std::unique_ptr<bus::Writer<bus::Bid>> bids_;
+  std::unique_ptr<bus::Writer<bus::BidBatch>> bid_batches_;
+  // Bids on the calls that came in batches, written together once those calls are handled
+  // (flush_bids): one BidBatch per run.
+  std::vector<bus::Bid> batched_bids_;
+  void flush_bids();
   std::unique_ptr<bus::RotatingWriter<bus::ActionStatus>> status_;
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::deque<bus::Call> inbox_;
+  struct Incoming {
+    bus::Call call;
+    bool batched = false;  // came in a CallBatch: its bid goes in a BidBatch
+  };
+  std::deque<Incoming> inbox_;
+  bool answering_batch_ = false;  // on_call is handling a batched call
   bool stop_ = false;
   // After what its callback touches: members go in reverse order, the reader first (also when
   // the constructor throws after making it).
-  std::unique_ptr<bus::Reader<bus::Call>> calls_;
+  std::unique_ptr<bus::Reader<bus::Call>> calls_;  // the fleet's, and our channel's (batched or not)
 
   std::deque<Work> work_;  // running first, then queued
   std::set<std::pair<std::string, int>> accepted_;  // (run, step): never twice

@@ -114,15 +114,24 @@ class Bus {
   // acknowledges or tracks those samples. Null when the id cannot name a channel (it holds a
   // partition wildcard): write to the fleet's writer<Call>() then.
   std::unique_ptr<Writer<Call>> call_writer_to(const std::string& agent_id);
-  // A parex/call reader that takes the fleet's calls and those in the channels of `agent_ids`
-  // ("*" for every agent's: an observer). Ids that cannot name a channel are left out.
-  std::unique_ptr<Reader<Call>> call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids);
+  // A reader of the fleet's calls and of those in the channels of `agent_ids` ("*" for every
+  // agent's: an observer): parex/call, and parex/calls in those channels, each batch's calls
+  // handed to `handlers` one by one in order, or whole to `on_batch` when it is set. Ids that
+  // cannot name a channel are left out.
+  std::unique_ptr<Reader<Call>> call_reader_for(ReaderHandlers<Call> handlers, const std::vector<std::string>& agent_ids,
+                                                std::function<void(const CallBatch&)> on_batch = {});
+  // A parex/calls writer in the channel of `agent_id` (null as above): the batches of calls to
+  // an agent that reads them (0.3.0 and later).
+  std::unique_ptr<Writer<CallBatch>> batch_writer_to(const std::string& agent_id);
 
  protected:
   // `partitions` replaces the fleet's partition on this endpoint ("" is the default partition).
   virtual std::unique_ptr<Writer<Call>> make_writer_in(Tag<Call>, const std::vector<std::string>& partitions) = 0;
   virtual std::unique_ptr<Reader<Call>> make_reader_in(Tag<Call>, ReaderHandlers<Call>, const std::vector<std::string>& partitions) = 0;
+  virtual std::unique_ptr<Writer<CallBatch>> make_writer_in(Tag<CallBatch>, const std::vector<std::string>& partitions) = 0;
+  virtual std::unique_ptr<Reader<CallBatch>> make_reader_in(Tag<CallBatch>, ReaderHandlers<CallBatch>, const std::vector<std::string>& partitions) = 0;
   virtual std::unique_ptr<Writer<Call>> make_writer(Tag<Call>) = 0;
+  virtual std::unique_ptr<Writer<BidBatch>> make_writer(Tag<BidBatch>) = 0;
   virtual std::unique_ptr<Writer<Bid>> make_writer(Tag<Bid>) = 0;
   virtual std::unique_ptr<Writer<ActionStatus>> make_writer(Tag<ActionStatus>) = 0;
   virtual std::unique_ptr<Writer<AgentInfo>> make_writer(Tag<AgentInfo>) = 0;
@@ -135,6 +144,7 @@ class Bus {
 
   virtual std::unique_ptr<Reader<Call>> make_reader(Tag<Call>, ReaderHandlers<Call>) = 0;
   virtual std::unique_ptr<Reader<Bid>> make_reader(Tag<Bid>, ReaderHandlers<Bid>) = 0;
+  virtual std::unique_ptr<Reader<BidBatch>> make_reader(Tag<BidBatch>, ReaderHandlers<BidBatch>) = 0;
   virtual std::unique_ptr<Reader<ActionStatus>> make_reader(Tag<ActionStatus>,
                                                             ReaderHandlers<ActionStatus>) = 0;
   virtual std::unique_ptr<Reader<AgentInfo>> make_reader(Tag<AgentInfo>, ReaderHandlers<AgentInfo>) = 0;
@@ -159,6 +169,8 @@ std::unique_ptr<Bus> make_bus(Vendor vendor, const BusOptions& options);
 // Throws BusError when a sample breaks a bound of the IDL (id strings over kIdMax bytes).
 void validate(const Call& sample);
 void validate(const Bid& sample);
+void validate(const CallBatch& sample);
+void validate(const BidBatch& sample);
 void validate(const ActionStatus& sample);
 void validate(const AgentInfo& sample);
 void validate(const PlanStatus& sample);
@@ -174,6 +186,8 @@ std::string instance_key(const AgentInfo& sample);
 std::string instance_key(const PlanStatus& sample);
 std::string instance_key(const Call& sample);
 std::string instance_key(const Bid& sample);
+std::string instance_key(const CallBatch& sample);
+std::string instance_key(const BidBatch& sample);
 std::string instance_key(const PlanRequest& sample);
 std::string instance_key(const RequestReply& sample);
 std::string instance_key(const RunControl& sample);

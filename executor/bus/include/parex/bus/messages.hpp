@@ -56,6 +56,35 @@ struct Bid {
   bool operator==(const Bid&) const = default;
 };
 
+// parex/calls: executor -> one agent, in its channel: the calls it has for the agent at one
+// moment, in the order written.
+inline constexpr std::size_t kBatchMax = 1000;  // calls in a CallBatch, bids in a BidBatch
+struct CallBatch {
+  std::string run_id;
+  std::string target_agent;
+  std::vector<Call> calls;
+
+  bool operator==(const CallBatch&) const = default;
+};
+
+// One bid of a BidBatch.
+struct BidItem {
+  std::int32_t step_id = 0;
+  std::string call_id;
+  double cost = 0.0;
+
+  bool operator==(const BidItem&) const = default;
+};
+
+// parex/bids: agent -> executor: its bids on the calls of one batch (one run).
+struct BidBatch {
+  std::string run_id;
+  std::string agent_id;
+  std::vector<BidItem> bids;
+
+  bool operator==(const BidBatch&) const = default;
+};
+
 // parex/status, keyed by (run_id, step_id): the state of one plan step.
 struct ActionStatus {
   std::string run_id;

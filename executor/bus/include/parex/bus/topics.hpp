@@ -30,6 +30,15 @@ struct Topic<Bid> {
   static constexpr TopicSpec spec{"parex/bid", Durability::volatile_, 1000, false};
 };
 template <>
+struct Topic<CallBatch> {
+  // Written in agents' channels only; a channel's writer holds its last 100 batches.
+  static constexpr TopicSpec spec{"parex/calls", Durability::volatile_, 100, false};
+};
+template <>
+struct Topic<BidBatch> {
+  static constexpr TopicSpec spec{"parex/bids", Durability::volatile_, 1000, false};
+};
+template <>
 struct Topic<ActionStatus> {
   static constexpr TopicSpec spec{"parex/status", Durability::transient_local, 1, false};
 };

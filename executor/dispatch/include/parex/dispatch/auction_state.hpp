@@ -66,6 +66,12 @@ struct Assignment {
 // call written just after a match can be lost (docs/dds.md, interoperability 8).
 struct Direct {
   std::unique_ptr<bus::Writer<bus::Call>> writer;
+  // An agent that reads batches (0.3.0 and later): every call to it goes in a CallBatch on this
+  // writer instead (one writer, so they arrive in the order written), queued until the
+  // dispatcher is about to wait (flush_calls).
+  std::unique_ptr<bus::Writer<bus::CallBatch>> batch;
+  std::vector<bus::Call> queued;
+  int matched_readers() const { return batch ? batch->matched_readers() : writer->matched_readers(); }
   bool ready = false;  // the agent answered a ping written here
   int matched = 0;     // readers matched when the answered ping was written (another count: ask again)
   int pinged_matched = 0;

@@ -186,8 +186,14 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // The way a new assignment of `step` to the agent goes: that of the agent's unfinished
   // assignment of the same step (awarded twice), else its channel when ready.
   bool route_for(int step, const std::string& agent);
-  // Opens a channel to an agent just seen, and pings the channels not answered yet.
-  void open_direct(const std::string& agent);
+  // Opens a channel to an agent just seen (batched when it reads batches: `version`), and pings
+  // the channels not answered yet.
+  void open_direct(const std::string& agent, const std::string& version);
+  // A call on the agent's channel: written, or queued in its batch.
+  void write_direct(Direct& d, const bus::Call& c);
+  // Writes the queued batches (before the dispatcher blocks, and when a run ends).
+  void flush_calls();
+  bool batches_due_ = false;
   void ping_directs(std::chrono::steady_clock::time_point t);
   // The agent running `step` is gone (lost liveliness or silent): rebid or fail, by policy.
   void lose(int step, const std::string& why);
@@ -222,6 +228,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::optional<std::string> interrupted_;
   // After the inbox their callbacks fill: destroyed first, also if the constructor throws.
   std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
+  std::unique_ptr<bus::Reader<bus::BidBatch>> bid_batch_reader_;
   std::unique_ptr<bus::Reader<bus::ActionStatus>> status_reader_;
   std::unique_ptr<bus::Reader<bus::AgentInfo>> agent_reader_;
 

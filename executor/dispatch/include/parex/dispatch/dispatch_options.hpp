@@ -66,6 +66,10 @@ struct DispatchOptions {
   // to their bidders (each agent one step a round) where that is cheaper in all than one step
   // at a time in plan order; off: always one at a time (parex-bench fleet --no-batch-award).
   bool batch_award = true;
+  // Calls to an agent that reads batches (it announced 0.3.0 or later) go to its channel as one
+  // CallBatch of all those written before the dispatcher next waits, and its bids on them come
+  // back as one BidBatch; off: one Call each (parex-bench fleet --no-batch-calls compares).
+  bool batch_calls = true;
 };
 
 struct AgentView {
