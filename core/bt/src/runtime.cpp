@@ -439,6 +439,7 @@ RunResult Runtime::run(const RunOptions& options) {
 
   Status status = settle();
   while (status == Status::running) {
+    dispatcher_.flush();  // the happening's starts go before the progress is published
     if (options.on_progress) options.on_progress(steps_, counts_, loop_.now());
     auto e = loop_.wait();
     if (!e) {

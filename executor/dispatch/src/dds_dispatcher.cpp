@@ -318,6 +318,9 @@ void DdsDispatcher::process(const Item& item) {
 void DdsDispatcher::emit(bt::StepEvent e) { ready_.push_back(std::move(e)); }
 
 std::optional<bt::StepEvent> DdsDispatcher::wait() {
+  // What the runtime's last event made (the starts and calls of one happening) goes now, not
+  // after every event queued behind it: batching must not delay a start.
+  flush_calls();
   auto quiet_since = Clock::now();
   for (;;) {
     if (Clock::now() - quiet_since > std::chrono::seconds(30)) {

@@ -36,6 +36,10 @@ class Dispatcher {
   // The step will be started soon (every predecessor of its START has happened or is under
   // way): a dispatcher may choose its agent now, so that start() is one message. Optional.
   virtual void prepare(const StepCall& /*call*/) {}
+  // Every start, cancel and prepare of one happening has been asked: a dispatcher that holds
+  // its messages back to send them together sends them now, before the runtime's own work
+  // (progress, trace) delays them. Optional.
+  virtual void flush() {}
 };
 
 class EventLoop {

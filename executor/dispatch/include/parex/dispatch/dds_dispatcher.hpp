@@ -80,6 +80,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void start(const bt::StepCall& call) override;
   void cancel(int step) override;
   void prepare(const bt::StepCall& call) override;
+  void flush() override { flush_calls(); }
   // Gives back every reservation not started (a run that ended early leaves some).
   void cancel_reservations();
   double now() const override;
