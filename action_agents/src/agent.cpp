@@ -165,7 +165,8 @@ void Agent::bid(const bus::Call& c) {
 
 void Agent::flush_bids() {
   if (batched_bids_.empty()) return;
-  // One BidBatch per run, in the order the calls came; a single bid goes as a Bid.
+  // One BidBatch per run, in the order the calls came, even of one bid: the answer to a
+  // channel's ping then shows the executor that this way back works too.
   std::vector<bus::Bid> bids;
   bids.swap(batched_bids_);
   std::vector<std::string> runs;
@@ -175,18 +176,15 @@ void Agent::flush_bids() {
     bus::BidBatch batch;
     batch.run_id = run;
     batch.agent_id = options_.id;
-    const bus::Bid* only = nullptr;
     for (const auto& b : bids) {
       if (b.run_id != run) continue;
-      only = &b;
       batch.bids.push_back({b.step_id, b.call_id, b.cost});
       if (batch.bids.size() == bus::kBatchMax) {
         bid_batches_->write(batch);
         batch.bids.clear();
       }
     }
-    if (batch.bids.size() == 1 && only) bids_->write(*only);
-    else if (!batch.bids.empty()) bid_batches_->write(batch);
+    if (!batch.bids.empty()) bid_batches_->write(batch);
   }
 }
 

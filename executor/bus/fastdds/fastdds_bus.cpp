@@ -410,6 +410,11 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
       // matches only writers offering at most this lease: agents' leases must not be longer.
       q.liveliness().lease_duration = to_duration(lease);
     }
+    // A batch's maximum size is some 2.6 MB (a hundred calls of unbounded arguments): kept
+    // samples take their own size, not 100 preallocated payloads of that.
+    if constexpr (std::is_same_v<T, CallBatch> || std::is_same_v<T, BidBatch>) {
+      q.endpoint().history_memory_policy = fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+    }
     q.type_consistency().representation.m_value.clear();
     q.type_consistency().representation.m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
     dds::StatusMask mask = dds::StatusMask::data_available() << dds::StatusMask::liveliness_changed() <<

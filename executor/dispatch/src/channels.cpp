@@ -107,6 +107,7 @@ void DdsDispatcher::write_direct(Direct& d, const bus::Call& c) {
     d.writer->write(c);
     return;
   }
+  bus::validate(c);  // a bad call is refused where it is made, as a single write would
   d.queued.push_back(c);
   batches_due_ = true;
 }
@@ -114,18 +115,25 @@ void DdsDispatcher::write_direct(Direct& d, const bus::Call& c) {
 void DdsDispatcher::flush_calls() {
   if (!batches_due_) return;
   batches_due_ = false;
+  std::string failed;
   for (auto& [id, d] : direct_) {
     if (d.queued.empty()) continue;
+    std::vector<bus::Call> calls;
+    calls.swap(d.queued);  // taken out first: nothing stays queued for a later run
     bus::CallBatch b;
     b.run_id = options_.run_id;
     b.target_agent = id;
-    for (std::size_t i = 0; i < d.queued.size(); i += bus::kBatchMax) {
-      const auto end = std::min(d.queued.size(), i + bus::kBatchMax);
-      b.calls.assign(d.queued.begin() + static_cast<std::ptrdiff_t>(i), d.queued.begin() + static_cast<std::ptrdiff_t>(end));
-      d.batch->write(b);
+    try {
+      for (std::size_t i = 0; i < calls.size(); i += bus::kBatchMax) {
+        const auto end = std::min(calls.size(), i + bus::kBatchMax);
+        b.calls.assign(calls.begin() + static_cast<std::ptrdiff_t>(i), calls.begin() + static_cast<std::ptrdiff_t>(end));
+        d.batch->write(b);
+      }
+    } catch (const std::exception& e) {
+      if (failed.empty()) failed = id + ": " + e.what();  // the others still go
     }
-    d.queued.clear();
   }
+  if (!failed.empty()) throw bus::BusError("calls to " + failed);
 }
 
 }  // namespace parex::dispatch

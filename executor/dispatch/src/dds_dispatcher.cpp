@@ -230,6 +230,8 @@ bool DdsDispatcher::reserved(int step) const {
 void DdsDispatcher::reset(DispatchOptions options) {
   drain();
   cancel_reservations();  // under the last run's id
+  for (auto& [id, d] : direct_) d.queued.clear();  // written by now; nothing of this run goes later
+  batches_due_ = false;
   options_ = std::move(options);
   windows_.clear();
   asked_.clear();
@@ -338,6 +340,7 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
     }
     check_deadlines();
     release_prepared();
+    flush_calls();  // the awards and resends just made go before PENDING samples and publications
     if (!ready_.empty()) {
       bt::StepEvent e = std::move(ready_.front());
       ready_.pop_front();
