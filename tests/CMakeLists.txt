@@ -15,7 +15,6 @@ add_executable(bus_tests
   executor/bus/roundtrip_test.cpp
   executor/bus/late_joiner_test.cpp
   executor/bus/cross_vendor_test.cpp
-  executor/bus/liveliness_test.cpp
   executor/bus/validation_test.cpp
   executor/bus/partition_test.cpp
   executor/bus/daemon_wire_test.cpp
@@ -28,6 +27,15 @@ target_compile_definitions(bus_tests PRIVATE
 add_dependencies(bus_tests bus_probe)
 set_target_properties(bus_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(bus_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
+
+# Liveliness: how soon a vendor reports a killed writer lost depends on its own timer threads,
+# which a parallel suite starves (Fast DDS once took 11 s in the sanitized pass): run alone.
+add_executable(liveliness_tests support/dds_env.cpp executor/bus/liveliness_test.cpp)
+target_link_libraries(liveliness_tests PRIVATE parex_bus parex_test_support spdlog::spdlog)
+target_compile_definitions(liveliness_tests PRIVATE PAREX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PAREX_BUS_PROBE="$<TARGET_FILE:bus_probe>")
+add_dependencies(liveliness_tests bus_probe)
+set_target_properties(liveliness_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
+gtest_discover_tests(liveliness_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds RUN_SERIAL TRUE)
 
 # The benchmark itself runs in the suite on a few round trips: the real path, no figures asserted.
 add_test(NAME bench.dds_rtt_runs_all_four_pairs

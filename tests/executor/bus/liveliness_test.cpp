@@ -21,12 +21,15 @@ struct Combo {
 class Liveliness : public ::testing::TestWithParam<Combo> {};
 
 constexpr auto kLease = 500ms;
-// Detection may take up to one lease after the last assertion; the margin absorbs a loaded
-// 2-core machine (the vendors check leases on their own timer threads). Fast DDS may report the
-// loss only at the participant's lease (docs/dds.md, interoperability 10; the bus sets it to at least 2 s):
-// Fast DDS to Fast DDS, under a parallel ctest, the loss was once not seen in 3.5 s (sanitized
-// pass) and once not in 6.5 s (release); alone it comes after about 500 ms.
-constexpr auto kMargin = 10000ms;
+// What the vendors promise: the loss within the lease after the last assertion, and Fast DDS at
+// the latest at the participant's lease (docs/dds.md, interoperability 10; the bus sets it to at
+// least 2 s). Both check leases on timer threads of their own, which a loaded machine delays:
+// Fast DDS to Fast DDS, beside other tests, took 3.5, 6.5 and once 11 s (sanitized pass); alone
+// it comes after about 500 ms. So these tests run alone (RUN_SERIAL), and the margin is ten
+// participant leases: what fails here is a loss that is never reported, or one slower than any
+// lease explains. A run does not wait on this: the dispatcher's own silence check (2 s on the
+// executor's clock) gives up an agent that stops reporting.
+constexpr auto kMargin = 20000ms;
 
 }  // namespace
 
