@@ -71,18 +71,22 @@ template <class T> struct Wire;
 template <> struct Wire<Call> {
   using type = parex_Call;
   static const dds_topic_descriptor_t* desc() { return &parex_Call_desc; }
-  template <class F>
-  static void with_wire(const Call& s, F&& f) {
-    parex_Call w{};
+  // `w` borrows from `s` and from `args` (which must outlive it).
+  static void fill(parex_Call& w, const Call& s, const StringSeqView& args) {
     put(w.run_id, s.run_id);
     w.step_id = s.step_id;
     put(w.call_id, s.call_id);
     w.kind = static_cast<int32_t>(s.kind);
     put(w.action, s.action);
-    StringSeqView args(s.args);
     w.args = args.seq;
     w.expected_duration = s.expected_duration;
     put(w.target_agent, s.target_agent);
+  }
+  template <class F>
+  static void with_wire(const Call& s, F&& f) {
+    parex_Call w{};
+    const StringSeqView args(s.args);
+    fill(w, s, args);
     f(&w);
   }
   static Call from(const parex_Call& w) {
@@ -121,16 +125,8 @@ template <> struct Wire<CallBatch> {
     args.reserve(s.calls.size());
     std::vector<parex_Call> calls(s.calls.size());
     for (std::size_t i = 0; i < calls.size(); ++i) {
-      const Call& c = s.calls[i];
-      put(calls[i].run_id, c.run_id);
-      calls[i].step_id = c.step_id;
-      put(calls[i].call_id, c.call_id);
-      calls[i].kind = static_cast<int32_t>(c.kind);
-      put(calls[i].action, c.action);
-      args.emplace_back(c.args);
-      calls[i].args = args.back().seq;
-      calls[i].expected_duration = c.expected_duration;
-      put(calls[i].target_agent, c.target_agent);
+      args.emplace_back(s.calls[i].args);  // reserved: the views do not move
+      Wire<Call>::fill(calls[i], s.calls[i], args.back());
     }
     w.calls._maximum = w.calls._length = static_cast<uint32_t>(calls.size());
     w.calls._buffer = calls.data();
