@@ -74,7 +74,7 @@ set_tests_properties(install.the_debian_packages_hold_the_programs_and_depend_on
 
 # scripts/figures --quick writes every section of docs/performance.md (domains 93 and 95).
 add_test(NAME figures.a_quick_run_writes_every_section
-         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'own actions' 'Fleets' 'batch award' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
+         COMMAND sh -c "rm -rf '${CMAKE_BINARY_DIR}/figures-test' && python3 '${PROJECT_SOURCE_DIR}/scripts/figures' --quick --page '${CMAKE_BINARY_DIR}/figures-test/performance.md' --out '${CMAKE_BINARY_DIR}/figures-test/out' && for s in 'The machine' 'DDS round trip' 'One hop' 'own actions' 'Fleets' 'batch award' 'dispatch policy alone' 'SciRoc' 'Through the daemon' 'Days of missions' 'beside POPF' 'Building the tree'; do grep -q \"## .*$s\" '${CMAKE_BINARY_DIR}/figures-test/performance.md' || { echo \"no section $s\"; exit 1; }; done")
 set_tests_properties(figures.a_quick_run_writes_every_section PROPERTIES TIMEOUT 600 LABELS dds ENVIRONMENT "PAREX_BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # core/pddl: no network, no processes.
@@ -126,12 +126,13 @@ endif()
 
 # core/graph and core/bt
 # core/report: a trace as an HTML page (and, with chromium, loaded in a browser).
-# The batch award's solver: DDS-free, checked against LEMON's network simplex (executor/bench).
-add_executable(dispatch_tests executor/dispatch/assignment_test.cpp)
+# The batch award's solver: DDS-free, checked against LEMON's network simplex (executor/bench);
+# the dispatch policy over simulated fleets of up to a thousand agents, in virtual time.
+add_executable(dispatch_tests executor/dispatch/assignment_test.cpp executor/dispatch/fleet_sim_test.cpp)
 find_package(LEMON REQUIRED CONFIG NAMES lemon)
 target_include_directories(dispatch_tests SYSTEM PRIVATE ${LEMON_INCLUDE_DIRS})
 target_include_directories(dispatch_tests PRIVATE ${PROJECT_SOURCE_DIR}/executor/bench)
-target_link_libraries(dispatch_tests PRIVATE parex_dispatch GTest::gtest_main parex_warnings)
+target_link_libraries(dispatch_tests PRIVATE parex_dispatch parex_sim GTest::gtest_main parex_warnings)
 set_target_properties(dispatch_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
 gtest_discover_tests(dispatch_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS unit)
 

@@ -10,6 +10,7 @@
 #include "dds_rtt.hpp"
 #include "soak.hpp"
 #include "award.hpp"
+#include "policy.hpp"
 #include "daemon_latency.hpp"
 #include "dispatch_latency.hpp"
 #include "fleet.hpp"
@@ -196,6 +197,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   award_cmd->add_flag("!--no-lemon", award.lemon, "only the award's own solver");
 
+  bench::PolicyOptions policy;
+  auto* policy_cmd = app.add_subcommand("policy", "the dispatch policy alone over simulated fleets in virtual time (no DDS): makespan over the "
+                                                  "critical path and the work bound, messages and CPU per step");
+  policy_cmd->add_option("--agents", policy.agents, "simulated agents per row")->delimiter(',')->check(CLI::Range(1, 100000))->capture_default_str();
+  policy_cmd->add_option("--width", policy.widths, "lattice columns per row (default: as many as agents)")->delimiter(',')->check(CLI::Range(1, 100000));
+  policy_cmd->add_option("--steps", policy.steps, "plan steps per row (rounded to whole layers)")->check(CLI::Range(1, 1000000))->capture_default_str();
+  policy_cmd->add_option("--kinds", policy.kinds, "interchangeable and/or robot-bound")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"interchangeable", "robot-bound"}))
+      ->capture_default_str();
+  policy_cmd->add_option("--latency", policy.latency, "plan seconds each message takes, either way")->check(CLI::NonNegativeNumber)->capture_default_str();
+  policy_cmd->add_flag("!--no-bid-ahead", policy.bid_ahead, "auction each step only when it is enabled, to compare");
+  policy_cmd->add_flag("!--no-batch-award", policy.batch_award, "award auctions that close together one at a time, to compare");
+  policy_cmd->add_option("--max-bidders", policy.max_bidders, "agents asked on a step many can do (0: all)")->check(CLI::Range(0, 100000))->capture_default_str();
+  policy_cmd->add_option("--out", policy.out_dir, "where policy.csv goes")->capture_default_str();
+
   // The core's Google Benchmarks, in parex-core-bench beside this program.
   std::vector<std::string> passthrough;
   auto* bt_cmd = app.add_subcommand("bt-build", "BT build time and size, both builders, chain/fan/lattice of 10..10,000 steps");
@@ -215,6 +232,7 @@ int main(int argc, char** argv) {
     if (*sciroc_cmd) return bench::run_sciroc(sciroc);
     if (*solve_cmd) return bench::run_solve(solve);
     if (*award_cmd) return bench::run_award(award);
+    if (*policy_cmd) return bench::run_policy(policy);
     if (*keymap_cmd) {
       keymap.vendor = bus::parse_vendor(keymap_vendor);
       return bench::run_keymap(keymap);

@@ -26,7 +26,7 @@ void DdsDispatcher::cancel_reservations() {
 void DdsDispatcher::finish(int step, Assignment& a) {
   a.finished = true;
   live_.erase(step);
-  if (auto it = outstanding_.find(a.agent); it != outstanding_.end()) it->second.erase(step);
+  policy_.finished(step);
 }
 
 void DdsDispatcher::record(Assignment a) {
@@ -40,7 +40,7 @@ void DdsDispatcher::record(Assignment a) {
   }
   if (!a.finished) {
     live_.insert(step);
-    outstanding_[a.agent].insert(step);
+    policy_.assigned(a.call, a.agent, a.reserved);
     due_by(a.reserved ? std::min(a.ack_deadline, a.next_refresh) : a.ack_deadline);
   }
   assigned_[step] = std::move(a);
@@ -48,6 +48,7 @@ void DdsDispatcher::record(Assignment a) {
 
 void DdsDispatcher::forget(std::map<int, Assignment>::iterator it) {
   live_.erase(it->first);
+  policy_.forget(it->first);
   assigned_.erase(it);
 }
 
@@ -107,7 +108,10 @@ void DdsDispatcher::on_status(const bus::ActionStatus& s) {
   if (s.state != bus::ActionState::assigned) a.last = s.state;
   switch (s.state) {
     case bus::ActionState::running:
-      if (!a.running_since) a.running_since = Clock::now();
+      if (!a.running) {
+        a.running = true;
+        policy_.running(s.step_id);
+      }
       emit({bt::StepEvent::Kind::started, s.step_id, now(), a.agent, s.progress, ""});
       break;
     case bus::ActionState::succeeded:

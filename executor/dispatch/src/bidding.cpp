@@ -1,4 +1,4 @@
-// Calls for bids: whom a step is called of (choose_bidders), its bid window, re-sent calls,
+// Calls for bids: a step's bid window (its bidders as the policy chooses them), re-sent calls,
 // bids as they come, and the auctions ahead that wait while steps that start now are auctioned.
 #include "parex/dispatch/dds_dispatcher.hpp"
 
@@ -13,81 +13,11 @@ namespace parex::dispatch {
 
 namespace {
 
-constexpr std::size_t kFewestBidders = 2;  // asked on a step many can do, however busy the fleet
 // Auctions ahead wait for the auctions of steps that start now opened within this many first
 // re-send periods (20 ms by default: 100 ms; a plan's first layer is called within tens of ms).
 constexpr int kHoldAheadResends = 5;
 
 }  // namespace
-
-std::vector<std::string> DdsDispatcher::capable_live_agents(const bt::StepCall& call) const {
-  std::vector<std::string> out;
-  for (const auto& [id, a] : agents_) {
-    if (!a.alive || a.state == bus::AgentState::offline) continue;
-    for (const auto& c : a.capabilities) {
-      if (bus::matches(c, call.action, call.args)) {
-        out.push_back(id);
-        break;
-      }
-    }
-  }
-  return out;
-}
-
-std::vector<std::string> DdsDispatcher::choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool ahead, bool again) {
-  const auto k = static_cast<std::size_t>(std::max(0, options_.max_bidders));
-  const auto all_up_to = std::max(k, static_cast<std::size_t>(std::max(0, options_.ask_all_up_to)));
-  if (k == 0 || (!again && capable.size() <= all_up_to)) return capable;
-  std::vector<std::string> ready;
-  for (const auto& id : capable) {
-    if (direct_ready(id)) ready.push_back(id);
-  }
-  if (!again && ready.size() < k) return capable;  // the others' channels are not in step yet: ask the fleet
-  // An agent fits when it would be free by the time the step can start: now, or (ahead) when
-  // its predecessors are expected to end.
-  const double enabled = ahead ? enabled_in(call.step) : 0.0;
-  struct Rank {
-    const std::string* id;
-    bool before;  // it fits and runs one of the step's predecessors
-    bool fits;
-    int asked;    // open calls it is asked in (of those that ask a few)
-    double free;  // fits: when its work before the step ends; does not: when the step could start,
-                  // one duration later for each open call it is asked in (each may take it first)
-  };
-  std::vector<Rank> rank;
-  rank.reserve(ready.size());
-  std::size_t fresh = 0;  // agents that fit and are asked in no other open call
-  for (const auto& id : ready) {
-    const Slot slot = slot_for(id, ahead, enabled, call.expected_duration);
-    const bool fits = slot.start <= enabled + kSame;
-    const auto n = asked_.find(id);
-    const int asked = n == asked_.end() ? 0 : n->second;
-    const double free = fits ? slot.before : slot.start + asked * call.expected_duration;
-    rank.push_back({&id, fits && runs_one_before(id, call.step), fits, asked, free});
-    fresh += fits && asked == 0;
-  }
-  std::sort(rank.begin(), rank.end(), [](const Rank& ra, const Rank& rb) {
-    if (ra.before != rb.before) return ra.before;
-    if (ra.fits != rb.fits) return ra.fits;
-    // Of those that fit, the one asked in fewer open calls, then the one free latest (it leaves
-    // the ones free sooner to other steps); of the others, the one that could start first,
-    // counting a duration for each open call it is asked in.
-    // (Times compared exactly: a tolerance here would not be a strict weak order.)
-    if (ra.fits && ra.asked != rb.asked) return ra.asked < rb.asked;
-    if (ra.free != rb.free) return ra.fits ? ra.free > rb.free : ra.free < rb.free;
-    if (ra.asked != rb.asked) return ra.asked < rb.asked;
-    return natural_less(*ra.id, *rb.id);
-  });
-  // As many as fit and are free of other calls, between two and max_bidders: when a burst of
-  // calls opens at once (a layer of a hundred interchangeable steps), each asks a few agents of
-  // its own, not eight that every other call asks too. An award whose bidders were all taken
-  // asks others (award()).
-  const std::size_t n = std::min({rank.size(), k, std::max<std::size_t>(fresh, kFewestBidders)});
-  std::vector<std::string> chosen;
-  chosen.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) chosen.push_back(*rank[i].id);
-  return chosen;
-}
 
 void DdsDispatcher::start(const bt::StepCall& call) {
   forget_prepared(call.step);  // not auctioned ahead yet: it is now, at its start
@@ -106,6 +36,7 @@ void DdsDispatcher::start(const bt::StepCall& call) {
   if (auto it = assigned_.find(call.step); it != assigned_.end() && it->second.reserved && !it->second.finished) {
     Assignment& a = it->second;
     a.reserved = false;
+    policy_.released(call.step);
     // The start is a volatile sample too: it counts as heard of at the agent's next ASSIGNED
     // (not a reservation's) or RUNNING, and is sent again until then.
     a.started = true;
@@ -154,14 +85,8 @@ void DdsDispatcher::forget_prepared(int step) {
   prepared_.erase(std::remove_if(prepared_.begin(), prepared_.end(), [&](const bt::StepCall& c) { return c.step == step; }), prepared_.end());
 }
 
-void DdsDispatcher::uncount_asked(const BidWindow& w) {
-  for (const auto& a : w.asked) {
-    if (auto n = asked_.find(a); n != asked_.end() && --n->second <= 0) asked_.erase(n);
-  }
-}
-
 std::map<std::string, DdsDispatcher::BidWindow>::iterator DdsDispatcher::erase_window(std::map<std::string, BidWindow>::iterator it) {
-  uncount_asked(it->second);
+  policy_.uncount_asked(it->second);
   return windows_.erase(it);
 }
 
@@ -174,10 +99,8 @@ std::string DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, 
   w.round = round;
   w.opened = Clock::now();
   w.deadline = w.opened + options_.bid_timeout;
-  if (call.step >= 0 && static_cast<std::size_t>(call.step) < called_duration_.size()) {
-    called_duration_[static_cast<std::size_t>(call.step)] = call.expected_duration;
-  }
-  const std::vector<std::string> capable = capable_live_agents(call);
+  policy_.called(call);
+  const std::vector<std::string> capable = policy_.capable(call);
   // One live agent can do it (a robot's own action), it has answered us and its channel is in
   // step: an auction would decide nothing, and it cost two messages and two status samples on
   // every step. It is assigned (or reserved) at once, as if the agent had bid the planned
@@ -186,18 +109,18 @@ std::string DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, 
   // step is called for bids at its start.
   if (options_.assign_sole_agent && attempt == 0 && among.empty() && capable.size() == 1 && agents_.at(capable.front()).answered &&
       direct_ready(capable.front())) {
-    w.bids[capable.front()] = Offer{call.expected_duration, Clock::now()};
+    w.bids[capable.front()] = Offer{call.expected_duration};
     w.expected.insert(capable.front());
     award(w);
     return w.call_id;
   }
   const std::vector<std::string> asked =
-      attempt > 0 ? capable : (among.empty() ? choose_bidders(call, capable, reserve) : choose_bidders(call, among, reserve, true));
+      attempt > 0 ? capable : (among.empty() ? policy_.choose_bidders(call, capable, reserve) : policy_.choose_bidders(call, among, reserve, true));
   w.chosen = asked.size() < capable.size();
   w.expected.insert(asked.begin(), asked.end());
   if (w.chosen) {
     w.asked = asked;
-    for (const auto& a : asked) ++asked_[a];
+    policy_.count_asked(w);
   }
   bus::Call c;
   c.run_id = options_.run_id;
@@ -229,16 +152,6 @@ std::string DdsDispatcher::call_for_bids(const bt::StepCall& call, int attempt, 
     write_direct(direct_.at(a), c);
   }
   return id;
-}
-
-std::vector<std::string> DdsDispatcher::sooner_and_not_asked(const BidWindow& w, bool ahead, double enabled, double start) {
-  const double by = std::max(kSame, 2.0 * bid_round_);
-  std::vector<std::string> out;
-  for (const auto& id : capable_live_agents(w.call)) {
-    if (w.expected.count(id) || w.bids.count(id)) continue;
-    if (direct_ready(id) && slot_for(id, ahead, enabled, w.call.expected_duration).start < start - by) out.push_back(id);
-  }
-  return out;
 }
 
 void DdsDispatcher::on_bid(const bus::Bid& bid) {
@@ -289,15 +202,15 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
   if (!it->second.heard && bid.call_id == it->first && it->second.attempt == 0) {
     it->second.heard = true;  // the first bid on this very call (not one redirected from an earlier call)
     const double took = std::chrono::duration<double>(Clock::now() - it->second.opened).count() / options_.time_scale;
-    bid_round_ = bid_round_ == 0.0 ? took : bid_round_ + (took - bid_round_) / 8.0;
+    policy_.heard_after(took);
   }
-  it->second.bids[bid.agent_id] = Offer{bid.cost, Clock::now()};  // a repeat refreshes it
+  it->second.bids[bid.agent_id] = Offer{bid.cost};  // a repeat refreshes it
   if (auto ag = agents_.find(bid.agent_id); ag != agents_.end()) ag->second.answered = true;
   if (on_note) on_note({"bid", bid.step_id, bid.agent_id, bid.cost, now()});
   // Agents discovered since the call went out count too, and so does the bidder, whose
   // announcement may not have reached us yet (it answers: it is there, and it can).
   if (!it->second.chosen) {
-    for (const auto& id : capable_live_agents(it->second.call)) it->second.expected.insert(id);
+    for (const auto& id : policy_.capable(it->second.call)) it->second.expected.insert(id);
   }
   it->second.expected.insert(bid.agent_id);
   bool all = !it->second.expected.empty();
@@ -311,7 +224,7 @@ void DdsDispatcher::on_bid(const bus::Bid& bid) {
 void DdsDispatcher::close_window(const std::string& call_id) {
   auto it = windows_.find(call_id);
   if (it == windows_.end()) return;
-  uncount_asked(it->second);
+  policy_.uncount_asked(it->second);
   closed_.push_back(std::move(it->second));
   windows_.erase(it);
 }

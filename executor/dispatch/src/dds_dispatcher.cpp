@@ -22,7 +22,10 @@ constexpr auto kWakeAtLeastEvery = std::chrono::milliseconds(50);
 
 }  // namespace
 
-DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options) : bus_(bus), options_(std::move(options)) {
+DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options)
+    : bus_(bus),
+      options_(std::move(options)),
+      policy_(agents_, options_, [this] { return now(); }, [this](const std::string& agent) { return direct_ready(agent); }) {
   t0_ = Clock::now();
   calls_ = bus_.writer<bus::Call>();
   static std::atomic<int> dispatchers{0};
@@ -179,9 +182,8 @@ void DdsDispatcher::adopt(const bt::StepCall& call, const std::string& call_id, 
 
 void DdsDispatcher::begin(int steps, bool announce, std::vector<std::vector<int>> after, std::vector<std::string> texts) {
   t0_ = Clock::now();
-  after_ = std::move(after);
+  policy_.begin(steps, std::move(after));
   texts_ = std::move(texts);
-  called_duration_.assign(static_cast<std::size_t>(std::max(0, steps)), -1.0);
   announce_next_ = 0;
   announce_end_ = announce ? std::max(0, steps) : 0;
 }
@@ -190,7 +192,7 @@ void DdsDispatcher::announce_pending(int most) {
   for (int written = 0; announce_next_ < announce_end_ && written < most; ++announce_next_) {
     const int s = announce_next_;
     // Called for bids (BIDDING, or assigned without an auction) before its turn: past PENDING.
-    if (called_duration_[static_cast<std::size_t>(s)] >= 0.0 || assigned_.count(s)) continue;
+    if (policy_.was_called(s) || assigned_.count(s)) continue;
     write_status(s, bus::ActionState::pending, "", "");
     ++written;
   }
@@ -234,22 +236,19 @@ void DdsDispatcher::reset(DispatchOptions options) {
   batches_due_ = false;
   options_ = std::move(options);
   windows_.clear();
-  asked_.clear();
   closed_.clear();
   late_bidders_.clear();
   lost_since_.clear();
   prepared_.clear();
-  called_duration_.clear();
   assigned_.clear();
   live_.clear();
-  outstanding_.clear();
+  policy_.reset();
   timers_.clear();
   ready_.clear();
   reports_.clear();
   ended_.clear();
   texts_.clear();
   call_counter_ = 0;
-  bid_round_ = 0.0;  // plan seconds: the time scale may differ
   // The bus was renewed since the last run (Bus::renew): each channel's writer is new to its
   // agent's reader, however many readers it matches.
   if (const int r = bus_.renewals(); r != renewals_) {
@@ -307,7 +306,7 @@ void DdsDispatcher::process(const Item& item) {
     }
     // Its steps are given up after a grace, unless it is there again meanwhile: an agent that
     // renews its bus (Bus::renew) is lost for a moment and then seen again, and still has them.
-    if (auto o = outstanding_.find(lost->id); o != outstanding_.end() && !o->second.empty()) {
+    if (policy_.work_of(lost->id)) {
       // Within half the silence: a loss DDS reports on time is still the reason given.
       const auto [l, inserted] = lost_since_.try_emplace(lost->id, Clock::now() + std::min(options_.loss_grace, options_.silence / 2));
       due_by(l->second);

@@ -56,9 +56,9 @@ void DdsDispatcher::lose_agents_lost() {
     }
     const std::string id = it->first;
     it = lost_since_.erase(it);
-    const auto o = outstanding_.find(id);
-    if (o == outstanding_.end()) continue;
-    const std::vector<int> steps(o->second.begin(), o->second.end());  // lose() takes them out
+    const auto* work = policy_.work_of(id);
+    if (!work) continue;
+    const std::vector<int> steps(work->begin(), work->end());  // lose() takes them out
     for (int step : steps) lose(step, "agent " + id + " lost liveliness while running step " + std::to_string(step));
   }
 }
@@ -113,7 +113,7 @@ void DdsDispatcher::check_deadlines() {
     // An agent that answered before gets every call (reliable, matched): its bid is on the way,
     // and repeating the call to every agent would only flood them.
     if (!w.chosen) {
-      for (const auto& a : capable_live_agents(w.call)) w.expected.insert(a);
+      for (const auto& a : policy_.capable(w.call)) w.expected.insert(a);
     }
     const bool missing = w.expected.empty() || std::any_of(w.expected.begin(), w.expected.end(), [&](const std::string& a) {
                            auto ag = agents_.find(a);

@@ -5,21 +5,6 @@
 
 namespace parex::dispatch {
 
-namespace {
-
-// Per step, the steps whose END has an edge to its START: those it waits for.
-std::vector<std::vector<int>> ends_before_starts(const graph::PlanGraph& g) {
-  std::vector<std::vector<int>> after(static_cast<std::size_t>(g.step_count()));
-  for (const auto& e : g.edges()) {
-    if (graph::at_of(e.from) == graph::At::end && graph::at_of(e.to) == graph::At::start && graph::step_of(e.from) != graph::step_of(e.to)) {
-      after[static_cast<std::size_t>(graph::step_of(e.to))].push_back(graph::step_of(e.from));
-    }
-  }
-  return after;
-}
-
-}  // namespace
-
 double wall_seconds() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 
 bus::KnowledgeState knowledge_state(const std::string& run_id, const pddl::Task& task, const pddl::KnowledgeBase& kb,

@@ -5,39 +5,26 @@
 #include <chrono>
 #include <map>
 #include <memory>
-#include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "parex/bt/dispatcher.hpp"
 #include "parex/bus/bus.hpp"
+#include "parex/dispatch/policy.hpp"
 
 namespace parex::dispatch::detail {
 
-struct Offer {
-  double cost = 0.0;
-  std::chrono::steady_clock::time_point at;  // when it arrived (a repeat refreshes it)
-};
-
-struct BidWindow {
-  bt::StepCall call;
+// A bid window: the policy's auction (policy.hpp) and what the wire adds to it.
+struct BidWindow : Auction {
   std::string call_id;
   bus::Call message;  // the call for bids, as written (re-sent to agents that did not answer)
   int attempt = 0;
   std::chrono::steady_clock::time_point deadline;
   std::chrono::steady_clock::time_point next_resend;
   std::chrono::milliseconds resend_every{20};
-  std::set<std::string> expected;  // live capable agents (when the call went out, and since)
-  std::map<std::string, Offer> bids;
-  bool reserve = false;          // an auction ahead of the step's start
-  bool start_requested = false;  // ... and the step was started before it closed
-  bool starts_now() const { return !reserve || start_requested; }  // its winner starts at once
-  bool direct = false;           // written to each expected agent's channel, not to the fleet
-  bool chosen = false;           // expected are the few asked (max_bidders): nobody is added
-  std::vector<std::string> asked;  // ... those few, as counted in asked_ (empty unless chosen)
-  int round = 0;  // how many times before this window award() asked others for the step
-  bool heard = false;  // a bid on this window's own call came (bid_round_ counts the first)
+  bool direct = false;  // written to each expected agent's channel, not to the fleet
+  bool heard = false;   // a bid on this window's own call came (the policy's bid round counts the first)
   std::chrono::steady_clock::time_point opened;
 };
 
@@ -51,7 +38,7 @@ struct Assignment {
   bool finished = false;
   bool reserved = false;  // held by the agent until the start call
   bool started = false;   // ... which was sent: acknowledged by ASSIGNED (not "reserved") or RUNNING
-  std::optional<std::chrono::steady_clock::time_point> running_since;  // its RUNNING report
+  bool running = false;  // its RUNNING report came
   std::chrono::steady_clock::time_point assigned_at;
   std::chrono::steady_clock::time_point next_refresh;
   std::chrono::steady_clock::time_point ack_deadline;

@@ -96,7 +96,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   };
   using Item = std::variant<bus::Bid, bus::ActionStatus, AgentSeen, AgentLost>;
 
-  using Offer = detail::Offer;
   using BidWindow = detail::BidWindow;
   using Assignment = detail::Assignment;
   using Direct = detail::Direct;
@@ -112,12 +111,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // the `round`-th window award() opens for the step.
   // Returns the new window's call id.
   std::string call_for_bids(const bt::StepCall& call, int attempt, bool reserve = false, const std::vector<std::string>& among = {}, int round = 0);
-  // The capable agents that `w` did not ask (max_bidders left them out) and that could start its
-  // step (enabled in `enabled` plan seconds; at once unless `ahead`) sooner than `start` by more
-  // than two rounds of bidding take, of those whose channels are in step.
-  std::vector<std::string> sooner_and_not_asked(const BidWindow& w, bool ahead, double enabled, double start);
-  // How long a call for bids takes to bring its first bid, plan seconds (a moving average).
-  double bid_round_ = 0.0;
   // A window is closed when every expected agent bid or its time is up; the windows closed by
   // one batch of events are then awarded together (award_closed), each award counting the
   // ones before it, so simultaneous calls spread over the idle agents.
@@ -134,35 +127,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   int announce_end_ = 0;
   void announce_pending(int most);
   void award_closed();
-  // The steps of a batch that a minimum-cost assignment places better than one at a time are
-  // awarded so (DispatchOptions::batch_award); they leave `batch`, the rest stay for award().
-  void award_together(std::vector<BidWindow>& batch);
   // `agent`: the bidder to award (the batch's assignment chose it); else the cheapest.
   void award(const BidWindow& w, const std::string* agent = nullptr);
-  // The work this dispatcher has given the agent and not seen finished, beyond its concurrency
-  // (spread over its slots), in plan seconds; with or without what it only holds.
-  double known_backlog(const std::string& agent, bool with_reserved) const;
-  // When a step enabled in `enabled` plan seconds and lasting `duration` could start on the agent
-  // without delaying what this dispatcher gave it (a bid computed before an award reached the
-  // agent does not count that award): after what it runs or has queued, and before, between or
-  // after the reservations it holds, each of which starts no sooner than its own predecessors
-  // end (enabled_in). `before`: when the agent's work just before that start ends (of two that
-  // can start the step in time, the one free later fits it more tightly). A step that starts
-  // now (not `ahead`) on an agent with several slots counts only what runs there.
-  struct Slot {
-    double start = 0.0;
-    double before = 0.0;
-  };
-  Slot slot_for(const std::string& agent, bool ahead, double enabled, double duration) const;
-  // What the step of `w` costs on the agent as this dispatcher counts it: its offer, or later
-  // when the agent is free later (slot_for), plus the duration; the slot in `slot`. `enabled`:
-  // enabled_for(w), taken once for all of a window's bidders.
-  double offer_cost(const BidWindow& w, double enabled, const std::string& agent, const Offer& offer, Slot* slot = nullptr) const;
-  // Plan seconds until the step of `w` can start: now, or (won ahead) when its predecessors end.
-  double enabled_for(const BidWindow& w) const;
-  // Unfinished assignments of this dispatcher to the agent: those running or queued, and those
-  // it only holds (reservations).
-  std::pair<int, int> load(const std::string& agent) const;
   void finish(int step, Assignment& a);       // an assignment ended: no longer the agent's load
   void record(Assignment a);                  // a new assignment (of a step not assigned, or whose last one finished)
   void forget(std::map<int, Assignment>::iterator it);  // a finished assignment is dropped (the step is auctioned again)
@@ -203,15 +169,6 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::map<std::string, std::chrono::steady_clock::time_point> lost_since_;  // agent -> its grace's end
   void write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
                     const std::string& message = "");
-  std::vector<std::string> capable_live_agents(const bt::StepCall& call) const;
-  // The agents of `capable` to ask for `call` (see DispatchOptions::max_bidders): all of them
-  // when they are no more than ask_all_up_to, or when fewer than max_bidders have a channel
-  // ready (unless `again`: a later round of a step's auction, from award(), among agents not
-  // asked yet).
-  // Otherwise those that would be free when the step can start come first (`ahead`: when its
-  // predecessors end), and of them those asked in no other open call; as many of those are
-  // asked, from two up to max_bidders, so that a burst of calls spreads over the fleet.
-  std::vector<std::string> choose_bidders(const bt::StepCall& call, std::vector<std::string> capable, bool ahead, bool again = false);
   std::string new_call_id();
   void emit(bt::StepEvent e);
 
@@ -235,25 +192,15 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
 
   std::chrono::steady_clock::time_point t0_;
   std::map<std::string, AgentView> agents_;
+  // Whom to ask and what to award, from agents_ and the work given them (records kept in step
+  // with assigned_ by record, finish, forget, start and on_status).
+  Policy policy_;
   std::map<std::string, BidWindow> windows_;  // by call id
-  // Open windows that ask a few (chosen) each agent is asked in (erase_window and close_window
-  // take a window's out; reset() clears them).
-  std::map<std::string, int> asked_;
   std::map<std::string, BidWindow>::iterator erase_window(std::map<std::string, BidWindow>::iterator it);
-  void uncount_asked(const BidWindow& w);  // its `asked` leave asked_
   std::vector<BidWindow> closed_;             // closed in this batch of events, to award together
   std::map<int, std::set<std::string>> late_bidders_;  // by step: agents whose bids came after the window closed
-  std::map<std::string, std::set<int>> outstanding_;  // agent -> steps assigned to it, not finished
-  std::vector<std::vector<int>> after_;  // per step, the steps that must end before it starts (begin)
-  bool runs_one_before(const std::string& agent, int step) const;
-  // Plan seconds until the last of after_[step] should end: running ones by their duration
-  // left, reservations after their own predecessors (`depth` levels), steps still being
-  // auctioned by their whole duration.
-  double enabled_in(int step, int depth = 1) const;
   std::vector<std::string> texts_;  // per step, its ground action (begin)
   std::map<int, std::string> ended_;  // step -> the call whose end we wrote again (on_status)
-  std::vector<double> called_duration_;  // per step, the duration of its last call for bids (-1: never called)
-  double left_of(const Assignment& a) const;  // plan seconds of its expected duration still to go
   std::map<int, Assignment> assigned_;        // by step (finished ones stay: a step is not auctioned twice)
   std::set<int> live_;                        // the steps of assigned_ not finished: what the loops per event walk
   std::set<double> timers_;                   // plan times
