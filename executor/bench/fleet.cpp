@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Row {
   std::string vendor, kind;
-  int agents = 0, steps = 0;
+  int agents = 0, width = 0, steps = 0;
   double time_scale = 0.0;
   double critical_path = 0.0, makespan = 0.0, bound = 0.0;
   double hop_p50_ms = 0.0, hop_p99_ms = 0.0;
@@ -81,8 +81,9 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   row.agents = agents;
   row.time_scale = scale;
   sim::Lattice l;
-  l.width = agents;
-  l.depth = std::max(1, steps / agents);
+  l.width = o.width > 0 ? o.width : agents;
+  row.width = l.width;
+  l.depth = std::max(1, steps / l.width);
   l.robot_bound = kind == "robot-bound";
   row.steps = l.width * l.depth;
   const auto files = sim::make_lattice(l);
@@ -150,10 +151,12 @@ Row floor_row(const FleetOptions& o, const std::string& vendor, int agents, int 
   row.kind = "floor";
   row.agents = agents;
   row.time_scale = scale;
-  const int depth = std::max(1, steps / agents);
-  row.steps = agents * depth;
+  const int width = o.width > 0 ? o.width : agents;  // one echo agent per column
+  row.width = width;
+  const int depth = std::max(1, steps / width);
+  row.steps = width * depth;
   row.critical_path = depth;  // one plan second per layer
-  const auto f = run_floor(bus::parse_vendor(vendor), agents, depth, scale, domain, o.lease_ms, o.self_exe, o.agents_per_process);
+  const auto f = run_floor(bus::parse_vendor(vendor), width, depth, scale, domain, o.lease_ms, o.self_exe, std::min(width, o.agents_per_process));
   row.discovery_s = f.discovery_s;
   if (!f.ok) {
     row.failure = f.failure;
@@ -199,8 +202,8 @@ void write_svg(const std::string& path, const std::vector<Row>& rows) {
 int run_fleet(const FleetOptions& o) {
   std::filesystem::create_directories(o.out_dir);
   std::vector<Row> rows;
-  fmt::print("fleet: lattices of fixed 1 plan s steps, one agent per column, {} agent(s) per process, executor in this process, lease {} ms\n",
-             o.agents_per_process, o.lease_ms);
+  fmt::print("fleet: lattices of fixed 1 plan s steps, {}, {} agent(s) per process, executor in this process, lease {} ms\n",
+             o.width > 0 ? fmt::format("{} columns", o.width) : std::string("one column per agent"), o.agents_per_process, o.lease_ms);
   fmt::print("{:<10} {:<15} {:>6} {:>6} {:>6} {:>9} {:>9} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9} {:>9}\n", "vendor", "kind", "agents", "steps", "scale",
              "critical", "makespan", "ratio", "hop p50", "hop p99", "cpu/step", "exec MB", "agent MB", "discover");
   int failures = 0;
@@ -234,12 +237,12 @@ int run_fleet(const FleetOptions& o) {
   }
   std::ofstream csv(std::filesystem::path(o.out_dir) / "fleet.csv");
   csv << "vendor,kind,agents,steps,time_scale,critical_path,makespan,bound,ratio,hop_p50_ms,hop_p99_ms,cpu_us_per_step,executor_rss_mb,"
-         "agent_rss_mb,discovery_s,agents_per_process,lease_ms,ok\n";
+         "agent_rss_mb,discovery_s,agents_per_process,lease_ms,ok,width\n";
   for (const auto& r : rows) {
-    csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f},{:.3f},{:.1f},{:.1f},{:.1f},{:.3f},{},{},{}\n", r.vendor, r.kind, r.agents,
+    csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.5f},{:.3f},{:.3f},{:.1f},{:.1f},{:.1f},{:.3f},{},{},{},{}\n", r.vendor, r.kind, r.agents,
                        r.steps, r.time_scale, r.critical_path, r.makespan, r.bound, r.ok ? r.makespan / r.critical_path : 0.0, r.hop_p50_ms,
                        r.hop_p99_ms, r.cpu_us_per_step, r.executor_rss_mb, r.agent_rss_mb, r.discovery_s, o.agents_per_process, o.lease_ms,
-                       r.ok ? 1 : 0);
+                       r.ok ? 1 : 0, r.width);
   }
   write_svg((std::filesystem::path(o.out_dir) / "fleet.svg").string(), rows);
   return failures == 0 ? 0 : 1;

@@ -18,6 +18,7 @@ struct FleetOptions {
   std::vector<double> time_scales{0.1};
   int domain_id = 96;  // below 101 (ephemeral ports) and clear of the test suite's domains; the fleet profile also uses 97's ports
   int lease_ms = 1000;  // liveliness lease of the executor and the agents
+  int width = 0;  // lattice columns (0: as many as agents); the floor drives one echo agent per column
   int agents_per_process = 1;  // >1: parex-agent --id repeated, agents sharing a participant
   std::string out_dir = ".";
   std::string bin_dir;  // where parex-agent is

@@ -133,6 +133,8 @@ int main(int argc, char** argv) {
                         "agents in one parex-agent process (one DDS participant), e.g. 10 for 100 agents in 10 processes")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  fleet_cmd->add_option("--width", fleet.width, "lattice columns (default: one per agent); the floor drives one echo agent per column")
+      ->check(CLI::Range(1, 100000));
   fleet_cmd->add_flag("!--no-bid-ahead", fleet.bid_ahead, "auction each step only when it is enabled");
   fleet_cmd->add_flag("!--no-direct-calls", fleet.direct_calls, "write every call to the whole fleet (no agent channels), to compare");
   fleet_cmd->add_option("--max-bidders", fleet.max_bidders, "agents asked for bids on a step many can do (0: every capable agent), to compare")

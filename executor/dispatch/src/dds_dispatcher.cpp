@@ -17,7 +17,7 @@ namespace {
 
 // PENDING samples written in one pass of wait() with nothing else to handle.
 constexpr int kAnnounceAtOnce = 50;
-// wait() looks at the deadlines at least this often, should one have been set without due_by.
+// wait() wakes at least this often (an interruption, timers and idle work are looked at then).
 constexpr auto kWakeAtLeastEvery = std::chrono::milliseconds(50);
 
 }  // namespace

@@ -88,12 +88,14 @@ void DdsDispatcher::lose(int step, const std::string& why) {
 
 void DdsDispatcher::check_deadlines() {
   const auto t = Clock::now();
-  // The scan below walks every window, channel and assignment. In a burst (a layer of a wide
-  // plan ending together: hundreds of events back to back) it ran once per event. Its
-  // deadlines (resends from first_resend, 20 ms by default; acknowledgements and silences of
-  // seconds) come at most a scan period late. Awards of the windows that closed are not
-  // waited on.
-  if (t < next_scan_) {
+  // The scan below walks every window, channel and assignment: with a thousand agents, three
+  // thousand entries. It runs when a deadline is due (soonest_: every deadline set since the
+  // last walk lowered it), not after every event, and at most once a scan period: in a burst
+  // (a layer of a wide plan ending together) its deadlines (resends from first_resend, 20 ms by
+  // default; acknowledgements and silences of seconds) come at most that period late. A
+  // deadline set without due_by waits for the walk a second after the last at the latest.
+  // Awards of the windows that closed are not waited on.
+  if (t < next_scan_ || t < soonest_) {
     award_closed();
     return;
   }
