@@ -552,6 +552,7 @@ class CycloneReader final : public Reader<T>, public Renewable {
     losses_.clear();
     Qos qos;
     apply_common(qos.q, Topic<T>::spec, home_.home_options().lease, false);
+    if (handlers_.skip_own) dds_qset_ignorelocal(qos.q, DDS_IGNORELOCAL_PARTICIPANT);
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &CycloneReader::on_data_available);
     dds_lset_liveliness_changed(listener, &CycloneReader::on_liveliness_changed);

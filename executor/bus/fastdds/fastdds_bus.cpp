@@ -19,6 +19,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <array>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <set>
@@ -402,6 +405,8 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
   FastReader(dds::Subscriber* subscriber, dds::Topic* topic, ReaderHandlers<T> handlers,
              std::chrono::milliseconds lease, SenderCheck* senders)
       : subscriber_(subscriber), handlers_(std::move(handlers)), senders_(senders) {
+    const auto& own = subscriber->get_participant()->guid().guidPrefix;
+    std::copy(std::begin(own.value), std::end(own.value), own_.begin());
     dds::DataReaderQos q;
     subscriber->get_default_datareader_qos(q);
     apply_common(q, Topic<T>::spec, lease);
@@ -439,6 +444,7 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader->take_next_sample(&wire, &info) == RC::RETCODE_OK) {
       if (!info.valid_data) continue;
+      if (handlers_.skip_own && written_here(info.publication_handle)) continue;
       T sample;
       from_wire(wire, sample);
       if (senders_ && !from_its_agent(sample, info.publication_handle)) continue;
@@ -455,6 +461,11 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
   }
 
   // The writer's handle is its GUID: the participant's prefix, then the entity id.
+  bool written_here(const dds::InstanceHandle_t& writer) const {
+    for (std::size_t i = 0; i < own_.size(); ++i)
+      if (writer.value[i] != own_[i]) return false;
+    return true;
+  }
   bool from_its_agent(const T& sample, const dds::InstanceHandle_t& writer) {
     const std::string agent = claimed_agent(sample);
     if (agent.empty()) return true;
@@ -464,6 +475,7 @@ class FastReader final : public Reader<T>, private dds::DataReaderListener {
   }
 
   dds::Subscriber* subscriber_;
+  std::array<std::uint8_t, 12> own_{};  // this participant's GUID prefix: a writer handle's first 12 bytes
   ReaderHandlers<T> handlers_;
   SenderCheck* senders_;  // null on a plain domain
   dds::DataReader* reader_ = nullptr;

@@ -46,7 +46,9 @@ DdsDispatcher::DdsDispatcher(bus::Bus& bus, DispatchOptions options)
   // repeats that brings are stale or not forward, and on_status drops them.
   status_reader_ = std::make_unique<bus::RotatingReader<bus::ActionStatus>>(
       bus_, bus_.options().keep_runs, [](const bus::ActionStatus& s) { return s.run_id; },
-      bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& s) { enqueue(s); }, {}});
+      // Not its own samples (PENDING, BIDDING, awards, ends written again): they say nothing of
+      // the agents, and read back they cost a delivery and a pass each.
+      bus::ReaderHandlers<bus::ActionStatus>{[this](const bus::ActionStatus& s) { enqueue(s); }, {}, true});
   agent_reader_ = bus_.reader<bus::AgentInfo>({[this](const bus::AgentInfo& a) { enqueue(AgentSeen{a}); },
                                                [this](const bus::AgentInfo& a) { enqueue(AgentLost{a.agent_id}); }});
 }

@@ -170,3 +170,50 @@ TEST(RotatingWriter, ALongRunKeepsItsEarlyStepsWhileShortRunsComeAndGo) {
   EXPECT_FALSE(short_runs.count(run_id(0))) << "the first short run is beyond the bound";
   EXPECT_TRUE(short_runs.count(run_id(11))) << "the newest short run";
 }
+
+// A reader that skips its own participant's samples (the dispatcher's status reader) gets every
+// other participant's, and its participant's samples still reach every other reader, a late
+// joiner included.
+class SkipOwn : public ::testing::TestWithParam<Combo> {};
+
+TEST_P(SkipOwn, AReaderGetsNoSampleOfItsOwnParticipantAndEveryOtherGetsThem) {
+  const Combo combo = GetParam();
+  auto own_bus = bus::make_bus(combo.writer, {combo.domain, "", 1000ms});
+  test::Collector<bus::ActionStatus> own;
+  auto h = own.handlers();
+  h.skip_own = true;
+  auto own_reader = own_bus->reader<bus::ActionStatus>(h);
+  test::Collector<bus::ActionStatus> all_here;  // a reader of the same participant that does not skip
+  auto all_here_reader = own_bus->reader<bus::ActionStatus>(all_here.handlers());
+  auto own_writer = own_bus->writer<bus::ActionStatus>();
+
+  auto other_bus = bus::make_bus(combo.reader, {combo.domain, "", 1000ms});
+  auto other_writer = other_bus->writer<bus::ActionStatus>();
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  // (Cyclone DDS does not match a reader that ignores local writers with its own participant's.)
+  while ((other_writer->matched_readers() < 2 || own_writer->matched_readers() < 1) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(10ms);
+  for (int k = 0; k < 10; ++k) {
+    own_writer->write({run_id(1), k, "own", bus::ActionState::pending, "", 0.0, 0.0, 0.0, 0.0, "", ""});
+    other_writer->write({run_id(2), k, "other", bus::ActionState::running, "robot1", 0.0, 0.0, 0.0, 0.0, "", ""});
+  }
+  ASSERT_TRUE(own.wait_for(10, 20s)) << "the other participant's samples: " << own.samples().size() << " of 10";
+  ASSERT_TRUE(all_here.wait_for(20, 20s)) << "a reader that does not skip: " << all_here.samples().size() << " of 20";
+  test::Collector<bus::ActionStatus> late;
+  auto late_reader = other_bus->reader<bus::ActionStatus>(late.handlers());
+  ASSERT_TRUE(late.wait_for(20, 20s)) << "a late joiner elsewhere: " << late.samples().size() << " of 20";
+  std::this_thread::sleep_for(300ms);  // an own sample would have come by now
+  for (const auto& s : own.samples()) EXPECT_EQ(s.call_id, "other") << "step " << s.step_id << " came back to its own participant";
+  EXPECT_EQ(own.samples().size(), 10u);
+  EXPECT_EQ(late.count_if([](const bus::ActionStatus& s) { return s.call_id == "own"; }), 10u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, SkipOwn,
+    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
+                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
+                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
+    [](const auto& info) {
+      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
+    });

@@ -71,6 +71,11 @@ struct ReaderHandlers {
   // The writer that last published this instance lost liveliness (crashed, link cut, or
   // closed): the argument is the last sample it wrote for each of its keys.
   std::function<void(const T&)> on_writer_lost;
+  // Samples written by this bus's own participant are not handed over (Cyclone DDS: the
+  // reader ignores local writers, so they are never delivered; Fast DDS 2.9 has no such QoS:
+  // they are dropped by their writer's GUID before they are converted). Other readers, and
+  // every other participant's (late joiners included), still get them.
+  bool skip_own = false;
 };
 
 template <class T>
