@@ -105,7 +105,9 @@ Row run_row(const FleetOptions& o, const std::string& vendor, const std::string&
   const auto spawned = Clock::now();
   AgentFleet fleet(o, l, agents, vendor, domain, scale);
   if (!d.wait_for_agents(agents, std::chrono::seconds(120))) {
-    row.failure = "not every agent answered within 120 s";
+    int answered = 0;
+    for (const auto& a : d.agents()) answered += a.alive && a.answered_ping;
+    row.failure = fmt::format("{} of {} agents answered within 120 s", answered, agents);
     return row;
   }
   row.discovery_s = std::chrono::duration<double>(Clock::now() - spawned).count();
