@@ -75,7 +75,7 @@ int run_policy(const PolicyOptions& o) {
                    r.critical_path, r.makespan, r.makespan / r.critical_path, r.makespan / bound, static_cast<double>(r.counts.calls) / per,
                    static_cast<double>(r.counts.bids) / per, r.counts.rounds, cpu * 1e6 / per,
                    ok ? "" : fmt::format("  FAILED: {}{}", r.result.failure, r.steps_started_twice ? " (steps run twice)" : ""));
-        csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", kind, agents, width, steps, o.latency, r.critical_path, r.makespan,
+        csv << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.5f},{:.3f},{:.5f},{:.2f},{:.2f},{},{:.1f},{},{}\n", kind, agents, width, steps, o.latency, r.critical_path, r.makespan,
                            r.makespan / r.critical_path, bound, r.makespan / bound, static_cast<double>(r.counts.calls) / per,
                            static_cast<double>(r.counts.bids) / per, r.counts.rounds, cpu * 1e6 / per, r.steps_started_twice, ok ? 1 : 0);
       }
