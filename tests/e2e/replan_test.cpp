@@ -3,6 +3,7 @@
 // step, and reaches the goal through the yard under a new run id that names the old one.
 // Nothing runs twice. Without --replan, and past --max-replans, the failure ends the run. What
 // another robot is doing when the step fails is finished, not cancelled, and not done again.
+// parex-plan check-trace replays the chain of runs as one execution.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -80,6 +81,13 @@ TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
   EXPECT_EQ(events[second]["end"], 2);
   EXPECT_EQ(events[second]["fail"], 0);
   EXPECT_NE(out.find("replanned: 2 step(s)"), std::string::npos) << out;
+  // The chain re-validates as one execution: the failed move left out, the goal reached.
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
+                                                  trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find("OK: 2 steps of 2 runs replanned in a chain"), std::string::npos) << verdict;
+  EXPECT_NE(verdict.find("step 0 (move) of run " + first + " never ended and was replanned"), std::string::npos) << verdict;
   fs::remove(trace);
 }
 

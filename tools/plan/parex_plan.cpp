@@ -123,8 +123,16 @@ int run_check_trace(const std::string& domain, const std::string& problem, const
                  to_string(v.kind), v.condition);
     }
   }
+  for (const auto& u : check.undone) fmt::print("{}: {} never ended and was replanned: left out, as undone\n", trace_path, u);
   if (check.ok()) {
-    fmt::print("OK: {} steps of run {} replayed, every condition held when required\n", check.steps, check.run);
+    if (check.runs.size() > 1) {
+      std::string chain;
+      for (const auto& r : check.runs) chain += (chain.empty() ? "" : " -> ") + r;
+      fmt::print("OK: {} steps of {} runs replanned in a chain ({}) replayed as one execution, every condition held when required\n",
+                 check.steps, check.runs.size(), chain);
+    } else {
+      fmt::print("OK: {} steps of run {} replayed, every condition held when required\n", check.steps, check.run);
+    }
     return 0;
   }
   return 1;
@@ -282,7 +290,7 @@ int main(int argc, char** argv) {
   tree_cmd->add_option("--budget", budget, "node budget of the paper builder")->check(CLI::Range(1, 100000000))->capture_default_str();
 
   std::string trace_file;
-  auto* trace_cmd = app.add_subcommand("check-trace", "replay a run's trace (actual times) and report every condition that did not hold");
+  auto* trace_cmd = app.add_subcommand("check-trace", "replay a run's trace (actual times; a run replanned after a failure and its successors as one chain) and report every condition that did not hold");
   trace_cmd->add_option("DOMAIN", domain, "domain file")->required()->check(CLI::ExistingFile);
   trace_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
   trace_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);

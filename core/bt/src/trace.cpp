@@ -66,6 +66,7 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       r.work = j.value("work", -1.0);
       r.plan_start = j.value("plan_start", -1.0);
       r.plan_duration = j.value("plan_duration", -1.0);
+      r.next = j.value("next", "");
       r.line = line;
       out.push_back(std::move(r));
     } catch (const std::exception& e) {
@@ -77,45 +78,70 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
 
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name) {
   TraceCheck out;
+  // The chain: the first run, then each run a replan line of the last one names, its clock
+  // starting where the last one's ended.
+  std::map<std::string, double> offset;  // run -> plan time of the chain at its t = 0
+  for (const auto& r : records) {
+    if (out.runs.empty() && r.event != "replan") {
+      out.runs.push_back(r.run);
+      offset[r.run] = 0.0;
+    }
+    if (r.event == "replan" && !out.runs.empty() && r.run == out.runs.back() && !r.next.empty() && !offset.count(r.next)) {
+      offset[r.next] = offset[r.run] + r.t;
+      out.runs.push_back(r.next);
+    }
+  }
+  if (!out.runs.empty()) out.run = out.runs.front();
+  std::map<std::string, std::size_t> position;
+  for (std::size_t k = 0; k < out.runs.size(); ++k) position[out.runs[k]] = k;
   struct Seen {
     const TraceRecord* start = nullptr;
     const TraceRecord* end = nullptr;
     int start_seq = -1, end_seq = -1;
   };
-  std::map<int, Seen> steps;
+  std::map<std::pair<std::size_t, int>, Seen> steps;  // (place in the chain, step)
   int seq = 0;
   for (const auto& r : records) {
-    if (out.run.empty()) out.run = r.run;
-    if (r.run != out.run) {
-      out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": the trace mixes runs " + out.run + " and " + r.run);
+    if (r.event == "replan") continue;
+    const auto at = position.find(r.run);
+    if (at == position.end()) {
+      out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": the trace mixes runs " + out.run + " and " + r.run +
+                             " (no replan line of the chain names it)");
       continue;
     }
+    Seen& s = steps[{at->second, r.step}];
     if (r.event == "start") {
-      if (steps[r.step].start) {
+      if (s.start) {
         out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": step " + std::to_string(r.step) + " started twice");
         continue;
       }
-      steps[r.step].start = &r;
-      steps[r.step].start_seq = seq++;
+      s.start = &r;
+      s.start_seq = seq++;
     } else if (r.event == "end") {
-      steps[r.step].end = &r;
-      steps[r.step].end_seq = seq++;
+      s.end = &r;
+      s.end_seq = seq++;
     }
   }
   pddl::GroundPlan plan;
-  for (auto& [id, s] : steps) {
+  for (auto& [key, s] : steps) {
     if (!s.start) continue;
+    const auto [place, id] = key;
     if (!s.end) {
+      if (place + 1 < out.runs.size()) {
+        out.undone.push_back("step " + std::to_string(id) + " (" + s.start->action + ") of run " + s.start->run);
+        continue;
+      }
       out.problems.push_back(trace_name + ":" + std::to_string(s.start->line) + ": step " + std::to_string(id) + " (" + s.start->action +
                              ") started and never ended");
       continue;
     }
+    const double shift = offset.at(out.runs[place]);
     pddl::SourceLoc loc{pddl::make_source(trace_name, ""), s.start->line, 1};
     auto [action, args] = task.resolve_step(s.start->action, s.start->args, loc);
     pddl::GroundStep g;
     g.index = id;
     g.line = s.start->line;
-    g.start = s.start->t;
+    g.start = shift + s.start->t;
     g.duration = s.end->t - s.start->t;
     g.text = task.describe_action(*action, args);
     g.action = task.ground(*action, args);

@@ -3,6 +3,7 @@
 // bound of the realised durations.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <cmath>
 #include <fstream>
@@ -262,6 +263,61 @@ TEST(CheckTrace, CatchesAStepStartedBeforeAThreatWasResolved) {
   ASSERT_FALSE(c.ok());
   EXPECT_EQ(c.result.violations.front().kind, pddl::Violation::Kind::over_all);
   EXPECT_EQ(c.result.violations.front().step, 0);
+}
+
+// A run whose step failed, replanned: the trace holds run A (its failed step started and never
+// ended), a replan line naming run B, then run B on a clock of its own. The chain replays as one
+// execution: B after A's end, the failed step left out (the replanner took it to be undone).
+TEST(CheckTrace, AReplannedChainReplaysAsOneExecution) {
+  const char* problem = "(define (problem t) (:domain tokens) (:objects t0 t1 t2 t3 - token) (:init (has t0)) (:goal (has t2)))";
+  auto b = test::build(test::kTokensDomain, problem, "0: (make t0 t1) [1]\n1.001: (take t1 t2) [1]\n");
+  const std::string a = "aaaaaaaa-0000-4000-8000-000000000001", bb = "bbbbbbbb-0000-4000-8000-000000000002";
+  auto line = [](const std::string& run, const std::string& event, int step, const std::string& action, const std::string& args, double t) {
+    return "{\"run\":\"" + run + "\",\"event\":\"" + event + "\",\"step\":" + std::to_string(step) + ",\"action\":\"" + action +
+           "\",\"args\":[" + args + "],\"agent\":\"r1\",\"plan_start\":0,\"plan_duration\":1,\"t\":" + std::to_string(t) + "}\n";
+  };
+  // take deletes (has t1) at its start and fails; the new plan makes t2 from t1, which holds
+  // only because the failed take is left out.
+  const std::string run_a = line(a, "start", 0, "make", "\"t0\",\"t1\"", 0.0) + line(a, "end", 0, "make", "\"t0\",\"t1\"", 1.0) +
+                            line(a, "start", 1, "take", "\"t1\",\"t2\"", 1.001) +
+                            "{\"run\":\"" + a + "\",\"event\":\"fail\",\"step\":1,\"action\":\"take\",\"args\":[\"t1\",\"t2\"],\"agent\":\"r1\","
+                            "\"plan_start\":1.001,\"plan_duration\":1,\"t\":1.5,\"message\":\"gripper\"}\n";
+  const std::string replan = "{\"event\":\"replan\",\"run\":\"" + a + "\",\"next\":\"" + bb + "\",\"step\":1,\"t\":1.5,\"message\":\"x\"}\n";
+  auto run_b = [&](const std::string& from) {
+    return line(bb, "start", 0, "make", from, 0.1) + line(bb, "end", 0, "make", from, 1.1);
+  };
+  namespace fs = std::filesystem;
+  auto check_text = [&](const std::string& text) {
+    const fs::path tmp = fs::temp_directory_path() / ("parex-chain-" + std::to_string(::getpid()) + ".jsonl");
+    {
+      std::ofstream out(tmp);
+      out << text;
+    }
+    auto c = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
+    fs::remove(tmp);
+    return c;
+  };
+  const auto ok = check_text(run_a + replan + run_b("\"t1\",\"t2\""));
+  EXPECT_TRUE(ok.ok()) << (ok.problems.empty() ? (ok.result.violations.empty() ? "" : ok.result.violations.front().condition) : ok.problems.front());
+  EXPECT_EQ(ok.runs, (std::vector<std::string>{a, bb}));
+  EXPECT_EQ(ok.steps, 2u);  // make of A, make of B; the failed take left out
+  ASSERT_EQ(ok.undone.size(), 1u);
+  EXPECT_NE(ok.undone.front().find("step 1 (take)"), std::string::npos);
+  // Run A alone never reaches the goal, and its failed step never ended.
+  const auto alone = check_text(run_a);
+  EXPECT_FALSE(alone.ok());
+  ASSERT_FALSE(alone.problems.empty());
+  EXPECT_NE(alone.problems.front().find("started and never ended"), std::string::npos);
+  // B's step needs what nothing made (has t3): a violation, at B's START in the chain's time.
+  const auto bad = check_text(run_a + replan + run_b("\"t3\",\"t2\""));
+  ASSERT_FALSE(bad.ok());
+  ASSERT_FALSE(bad.result.violations.empty());
+  EXPECT_EQ(bad.result.violations.front().kind, pddl::Violation::Kind::at_start);
+  EXPECT_NEAR(bad.result.violations.front().time, 1.6, 1e-9);
+  // Without the replan line, B is another run mixed in, as before.
+  const auto mixed = check_text(run_a + run_b("\"t1\",\"t2\""));
+  ASSERT_FALSE(mixed.ok());
+  EXPECT_TRUE(std::any_of(mixed.problems.begin(), mixed.problems.end(), [](const std::string& p) { return p.find("mixes runs") != std::string::npos; }));
 }
 
 TEST(Failure, AStepThatOverrunsIsCancelledAndFailsTheRun) {

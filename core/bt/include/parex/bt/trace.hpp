@@ -35,6 +35,7 @@ struct TraceRecord {
   std::string message;
   double work = -1;  // done: the agent's own working time, plan seconds
   double plan_start = -1, plan_duration = -1;  // the step as planned
+  std::string next;  // replan: the run that continues this one
   int line = 0;
 };
 
@@ -44,11 +45,17 @@ std::vector<TraceRecord> read_trace(const std::string& path);
 // Replays a trace's START and END times through the knowledge base (durations as realised):
 // every condition that did not hold when it was required. Steps that started but never ended
 // are listed; a step started twice is a violation too.
+// A chain of runs (a run replanned after a failure: the "replan" line names the next run) is
+// replayed as one execution: each run from where the last left the world, its times after the
+// plan time the last one ended at. The steps a replanned run started and never ended (the
+// failed one, those cancelled with it) are left out, as the replanner took them to be undone.
 struct TraceCheck {
   pddl::CheckResult result;
   std::vector<std::string> problems;  // located lines: never ended, started twice, mixed runs
   std::size_t steps = 0;
-  std::string run;
+  std::string run;                 // the first run
+  std::vector<std::string> runs;   // the chain, the first run first
+  std::vector<std::string> undone;  // the steps left out: "step 4 (pick r1 a) of run R"
   bool ok() const { return result.violations.empty() && problems.empty(); }
 };
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name);
