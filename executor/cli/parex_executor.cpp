@@ -39,6 +39,7 @@ struct Flags {
   std::size_t keep_runs = 100;
   double overrun = 0.0;
   std::vector<std::string> overrides;
+  std::vector<std::string> sim_fail_on;  // --sim: steps matching these patterns fail
   std::uint64_t seed = 1;
   bool sim = false, quiet = false, serve = false, no_bid_ahead = false, no_batch_award = false, no_batch_calls = false;
   std::string name, trace_dir;
@@ -165,23 +166,85 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     }
     model.overrides[o.substr(0, eq)] = v;
   }
+  std::vector<bus::Capability> fail_on;
+  for (const auto& pattern : f.sim_fail_on) fail_on.push_back(bus::parse_capability(pattern));
+  // With --replan, as over DDS: a run whose step failed is planned again from the state it left
+  // (what runs on other robots finishes first), and the new plan runs under a new run id, in
+  // virtual time from where the last run ended.
+  const dispatch::ReplanPolicy policy = replan_policy(f);
+  const std::string domain_text = policy.enabled() ? pddl::load_source(f.domain)->text : "";
+  const pddl::LoadedPlan* current = &loaded;
+  const graph::PlanGraph* current_graph = &g;
+  std::optional<pddl::LoadedPlan> replanned;
+  std::optional<graph::PlanGraph> replanned_graph;
+  std::vector<std::string> avoid;
   sim::SimRunOptions o;
   o.mode = bt::parse_mode(f.mode);
   o.builder = f.builder;
   o.overrun = f.overrun;
-  o.durations = model.draw(loaded.ground, f.seed);
+  o.finish_running = policy.enabled();
   o.trace = trace;
   o.run_id = bt::new_run_id();
   if (monitor.wanted()) o.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
   fmt::print(stderr, "run {}\n", o.run_id);
   std::fflush(stderr);
-  const sim::SimRun run = sim::simulate(loaded.task, loaded.ground, g, o);
-  if (!f.quiet) {
-    fmt::print("mode {} ({}), {} steps, virtual time, durations {} seed {}\n", f.mode, o.mode == bt::Mode::bt ? f.builder : "no tree",
-               loaded.ground.steps.size(), f.durations, f.seed);
+  for (int attempt = 0;; ++attempt) {
+    o.durations = model.draw(current->ground, f.seed + static_cast<std::uint64_t>(attempt));
+    o.fail_steps.clear();
+    for (std::size_t s = 0; s < current->ground.steps.size(); ++s) {
+      const auto& step = current->ground.steps[s];
+      std::vector<std::string> args;
+      for (auto a : step.action.args) args.push_back(current->task.object_name(a));
+      for (const auto& c : fail_on)
+        if (bus::matches(c, step.action.schema->name, args)) o.fail_steps[static_cast<int>(s)] = "--fail-on " + bus::to_string(c);
+    }
+    const sim::SimRun run = sim::simulate(current->task, current->ground, *current_graph, o);
+    if (!f.quiet) {
+      fmt::print("mode {} ({}), {} steps, virtual time, durations {} seed {}\n", f.mode, o.mode == bt::Mode::bt ? f.builder : "no tree",
+                 current->ground.steps.size(), f.durations, f.seed + static_cast<std::uint64_t>(attempt));
+    }
+    print_summary(run.metrics, run.result);
+    if (run.result.success || !policy.enabled() || run.result.failed_step < 0) return run.result.success ? 0 : 1;
+    if (attempt >= policy.max_replans) {
+      fmt::print("not replanning again: --max-replans {} reached\n", policy.max_replans);
+      return 1;
+    }
+    const auto& failed = current->ground.steps[static_cast<std::size_t>(run.result.failed_step)];
+    avoid.push_back(failed.text);
+    const auto q = dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt);
+    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed.text, policy.planner);
+    std::fflush(stdout);
+    planner::ReplanResult p;
+    try {
+      p = planner::replan(q);
+    } catch (const std::exception& e) {
+      p.message = e.what();
+    }
+    if (!p.ok) {
+      fmt::print("FAILED to replan: {}\n", p.message);
+      return 1;
+    }
+    try {
+      replanned_graph.reset();  // it refers to the plan replaced next
+      replanned.emplace(pddl::load_plan_texts(f.domain, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
+      replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
+    } catch (const std::exception& e) {
+      fmt::print("FAILED to replan: the new plan does not load: {}\n", e.what());
+      return 1;
+    }
+    current = &*replanned;
+    current_graph = &*replanned_graph;
+    const std::string next = bt::new_run_id();
+    if (trace) {
+      *trace << dispatch::replan_trace_line(o.run_id, next, run.result.failed_step, run.plan_time,
+                                            "step " + std::to_string(run.result.failed_step) + " " + failed.text + " failed; " + p.message)
+             << std::endl;
+    }
+    fmt::print("replanned: {} as run {}\n", p.message, next);
+    fmt::print(stderr, "run {} (replans {})\n", next, o.run_id);
+    monitor.follow(*current_graph, 1.0);
+    o.run_id = next;
   }
-  print_summary(run.metrics, run.result);
-  return run.result.success ? 0 : 1;
 }
 
 // The participant every DDS mode uses: --dds, --domain-id, --partition, --lease.
@@ -443,7 +506,7 @@ int main(int argc, char** argv) {
   dds->add_option("--on-agent-loss", f.on_agent_loss, "when the agent running a step is lost: rebid (to the others) or fail")
       ->check(CLI::IsMember({"rebid", "fail"}))
       ->capture_default_str();
-  auto* replan = app.add_option_group("Replanning", "when a step fails (over DDS): plan again from the state the run left");
+  auto* replan = app.add_option_group("Replanning", "when a step fails (over DDS or --sim): plan again from the state the run left");
   auto* replan_opt = replan->add_option("--replan", f.replan,
                                         "plan again with PLANNER (builtin when none is named; popf, optic, tfd, lpg, fd, cmd:TEMPLATE) "
                                         "and go on with the new plan; what failed is left out of it")
@@ -482,6 +545,15 @@ int main(int argc, char** argv) {
   sim->add_option("--durations", f.durations, "paper: N(3/4 t, 1/8 t) as in the paper's evaluation; fixed: as planned")
       ->check(CLI::IsMember({"paper", "fixed"}))
       ->capture_default_str();
+  sim->add_option("--fail-on", f.sim_fail_on, "PATTERN (\"move r1 * *\"): the steps it matches fail halfway, as parex-agent --fail-on (repeatable)")
+      ->check([](const std::string& v) {
+        try {
+          parex::bus::parse_capability(v);
+          return std::string();
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+      });
   sim->add_option("--duration", f.overrides, "ACTION=SECONDS: every step of this action takes exactly that long (repeatable)")->allow_extra_args(false);
   try {
     app.parse(argc, argv);
@@ -490,8 +562,8 @@ int main(int argc, char** argv) {
   }
   if (!f.sim) cli::warn_if_ephemeral_ports("parex-executor", f.domain_id);
   if (replan_opt->count() && f.replan.empty()) f.replan = "builtin";
-  if (!f.replan.empty() && f.sim) {
-    fmt::print(stderr, "parex-executor: error: --replan works with runs over DDS (one-shot or --serve), not with --sim\n");
+  if (!f.sim_fail_on.empty() && !f.sim) {
+    fmt::print(stderr, "parex-executor: error: --fail-on fails simulated steps (--sim); over DDS, give it to the agent (parex-agent --fail-on)\n");
     return 2;
   }
   if (f.serve != f.domain.empty() || (!f.serve && (f.problem.empty() || f.plan.empty()))) {

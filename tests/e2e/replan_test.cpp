@@ -148,3 +148,35 @@ TEST(Replan, WhatAnotherRobotIsDoingFinishesAndIsNotDoneAgain) {
   fs::remove(trace);
 }
 
+
+// --sim replans with the same loop, in virtual time: --fail-on fails the simulated step.
+TEST(Replan, InVirtualTimeAFailedStepIsPlannedAroundAndTheChainChecks) {
+  const auto trace = temp_file("sim.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor", {(kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
+                                                     (kReplan / "plan.plan").string(), "--sim", "--durations", "fixed", "--fail-on",
+                                                     "move r home depot", "--replan", "--trace", trace.string()});
+  const std::string out = exec.read_all(60s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("replanning from the state at 1.000 plan s without (move r home depot)"), std::string::npos) << out;
+  EXPECT_NE(out.find("replanned: 2 step(s)"), std::string::npos) << out;
+  std::vector<std::string> runs;
+  for (const auto& r : bt::read_trace(trace.string()))
+    if (r.event != "replan" && (runs.empty() || runs.back() != r.run)) runs.push_back(r.run);
+  EXPECT_EQ(runs.size(), 2u);
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
+                                                  trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find("OK: 2 steps of 2 runs replanned in a chain"), std::string::npos) << verdict;
+  fs::remove(trace);
+  // Without --replan the failure ends the run; --fail-on is refused over DDS (the agent has its own).
+  test::ChildProcess plain(kBin + "/parex-executor", {(kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
+                                                      (kReplan / "plan.plan").string(), "--sim", "--fail-on", "move r home depot"});
+  const std::string failed = plain.read_all(30s);
+  EXPECT_EQ(plain.wait_exit(10s).value_or(-1), 1) << failed;
+  EXPECT_EQ(failed.find("replanning"), std::string::npos) << failed;
+  test::ChildProcess refused(kBin + "/parex-executor", {(kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
+                                                        (kReplan / "plan.plan").string(), "--fail-on", "move r home depot"});
+  const std::string why = refused.read_all(30s);  // (the error goes to stderr)
+  EXPECT_EQ(refused.wait_exit(10s).value_or(-1), 2) << why;
+}

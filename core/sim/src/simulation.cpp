@@ -110,6 +110,8 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   }
   out.result = runtime.run(ro);
   out.metrics = bt::measure(g, out.result.steps);
+  out.knowledge = runtime.knowledge();
+  out.plan_time = fleet.now();
   return out;
 }
 

@@ -12,10 +12,7 @@
 
 namespace parex::dispatch {
 
-namespace {
-
-// A JSON Lines record of a replan in the trace: the run that failed, the run that continues it.
-std::string replan_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
+std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
   nlohmann::ordered_json j;
   j["event"] = "replan";
   j["run"] = run;
@@ -26,7 +23,26 @@ std::string replan_line(const std::string& run, const std::string& next, int ste
   return j.dump();
 }
 
-}  // namespace
+planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& r, const pddl::KnowledgeBase& state, double now,
+                                      const std::vector<std::string>& avoid, const ReplanPolicy& policy, const std::string& domain_path,
+                                      const std::string& domain_text, int attempt) {
+  planner::ReplanRequest q;
+  q.domain_path = domain_path;
+  q.domain_text = domain_text;
+  q.task = &plan.task;
+  q.plan = &plan.ground;
+  q.state = state;
+  for (std::size_t s = 0; s < r.steps.size(); ++s) {
+    if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
+  }
+  q.avoid = avoid;
+  q.now = now;
+  q.name = fmt::format("replan-{}", attempt + 1);
+  q.planner = policy.planner;
+  q.planner_path = policy.planner_path;
+  q.timeout = policy.timeout;
+  return q;
+}
 
 ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,
                                  PlanRunSettings rs, const DispatchOptions& options, const std::string& domain_path,
@@ -76,16 +92,8 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     // Plan from here: any step still interrupted undone, what failed avoided.
     const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
     avoid.push_back(failed.text);
-    planner::ReplanRequest q;
-    q.domain_path = domain_path;
-    q.domain_text = domain_text;
-    q.task = &current->task;
-    q.plan = &current->ground;
-    q.state = out.outcome.knowledge;
-    for (std::size_t s = 0; s < r.steps.size(); ++s) {
-      if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
-    }
-    q.avoid = avoid;
+    planner::ReplanRequest q =
+        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt);
     // Only what a live agent can do: a robot that was lost takes no step of the new plan.
     std::vector<bus::Capability> caps;
     for (const auto& a : d.agents())
@@ -95,11 +103,6 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
         return std::any_of(caps.begin(), caps.end(), [&](const bus::Capability& c) { return bus::matches(c, action, args); });
       };
     }
-    q.now = out.outcome.plan_time;
-    q.name = fmt::format("replan-{}", attempt + 1);
-    q.planner = policy.planner;
-    q.planner_path = policy.planner_path;
-    q.timeout = policy.timeout;
     note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed.text, policy.planner));
     planner::ReplanResult p;
     try {
@@ -131,7 +134,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     DispatchOptions next = options;
     next.run_id = bt::new_run_id();
     const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed.text + " failed";
-    if (rs.trace) *rs.trace << replan_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message) << std::endl;
+    if (rs.trace) *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message) << std::endl;
     // The failed run's last status names its successor.
     bus::PlanStatus ended = out.outcome.status;
     ended.message += bus::kReplannedAs + next.run_id;

@@ -89,6 +89,8 @@ struct SimRun {
   std::string run_id;
   bt::RunResult result;
   bt::RunMetrics metrics;
+  std::optional<pddl::KnowledgeBase> knowledge;  // the state the run left (a replan starts from it)
+  double plan_time = 0.0;                        // virtual time when it ended
 };
 
 // One in-process run in virtual time with zero dispatch latency.

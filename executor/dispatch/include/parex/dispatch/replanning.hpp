@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "parex/dispatch/plan_run.hpp"
+#include "parex/planner/replan.hpp"
 
 namespace parex::dispatch {
 
@@ -33,6 +34,18 @@ struct ReplannedRun {
   PlanRunOutcome outcome;         // the last run's
   std::vector<std::string> runs;  // every run id, the first one first
 };
+
+// The trace line that links a failed run to the run that continues it:
+// {"event":"replan","run":OLD,"next":NEW,"step":FAILED,"t":PLAN_TIME,"message":...}.
+std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message);
+
+// What the planner is asked after `result` failed in `plan`, the run having ended at plan time
+// `now` in `state`: the original goal from there, the steps it started and never ended undone,
+// the ground actions in `avoid` (the failed ones so far) kept out; `can_run`, when set, what a
+// live agent can do. `attempt`: 0 for the first replan of a chain.
+planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& result, const pddl::KnowledgeBase& state,
+                                      double now, const std::vector<std::string>& avoid, const ReplanPolicy& policy,
+                                      const std::string& domain_path, const std::string& domain_text, int attempt);
 
 // Runs the plan; with the policy enabled, a failed step leads to replanning as above. `options`
 // are the dispatcher's for each new run (its run_id is replaced). A run cancelled through
