@@ -134,12 +134,14 @@ dispatch::ReplanPolicy replan_policy(const Flags& f) {
   return p;
 }
 
-void print_summary(const bt::RunMetrics& m, const bt::RunResult& r) {
+// `ended`: the plan time the run ended at (a failed run's last happening may be long before).
+void print_summary(const bt::RunMetrics& m, const bt::RunResult& r, double ended) {
   if (!r.success) {
     // The bound needs every step's realised duration: an unfinished run has none.
     int done = 0;
     for (const auto& s : r.steps) done += s.state == bt::StepState::succeeded;
-    fmt::print("ran {:.3f} plan s, {} of {} steps succeeded (no bound: the run did not complete)\n", m.makespan, done, r.steps.size());
+    fmt::print("ran {:.3f} plan s, {} of {} steps succeeded (no bound: the run did not complete)\n", std::max(m.makespan, ended), done,
+               r.steps.size());
     fmt::print("FAILED: {}\n", r.failure);
     return;
   }
@@ -203,7 +205,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
       fmt::print("mode {} ({}), {} steps, virtual time, durations {} seed {}\n", f.mode, o.mode == bt::Mode::bt ? f.builder : "no tree",
                  current->ground.steps.size(), f.durations, f.seed + static_cast<std::uint64_t>(attempt));
     }
-    print_summary(run.metrics, run.result);
+    print_summary(run.metrics, run.result, run.plan_time);
     if (run.result.success || !policy.enabled() || run.result.failed_step < 0) return run.result.success ? 0 : 1;
     if (attempt >= policy.max_replans) {
       fmt::print("not replanning again: --max-replans {} reached\n", policy.max_replans);
@@ -375,7 +377,7 @@ int run_dds(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
       fmt::print("mode {} ({}), {} steps over {} (domain {}), time scale {}\n", f.mode, rs.run.mode == bt::Mode::bt ? f.builder : "no tree",
                  total, f.vendor, f.domain_id, f.time_scale);
     }
-    print_summary(out.metrics, out.result);
+    print_summary(out.metrics, out.result, out.plan_time);
   };
   hooks.on_note = [](const std::string& line) {
     fmt::print("{}\n", line);
