@@ -5,13 +5,16 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <thread>
 
 #include "child_process.hpp"
 #include "netns.hpp"
 #include "parex/bt/trace.hpp"
+#include "parex/pddl/loader.hpp"
 #include "e2e_support.hpp"
 
 using namespace parex;
@@ -77,3 +80,43 @@ TEST(MultiHost, LinkCutWhileAStepRunsCompletesWithNothingRunTwice) {
   EXPECT_NE(agent_out.find("stopped after 1 step(s)"), std::string::npos) << agent_out;
   if (!HasFailure()) fs::remove(trace);
 }
+
+// Robots on Wi-Fi: each side of the link drops a fifth of the UDP it sends (PAREX_TEST_LOSS
+// overrides the share). The SciRoc run for two robots completes with every step started and
+// ended exactly once, on both vendors; the executor's summary (its overhead over the bound)
+// is printed for the record, not asserted (a benchmark's business).
+class LossyLink : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LossyLink, TwentyPercentUdpLossEachWayCompletesWithEveryStepOnce) {
+  const std::string vendor = GetParam();
+  std::string why;
+  auto rig = test::NetnsRig::create(2, vendor == "fastdds" ? 203 : 204, why);
+  if (!rig) GTEST_SKIP() << why;
+  const char* env = std::getenv("PAREX_TEST_LOSS");
+  const double share = env ? std::atof(env) : 0.2;
+  if (share > 0 && !rig->lose(1, share, why)) GTEST_SKIP() << why;
+  const int domain = vendor == "fastdds" ? 9 : 10;
+  const fs::path trace = fs::temp_directory_path() / ("parex-lossy-" + vendor + "-" + std::to_string(::getpid()) + ".jsonl");
+  const auto sciroc = fs::path(PAREX_SOURCE_DIR) / "configs" / "sciroc";
+  auto agents = start_in(*rig, 1, {kBin + "/parex-agent", "--fleet", (sciroc / "fleet.yaml").string(), "--id", "robot1", "robot2", "diners",
+                                   "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale", "0.1", "--durations", "fixed"});
+  auto exec = start_in(*rig, 0, {kBin + "/parex-executor", (sciroc / "domain.pddl").string(), (sciroc / "problem-2.pddl").string(),
+                                 (sciroc / "plan-2.plan").string(), "--dds", vendor, "--domain-id", std::to_string(domain), "--time-scale",
+                                 "0.1", "--wait-agents", "3", "--agent-timeout", "60", "--trace", trace.string(), "-q"});
+  const std::string out = exec->read_all(180s);
+  ASSERT_EQ(exec->wait_exit(10s).value_or(-1), 0) << out;
+  std::map<int, int> starts, ends;
+  for (const auto& r : bt::read_trace(trace.string())) {
+    if (r.event == "start") ++starts[r.step];
+    if (r.event == "end") ++ends[r.step];
+  }
+  const auto plan = pddl::load_plan_files((sciroc / "domain.pddl").string(), (sciroc / "problem-2.pddl").string(), (sciroc / "plan-2.plan").string());
+  EXPECT_EQ(starts.size(), plan.ground.steps.size());
+  for (const auto& [step, n] : starts) EXPECT_EQ(n, 1) << "step " << step << " started " << n << " times";
+  for (const auto& [step, n] : ends) EXPECT_EQ(n, 1) << "step " << step << " ended " << n << " times";
+  EXPECT_EQ(ends.size(), starts.size());
+  std::cout << vendor << " at " << share * 100 << " % loss each way: " << out.substr(out.find("makespan") == std::string::npos ? 0 : out.find("makespan"));
+  if (!HasFailure()) fs::remove(trace);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, LossyLink, ::testing::Values("fastdds", "cyclonedds"), [](const auto& info) { return std::string(info.param); });

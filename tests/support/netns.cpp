@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -77,6 +78,29 @@ void NetnsRig::cut(int host) {
   const auto& [a, b] = links_[static_cast<std::size_t>(host - 1)];
   run(ip_ + " -n " + names_[0] + " link set " + a + " down");
   run(ip_ + " -n " + names_[static_cast<std::size_t>(host)] + " link set " + b + " down");
+}
+
+bool NetnsRig::lose(int host, double share, std::string& why) {
+  if (iptables_.empty()) {
+    for (const char* p : {"/usr/sbin/iptables", "/sbin/iptables", "/usr/bin/iptables"})
+      if (access(p, X_OK) == 0) iptables_ = p;
+  }
+  if (iptables_.empty()) {
+    why = "no iptables (Debian's iptables package) to drop packets with";
+    return false;
+  }
+  const auto& [a, b] = links_[static_cast<std::size_t>(host - 1)];
+  char p[32];
+  std::snprintf(p, sizeof p, "%.4f", share);
+  for (const auto& [ns, dev] : {std::pair{names_[0], a}, std::pair{names_[static_cast<std::size_t>(host)], b}}) {
+    const std::string cmd = ip_ + " netns exec " + ns + " " + iptables_ + " -A OUTPUT -o " + dev + " -p udp -m statistic --mode random --probability " +
+                            p + " -j DROP";
+    if (run(cmd) != 0) {
+      why = "iptables could not add a rule in " + ns + " (" + cmd + ")";
+      return false;
+    }
+  }
+  return true;
 }
 
 void NetnsRig::restore(int host) {

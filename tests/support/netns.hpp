@@ -22,6 +22,10 @@ class NetnsRig {
   const std::string& ns(int host) const { return names_[static_cast<std::size_t>(host)]; }
   void cut(int host);      // the link between `host` and host 0 goes down
   void restore(int host);  // and up again
+  // Each side of the link between `host` and host 0 drops this share (0..1) of the UDP it sends,
+  // at random (iptables' statistic match; the kernel here has no netem). False, with the reason
+  // in `why`, where iptables cannot do it.
+  bool lose(int host, double share, std::string& why);
   // The program and arguments that run `argv` inside `host` with the vendors' default
   // discovery (Fast DDS over UDP only, so shared memory cannot bypass the link).
   std::pair<std::string, std::vector<std::string>> command(int host, const std::vector<std::string>& argv) const;
@@ -29,6 +33,7 @@ class NetnsRig {
  private:
   NetnsRig() = default;
   std::string ip_;
+  std::string iptables_;
   std::vector<std::string> names_;
   std::vector<std::pair<std::string, std::string>> links_;  // (veth in host 0, veth in host k)
   std::string udp_profile_;

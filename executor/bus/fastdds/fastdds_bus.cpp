@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <set>
@@ -310,6 +311,22 @@ template <> struct Wire<KnowledgeState> { using type = parex::KnowledgeState; us
 
 // --- QoS presets ---------------------------------------------------------------------------
 
+// The reliable writers' heartbeat period: 100 ms, or PAREX_FASTDDS_HEARTBEAT_MS (1 .. 10000).
+std::chrono::milliseconds heartbeat_period() {
+  static const std::chrono::milliseconds period = [] {
+    const char* v = std::getenv("PAREX_FASTDDS_HEARTBEAT_MS");
+    if (!v || !*v) return std::chrono::milliseconds(100);
+    char* end = nullptr;
+    const long ms = std::strtol(v, &end, 10);
+    if (*end != '\0' || ms < 1 || ms > 10000) {
+      spdlog::warn("PAREX_FASTDDS_HEARTBEAT_MS={}: expected milliseconds from 1 to 10000; using 100", v);
+      return std::chrono::milliseconds(100);
+    }
+    return std::chrono::milliseconds(ms);
+  }();
+  return period;
+}
+
 template <class Qos>
 void apply_common(Qos& q, const TopicSpec& spec, std::chrono::milliseconds lease) {
   q.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
@@ -363,7 +380,11 @@ class FastWriter final : public Writer<T> {
       q.endpoint().history_memory_policy = fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
     }
     // docs/dds.md, interoperability 1: a 3 s heartbeat makes late-joining Cyclone readers wait for history.
-    q.reliable_writer_qos().times.heartbeatPeriod = to_duration(std::chrono::milliseconds(100));
+    // It also bounds what a lost sample costs: the reader asks for it again only when a
+    // heartbeat shows it missing. Fast DDS 2.9 heartbeats every writer that holds history at
+    // this period, acknowledged or not, so a shorter one costs a fleet of many writers dearly
+    // (docs/dds.md, lossy links: PAREX_FASTDDS_HEARTBEAT_MS).
+    q.reliable_writer_qos().times.heartbeatPeriod = to_duration(heartbeat_period());
     // A heartbeat piggybacked on every fragment of a large sample announces it before it is
     // complete; Cyclone DDS 0.10 then acknowledged it early and dropped it once reassembled
     // (samples of ~100 kB and more from Fast DDS to Cyclone were lost in about half the runs).
