@@ -211,10 +211,11 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
       fmt::print("not replanning again: --max-replans {} reached\n", policy.max_replans);
       return 1;
     }
-    const auto& failed = current->ground.steps[static_cast<std::size_t>(run.result.failed_step)];
-    avoid.push_back(failed.text);
+    // A copy: the plan it belongs to is replaced below.
+    const std::string failed = current->ground.steps[static_cast<std::size_t>(run.result.failed_step)].text;
+    avoid.push_back(failed);
     const auto q = dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt);
-    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed.text, policy.planner);
+    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed, policy.planner);
     std::fflush(stdout);
     planner::ReplanResult p;
     try {
@@ -239,7 +240,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     const std::string next = bt::new_run_id();
     if (trace) {
       *trace << dispatch::replan_trace_line(o.run_id, next, run.result.failed_step, run.plan_time,
-                                            "step " + std::to_string(run.result.failed_step) + " " + failed.text + " failed; " + p.message)
+                                            "step " + std::to_string(run.result.failed_step) + " " + failed + " failed; " + p.message)
              << std::endl;
     }
     fmt::print("replanned: {} as run {}\n", p.message, next);

@@ -95,6 +95,7 @@ void FleetSimulator::run_next(Agent& a) {
     f.kind = Message::Kind::finish;
     f.agent = a.spec.id;
     f.step = w.call.step;
+    f.work = w.id;
     send(w.call.expected_duration * a.spec.slowness, f);
   }
 }
@@ -119,7 +120,7 @@ void FleetSimulator::handle(const Message& m) {
     }
     case Message::Kind::assign: {
       Agent& a = agents_.at(m.agent);
-      a.work.push_back(Work{m.call, m.reserve, false, 0.0});
+      a.work.push_back(Work{m.call, m.reserve, false, 0.0, ++next_work_});
       run_next(a);
       return;
     }
@@ -138,7 +139,7 @@ void FleetSimulator::handle(const Message& m) {
     }
     case Message::Kind::finish: {
       Agent& a = agents_.at(m.agent);
-      const auto it = std::find_if(a.work.begin(), a.work.end(), [&](const Work& w) { return w.call.step == m.step && w.running; });
+      const auto it = std::find_if(a.work.begin(), a.work.end(), [&](const Work& w) { return w.id == m.work && w.running; });
       if (it == a.work.end()) return;  // cancelled meanwhile
       a.work.erase(it);
       Message d;
@@ -334,6 +335,8 @@ void FleetSimulator::cancel(int step) {
       policy_.uncount_asked(w->second);
       w = windows_.erase(w);
     }
+    // Closed and not awarded yet (the runtime acts between the events of an instant).
+    closed_.erase(std::remove_if(closed_.begin(), closed_.end(), [&](const Window& w) { return w.call.step == step; }), closed_.end());
     return;
   }
   Message m;

@@ -90,8 +90,9 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
       rs.plans->write(s);
     }
     // Plan from here: any step still interrupted undone, what failed avoided.
-    const auto& failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)];
-    avoid.push_back(failed.text);
+    // A copy: the plan it belongs to is replaced below.
+    const std::string failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)].text;
+    avoid.push_back(failed);
     planner::ReplanRequest q =
         replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt);
     // Only what a live agent can do: a robot that was lost takes no step of the new plan.
@@ -103,7 +104,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
         return std::any_of(caps.begin(), caps.end(), [&](const bus::Capability& c) { return bus::matches(c, action, args); });
       };
     }
-    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed.text, policy.planner));
+    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed, policy.planner));
     planner::ReplanResult p;
     try {
       p = planner::replan(q);
@@ -133,7 +134,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
 
     DispatchOptions next = options;
     next.run_id = bt::new_run_id();
-    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed.text + " failed";
+    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed + " failed";
     if (rs.trace) *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message) << std::endl;
     // The failed run's last status names its successor.
     bus::PlanStatus ended = out.outcome.status;

@@ -183,6 +183,11 @@ TEST_P(SkipOwn, AReaderGetsNoSampleOfItsOwnParticipantAndEveryOtherGetsThem) {
   auto h = own.handlers();
   h.skip_own = true;
   auto own_reader = own_bus->reader<bus::ActionStatus>(h);
+  // The dispatcher's status reader is a rotating one: it must pass skip_own on to the readers it makes.
+  test::Collector<bus::ActionStatus> rotating;
+  auto hr = rotating.handlers();
+  hr.skip_own = true;
+  bus::RotatingReader<bus::ActionStatus> rotating_reader(*own_bus, 4, [](const bus::ActionStatus& s) { return s.run_id; }, hr);
   test::Collector<bus::ActionStatus> all_here;  // a reader of the same participant that does not skip
   auto all_here_reader = own_bus->reader<bus::ActionStatus>(all_here.handlers());
   auto own_writer = own_bus->writer<bus::ActionStatus>();
@@ -203,8 +208,11 @@ TEST_P(SkipOwn, AReaderGetsNoSampleOfItsOwnParticipantAndEveryOtherGetsThem) {
   auto late_reader = other_bus->reader<bus::ActionStatus>(late.handlers());
   ASSERT_TRUE(late.wait_for(20, 20s)) << "a late joiner elsewhere: " << late.samples().size() << " of 20";
   std::this_thread::sleep_for(300ms);  // an own sample would have come by now
+  ASSERT_TRUE(rotating.wait_for(10, 20s)) << "a rotating reader: " << rotating.samples().size() << " of 10";
   for (const auto& s : own.samples()) EXPECT_EQ(s.call_id, "other") << "step " << s.step_id << " came back to its own participant";
+  for (const auto& s : rotating.samples()) EXPECT_EQ(s.call_id, "other") << "step " << s.step_id << " came back to a rotating reader";
   EXPECT_EQ(own.samples().size(), 10u);
+  EXPECT_EQ(rotating.samples().size(), 10u);
   EXPECT_EQ(late.count_if([](const bus::ActionStatus& s) { return s.call_id == "own"; }), 10u);
 }
 

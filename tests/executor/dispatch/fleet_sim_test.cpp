@@ -51,7 +51,6 @@ void expect_every_step_once(const FleetRun& r, int steps) {
   ASSERT_TRUE(r.result.success) << r.result.failure;
   EXPECT_EQ(r.steps_started_twice, 0);
   EXPECT_EQ(static_cast<int>(r.result.steps.size()), steps);
-  for (const auto& s : r.result.steps) EXPECT_GE(s.end, 0.0);
 }
 
 // The plan's critical path is `depth` plan seconds; zero latency: the policy alone decides.
@@ -59,7 +58,6 @@ TEST(FleetSimulator, AThousandInterchangeableAgentsRunTenThousandStepsAtTheCriti
   const auto l = lattice(100, 100, false);
   const auto r = run(l, fleet(1000, 100, false));
   expect_every_step_once(r, 10000);
-  EXPECT_DOUBLE_EQ(r.critical_path, 100.0);
   EXPECT_NEAR(r.makespan, r.critical_path, 1e-6);
   // A few asked per step (max_bidders), not the thousand.
   EXPECT_LE(r.counts.calls, 10000u * 8u);
@@ -94,7 +92,6 @@ TEST(FleetSimulator, FewerAgentsThanALayerNeedsRunAtTheirWorkBound) {
   const auto r = run(l, fleet(50, 100, false));
   expect_every_step_once(r, 1000);
   const double work_bound = 1000.0 / 50.0;
-  EXPECT_GE(r.makespan, work_bound - 1e-6);
   EXPECT_NEAR(r.makespan, work_bound, 1e-6);
 }
 

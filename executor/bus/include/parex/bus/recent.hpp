@@ -223,6 +223,7 @@ class RotatingReader final : public Reader<T> {
       if (user_.on_sample) user_.on_sample(sample);
     };
     h.on_writer_lost = user_.on_writer_lost;
+    h.skip_own = user_.skip_own;
     return bus_.reader<T>(std::move(h));
   }
   // On a vendor thread, which holds the vendor reader's lock: only groups_mutex_ is taken

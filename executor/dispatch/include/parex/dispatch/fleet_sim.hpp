@@ -47,6 +47,9 @@ struct FleetSimCounts {
 class FleetSimulator final : public bt::Dispatcher, public bt::EventLoop {
  public:
   FleetSimulator(const std::vector<SimAgentSpec>& agents, FleetSimOptions options);
+  // Its policy reads this simulator's agents and clock: not copied, not moved.
+  FleetSimulator(const FleetSimulator&) = delete;
+  FleetSimulator& operator=(const FleetSimulator&) = delete;
 
   // As DdsDispatcher::begin: the run's step count and, per step, the steps whose END its START waits for.
   void begin(int steps, std::vector<std::vector<int>> after);
@@ -75,6 +78,7 @@ class FleetSimulator final : public bt::Dispatcher, public bt::EventLoop {
     int window = 0;
     double cost = 0.0;
     bool reserve = false;
+    std::uint64_t work = 0;  // finish: which piece of the agent's work ends
     bt::StepCall call;  // call, assign
   };
   struct Scheduled {
@@ -88,6 +92,7 @@ class FleetSimulator final : public bt::Dispatcher, public bt::EventLoop {
     bool held = false;
     bool running = false;
     double started = 0.0;
+    std::uint64_t id = 0;  // its finish names it: a step given again is other work
   };
   struct Agent {
     SimAgentSpec spec;
@@ -128,6 +133,7 @@ class FleetSimulator final : public bt::Dispatcher, public bt::EventLoop {
   std::map<int, int> starts_;   // by step
   std::deque<bt::StepEvent> ready_;
   int next_window_ = 0;
+  std::uint64_t next_work_ = 0;
   FleetSimCounts counts_;
 };
 
