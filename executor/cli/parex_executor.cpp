@@ -217,22 +217,13 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     const auto q = dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt);
     fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed, policy.planner);
     std::fflush(stdout);
-    planner::ReplanResult p;
-    try {
-      p = planner::replan(q);
-    } catch (const std::exception& e) {
-      p.message = e.what();
-    }
+    const planner::ReplanResult p = dispatch::plan_again(q);
     if (!p.ok) {
       fmt::print("FAILED to replan: {}\n", p.message);
       return 1;
     }
-    try {
-      replanned_graph.reset();  // it refers to the plan replaced next
-      replanned.emplace(pddl::load_plan_texts(f.domain, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
-      replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
-    } catch (const std::exception& e) {
-      fmt::print("FAILED to replan: the new plan does not load: {}\n", e.what());
+    if (const std::string why = dispatch::load_replanned(q, p, f.domain, domain_text, replanned, replanned_graph); !why.empty()) {
+      fmt::print("FAILED to replan: the new plan does not load: {}\n", why);
       return 1;
     }
     current = &*replanned;

@@ -44,6 +44,28 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
   return q;
 }
 
+planner::ReplanResult plan_again(const planner::ReplanRequest& q) {
+  planner::ReplanResult p;
+  try {
+    p = planner::replan(q);
+  } catch (const std::exception& e) {
+    p.message = e.what();
+  }
+  return p;
+}
+
+std::string load_replanned(const planner::ReplanRequest& q, const planner::ReplanResult& p, const std::string& domain_path,
+                           const std::string& domain_text, std::optional<pddl::LoadedPlan>& plan, std::optional<graph::PlanGraph>& graph) {
+  try {
+    graph.reset();  // it refers to the plan replaced next
+    plan.emplace(pddl::load_plan_texts(domain_path, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
+    graph.emplace(graph::PlanGraph::build(plan->task, plan->ground));
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
 ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loaded, const graph::PlanGraph& graph,
                                  PlanRunSettings rs, const DispatchOptions& options, const std::string& domain_path,
                                  const std::string& domain_text, const ReplanPolicy& policy, const ReplanHooks& hooks) {
@@ -105,12 +127,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
       };
     }
     note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed, policy.planner));
-    planner::ReplanResult p;
-    try {
-      p = planner::replan(q);
-    } catch (const std::exception& e) {
-      p.message = e.what();
-    }
+    const planner::ReplanResult p = plan_again(q);
     if (!p.ok) {
       note("FAILED to replan: " + p.message);
       publish_failed("replanning failed: " + p.message);
@@ -120,13 +137,9 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
       publish_failed("cancelled while replanning");
       return out;
     }
-    try {
-      replanned_graph.reset();  // it refers to the plan replaced next
-      replanned.emplace(pddl::load_plan_texts(domain_path, domain_text, q.name + ".pddl", p.problem_text, q.name + ".plan", p.plan_text));
-      replanned_graph.emplace(graph::PlanGraph::build(replanned->task, replanned->ground));
-    } catch (const std::exception& e) {
-      note(std::string("FAILED to replan: the new plan does not load: ") + e.what());
-      publish_failed(std::string("replanning failed: ") + e.what());
+    if (const std::string why = load_replanned(q, p, domain_path, domain_text, replanned, replanned_graph); !why.empty()) {
+      note("FAILED to replan: the new plan does not load: " + why);
+      publish_failed("replanning failed: " + why);
       return out;
     }
     current = &*replanned;

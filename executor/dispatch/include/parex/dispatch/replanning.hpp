@@ -47,6 +47,13 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
                                       double now, const std::vector<std::string>& avoid, const ReplanPolicy& policy,
                                       const std::string& domain_path, const std::string& domain_text, int attempt);
 
+// Asks the planner; a planner that throws is a failed replan, its message the reason.
+planner::ReplanResult plan_again(const planner::ReplanRequest& q);
+// Loads the plan `p` made for `q` into `plan` and builds its graph into `graph` (the old graph
+// is released first: it refers to the plan it replaces). Empty, or why the new plan does not load.
+std::string load_replanned(const planner::ReplanRequest& q, const planner::ReplanResult& p, const std::string& domain_path,
+                           const std::string& domain_text, std::optional<pddl::LoadedPlan>& plan, std::optional<graph::PlanGraph>& graph);
+
 // Runs the plan; with the policy enabled, a failed step leads to replanning as above. `options`
 // are the dispatcher's for each new run (its run_id is replaced). A run cancelled through
 // settings.cancel_requested is not replanned.
