@@ -157,8 +157,8 @@ std::vector<std::string> Policy::sooner_and_not_asked(const Auction& a, bool ahe
 
 // --- what to award ---
 
-double Policy::offer_cost(const Auction& a, double enabled, const std::string& agent, const Offer& offer, Slot* slot) const {
-  const Slot s = slot_for(agent, !a.starts_now(), enabled, a.call.expected_duration);
+double Policy::offer_cost(const Auction& a, double enabled, const Load* load, const Offer& offer, Slot* slot) const {
+  const Slot s = slot_in(load, !a.starts_now(), enabled, a.call.expected_duration);
   if (slot) *slot = s;
   return std::max(offer.cost, s.start + a.call.expected_duration);
 }
@@ -175,10 +175,10 @@ Decision Policy::decide(const Auction& w, const std::string* agent) const {
   const double enabled = enabled_for(w);  // once: it moves with the clock, and the bids compare at one time
   for (const auto& [id, offer] : w.bids) {
     if (agent && id != *agent) continue;
-    Slot slot;
-    const double cost = offer_cost(w, enabled, id, offer, &slot);
-    const double free = slot.before;
     const Load* load = load_of(id);
+    Slot slot;
+    const double cost = offer_cost(w, enabled, load, offer, &slot);
+    const double free = slot.before;
     const bool before = runs_one_before(load, w.call.step);
     const auto l = count(load);
     const bool tie = best && cost <= best_cost + kSame && cost >= best_cost - kSame;
@@ -229,7 +229,7 @@ std::vector<std::pair<std::size_t, std::string>> Policy::batch_round(const std::
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const Auction& a = *batch[rows[r]];
     const double enabled = enabled_for(a);  // once: it moves with the clock
-    for (const auto& [id, offer] : a.bids) cost(static_cast<Eigen::Index>(r), column[id]) = offer_cost(a, enabled, id, offer);
+    for (const auto& [id, offer] : a.bids) cost(static_cast<Eigen::Index>(r), column[id]) = offer_cost(a, enabled, load_of(id), offer);
   }
   // One at a time in plan order, each to its cheapest bidder not taken (ties: natural id).
   std::vector<char> taken(agents.size(), 0);

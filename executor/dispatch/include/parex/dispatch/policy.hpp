@@ -152,7 +152,8 @@ class Policy {
   Slot slot_in(const Load* load, bool ahead, double enabled, double duration) const;
   double left_of(const Work& w) const;  // plan seconds of its expected duration still to go
   double enabled_for(const Auction& a) const { return a.starts_now() ? 0.0 : enabled_in(a.call.step); }
-  double offer_cost(const Auction& a, double enabled, const std::string& agent, const Offer& offer, Slot* slot = nullptr) const;
+  // What the bidder with this load (load_of) costs for `a`: its offer, or later when it is free later.
+  double offer_cost(const Auction& a, double enabled, const Load* load, const Offer& offer, Slot* slot = nullptr) const;
   // The capable agents that `a` did not ask, ready, that could start its step sooner than
   // `start` by more than two rounds of bidding take.
   std::vector<std::string> sooner_and_not_asked(const Auction& a, bool ahead, double enabled, double start) const;
