@@ -41,6 +41,19 @@ sim::SimRun run(const test::Built& b, bt::Mode mode, const std::vector<double>& 
   return sim::simulate(b.loaded.task, b.loaded.ground, b.graph, o);
 }
 
+// check_trace on a trace given as text (written to a file of this process, read back, removed).
+bt::TraceCheck check_trace_text(pddl::Task& task, const std::string& text) {
+  namespace fs = std::filesystem;
+  const fs::path tmp = fs::temp_directory_path() / ("parex-trace-" + std::to_string(::getpid()) + ".jsonl");
+  {
+    std::ofstream out(tmp);
+    out << text;
+  }
+  auto c = bt::check_trace(task, bt::read_trace(tmp.string()), tmp.string());
+  fs::remove(tmp);
+  return c;
+}
+
 }  // namespace
 
 TEST(TickSemantics, SequenceRunsChildrenInOrderAndRemembersWhereItIs) {
@@ -212,13 +225,7 @@ TEST(CriticalPathClaim, BtMakespanEqualsTheBoundOnEveryCorpusPlanAndItsTracesChe
       paper_at_bound += std::fabs(r.metrics.makespan - r.metrics.bound) < 1e-9;
     }
     // the trace passes check-trace
-    const fs::path tmp = fs::temp_directory_path() / ("parex-trace-" + std::to_string(::getpid()) + ".jsonl");
-    {
-      std::ofstream out(tmp);
-      out << trace.str();
-    }
-    const auto check = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
-    fs::remove(tmp);
+    const auto check = check_trace_text(b.loaded.task, trace.str());
     EXPECT_TRUE(check.ok()) << plan_path << " " << builder << ": "
                             << (check.result.violation ? check.result.violation->message : check.problems.empty() ? "" : check.problems[0]);
     EXPECT_EQ(check.steps, b.loaded.ground.steps.size());
@@ -234,17 +241,7 @@ TEST(CheckTrace, CatchesAStepStartedBeforeAThreatWasResolved) {
   std::ostringstream trace;
   const auto r = run(b, bt::Mode::bt, {4.0, 1.0}, "compact", &trace);
   ASSERT_TRUE(r.result.success);
-  namespace fs = std::filesystem;
-  auto check_text = [&](const std::string& text) {
-    const fs::path tmp = fs::temp_directory_path() / ("parex-unsafe-" + std::to_string(::getpid()) + ".jsonl");
-    {
-      std::ofstream out(tmp);
-      out << text;
-    }
-    auto c = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
-    fs::remove(tmp);
-    return c;
-  };
+  auto check_text = [&](const std::string& text) { return check_trace_text(b.loaded.task, text); };
   EXPECT_TRUE(check_text(trace.str()).ok());
   // The same trace with take started at 2.0, while hold still runs: unsafe.
   std::string unsafe;
@@ -286,17 +283,7 @@ TEST(CheckTrace, AReplannedChainReplaysAsOneExecution) {
   auto run_b = [&](const std::string& from) {
     return line(bb, "start", 0, "make", from, 0.1) + line(bb, "end", 0, "make", from, 1.1);
   };
-  namespace fs = std::filesystem;
-  auto check_text = [&](const std::string& text) {
-    const fs::path tmp = fs::temp_directory_path() / ("parex-chain-" + std::to_string(::getpid()) + ".jsonl");
-    {
-      std::ofstream out(tmp);
-      out << text;
-    }
-    auto c = bt::check_trace(b.loaded.task, bt::read_trace(tmp.string()), tmp.string());
-    fs::remove(tmp);
-    return c;
-  };
+  auto check_text = [&](const std::string& text) { return check_trace_text(b.loaded.task, text); };
   const auto ok = check_text(run_a + replan + run_b("\"t1\",\"t2\""));
   EXPECT_TRUE(ok.ok()) << (ok.problems.empty() ? (ok.result.violations.empty() ? "" : ok.result.violations.front().condition) : ok.problems.front());
   EXPECT_EQ(ok.runs, (std::vector<std::string>{a, bb}));

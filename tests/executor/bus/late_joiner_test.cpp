@@ -4,6 +4,7 @@
 #include <map>
 #include <set>
 #include <thread>
+#include <vector>
 
 #include "collector.hpp"
 #include "domains.hpp"
@@ -20,6 +21,18 @@ struct Combo {
   bus::Vendor reader;
   int domain;
 };
+
+// The four vendor pairs, each on a domain of this process's block.
+std::vector<Combo> vendor_pairs() {
+  return {Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
+          Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
+          Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
+          Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}};
+}
+
+std::string pair_name(const ::testing::TestParamInfo<Combo>& info) {
+  return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
+}
 
 class LateJoiner : public ::testing::TestWithParam<Combo> {};
 
@@ -62,15 +75,7 @@ TEST_P(LateJoiner, GetsTheLatestSampleOfEachOf200KeysAndNothingOlder) {
   EXPECT_EQ(per_key.size(), static_cast<std::size_t>(kKeys));
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Vendors, LateJoiner,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
-    [](const auto& info) {
-      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
-    });
+INSTANTIATE_TEST_SUITE_P(Vendors, LateJoiner, ::testing::ValuesIn(vendor_pairs()), pair_name);
 
 // Volatile topics stay volatile for their readers: a parex/call reader that joins after 200 calls
 // (another reader took them) gets none of them, only what is written once it is matched. (The
@@ -113,15 +118,7 @@ TEST_P(VolatileLateJoiner, ACallReaderThatJoinsLateGetsNoCallWrittenBeforeIt) {
   for (const auto& c : late.samples()) EXPECT_EQ(c.call_id, "new") << "a late reader got a call written before it joined";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Vendors, VolatileLateJoiner,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
-    [](const auto& info) {
-      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
-    });
+INSTANTIATE_TEST_SUITE_P(Vendors, VolatileLateJoiner, ::testing::ValuesIn(vendor_pairs()), pair_name);
 
 // A rotating writer (bounded by runs) and a long run beside many short ones: the long run's
 // steps written generations ago stay for a late joiner while the run goes on, and the short
@@ -216,12 +213,4 @@ TEST_P(SkipOwn, AReaderGetsNoSampleOfItsOwnParticipantAndEveryOtherGetsThem) {
   EXPECT_EQ(late.count_if([](const bus::ActionStatus& s) { return s.call_id == "own"; }), 10u);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Vendors, SkipOwn,
-    ::testing::Values(Combo{bus::Vendor::fastdds, bus::Vendor::fastdds, test::domain::id(0)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::cyclonedds, test::domain::id(1)},
-                      Combo{bus::Vendor::fastdds, bus::Vendor::cyclonedds, test::domain::id(2)},
-                      Combo{bus::Vendor::cyclonedds, bus::Vendor::fastdds, test::domain::id(3)}),
-    [](const auto& info) {
-      return std::string(bus::to_string(info.param.writer)) + "_to_" + bus::to_string(info.param.reader);
-    });
+INSTANTIATE_TEST_SUITE_P(Vendors, SkipOwn, ::testing::ValuesIn(vendor_pairs()), pair_name);
