@@ -170,9 +170,10 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   }
   std::vector<bus::Capability> fail_on;
   for (const auto& pattern : f.sim_fail_on) fail_on.push_back(bus::parse_capability(pattern));
-  // With --replan, as over DDS: a run whose step failed is planned again from the state it left
-  // (what runs on other robots finishes first), and the new plan runs under a new run id, in
-  // virtual time from where the last run ended.
+  // With --replan, as over DDS: a run whose step failed is planned again from the state it left,
+  // and the new plan runs under a new run id, in virtual time from where the last run ended. The
+  // embedded planner plans with the steps under way on other robots still running and the new
+  // run adopts them; with an external planner they finish first.
   const dispatch::ReplanPolicy policy = replan_policy(f);
   const std::string domain_text = policy.enabled() ? pddl::load_source(f.domain)->text : "";
   const pddl::LoadedPlan* current = &loaded;
@@ -184,7 +185,9 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
   o.mode = bt::parse_mode(f.mode);
   o.builder = f.builder;
   o.overrun = f.overrun;
-  o.finish_running = policy.enabled();
+  const bool adopt = policy.enabled() && dispatch::adopts_running(policy);
+  o.finish_running = policy.enabled() && !adopt;
+  o.leave_running = adopt;
   o.trace = trace;
   o.run_id = bt::new_run_id();
   if (monitor.wanted()) o.on_steps = [&](const std::vector<bt::StepRecord>& steps, double now) { monitor.update(steps, now); };
@@ -214,7 +217,8 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     // A copy: the plan it belongs to is replaced below.
     const std::string failed = current->ground.steps[static_cast<std::size_t>(run.result.failed_step)].text;
     avoid.push_back(failed);
-    const auto q = dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt);
+    const auto q =
+        dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt, adopt);
     fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed, policy.planner);
     std::fflush(stdout);
     const planner::ReplanResult p = dispatch::plan_again(q);
@@ -228,10 +232,17 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     }
     current = &*replanned;
     current_graph = &*replanned_graph;
+    // The steps under way go on in the new run: each reports when its agent finishes it.
+    std::vector<std::pair<int, int>> adopted;
+    o.adopted.clear();
+    for (std::size_t i = 0; i < q.adopt.size(); ++i) {
+      adopted.emplace_back(q.adopt[i].step, p.adopted_as[i]);
+      o.adopted[p.adopted_as[i]] = run.remaining.count(q.adopt[i].step) ? run.remaining.at(q.adopt[i].step) : 0.0;
+    }
     const std::string next = bt::new_run_id();
     if (trace) {
       *trace << dispatch::replan_trace_line(o.run_id, next, run.result.failed_step, run.plan_time,
-                                            "step " + std::to_string(run.result.failed_step) + " " + failed + " failed; " + p.message)
+                                            "step " + std::to_string(run.result.failed_step) + " " + failed + " failed; " + p.message, adopted)
              << std::endl;
     }
     fmt::print("replanned: {} as run {}\n", p.message, next);

@@ -37,6 +37,18 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     out.message = std::string("grounding stopped at ") + e.what();
     return out;
   }
+  // The actions under way are taken as they are: found among the ground actions (added when
+  // pruning dropped them), never left out.
+  std::vector<GroundAction> under_way;
+  for (const auto& u : options.under_way) {
+    const auto it = std::find_if(ground.begin(), ground.end(), [&](const GroundAction& g) { return task.describe_action(*g.schema, g.args) == u.action; });
+    if (it == ground.end()) {
+      out.kind = BuiltinOutcome::Kind::unsupported;
+      out.message = "the action under way " + u.action + " is not an action of this problem";
+      return out;
+    }
+    under_way.push_back(*it);
+  }
   if (!options.avoid.empty() || options.can_run) {
     std::vector<GroundAction> kept;
     std::vector<std::string> names;
@@ -51,7 +63,16 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     }
     ground = std::move(kept);
   }
-  Search search(task, reachable_actions(task, std::move(ground)), options);
+  std::vector<GroundAction> actions = reachable_actions(task, std::move(ground));
+  std::vector<Search::Step> adopted;
+  for (std::size_t i = 0; i < options.under_way.size(); ++i) {
+    const auto& u = options.under_way[i];
+    auto it = std::find_if(actions.begin(), actions.end(), [&](const GroundAction& g) { return task.describe_action(*g.schema, g.args) == u.action; });
+    if (it == actions.end()) it = actions.insert(actions.end(), under_way[i]);
+    adopted.push_back({static_cast<int>(it - actions.begin()), u.start, u.duration, true});
+  }
+  Search search(task, std::move(actions), options);
+  search.under_way_ = std::move(adopted);
   out = search.run();
   if (out.kind != BuiltinOutcome::Kind::plan || search.candidates_.empty()) return out;  // (empty: the goal holds already)
   out.plans_found = static_cast<int>(search.candidates_.size());
@@ -104,7 +125,8 @@ BuiltinOutcome solve_builtin(pddl::Task& task, const BuiltinOptions& options) {
     return out;
   }
   // Then the plan itself improved: steps left out, runs of one object's steps given to another.
-  if (options.polish_evaluations > 0 && options.reschedule) {
+  // (Not with actions under way: its moves would drop them or give them to another robot.)
+  if (options.polish_evaluations > 0 && options.reschedule && options.under_way.empty()) {
     const auto polished = polish(task, search.actions(), chosen, options.separation, options.polish_evaluations,
                                  search.started() + options.timeout);
     out.polish_evaluations = polished.evaluations;

@@ -39,6 +39,11 @@ ReplanResult replan(const ReplanRequest& r) {
   ReplanResult out;
   pddl::KnowledgeBase kb = r.state;
   for (int s : r.interrupted) undo_start(r.plan->steps.at(static_cast<std::size_t>(s)), kb);
+  for (const auto& a : r.adopt) undo_start(r.plan->steps.at(static_cast<std::size_t>(a.step)), kb);
+  if (!r.adopt.empty() && r.planner != "builtin") {
+    out.message = r.planner + " cannot plan with steps under way (only the embedded planner adopts them)";
+    return out;
+  }
   out.problem_text = pddl::state_problem(*r.task, kb, r.name, r.now);
   const auto domain = pddl::make_source(r.domain_path, r.domain_text);
   const auto problem = pddl::make_source(r.name + ".pddl", out.problem_text);
@@ -49,6 +54,11 @@ ReplanResult replan(const ReplanRequest& r) {
     o.timeout = r.timeout;
     o.avoid = r.avoid;
     o.can_run = r.can_run;
+    for (const auto& a : r.adopt) {
+      const auto& st = r.plan->steps.at(static_cast<std::size_t>(a.step));
+      // At least one separation still to run: an overrunning step's END comes next.
+      o.under_way.push_back({st.text, -std::min(a.elapsed, st.duration - 0.001), st.duration});
+    }
     const BuiltinOutcome b = solve_builtin(task, o);
     if (b.kind != BuiltinOutcome::Kind::plan) {
       out.message = "the embedded planner found no plan from the current state: " + b.message;
@@ -93,9 +103,30 @@ ReplanResult replan(const ReplanRequest& r) {
     out.message = "the new plan is INVALID: " + pddl::describe(*c.violation);
     return out;
   }
+  // The adopted steps: the new plan's steps that start before 0, matched by their action.
+  std::vector<char> taken(loaded.ground.steps.size(), 0);
+  for (const auto& a : r.adopt) {
+    const std::string& text = r.plan->steps.at(static_cast<std::size_t>(a.step)).text;
+    int found = -1;
+    for (std::size_t i = 0; i < loaded.ground.steps.size() && found < 0; ++i)
+      if (!taken[i] && loaded.ground.steps[i].start < 0 && loaded.ground.steps[i].text == text) found = static_cast<int>(i);
+    if (found < 0) {
+      out.message = "the new plan does not keep " + text + ", which is under way";
+      return out;
+    }
+    taken[static_cast<std::size_t>(found)] = 1;
+    out.adopted_as.push_back(found);
+  }
+  for (std::size_t i = 0; i < loaded.ground.steps.size(); ++i) {
+    if (loaded.ground.steps[i].start < 0 && !taken[i]) {
+      out.message = "the new plan's step " + loaded.ground.steps[i].text + " starts before 0 but is not under way";
+      return out;
+    }
+  }
   out.plan_text = plan;
   out.ok = true;
   out.message = fmt::format("{} step(s), makespan {:.3f}", loaded.ground.steps.size(), c.makespan);
+  if (!r.adopt.empty()) out.message += fmt::format(", {} of them under way and adopted", r.adopt.size());
   return out;
 }
 

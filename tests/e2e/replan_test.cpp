@@ -2,11 +2,13 @@
 // closed); with --replan the executor plans again from the state the run left, without that
 // step, and reaches the goal through the yard under a new run id that names the old one.
 // Nothing runs twice. Without --replan, and past --max-replans, the failure ends the run. What
-// another robot is doing when the step fails is finished, not cancelled, and not done again.
+// another robot is doing when the step fails is adopted by the new plan: not cancelled, not done again.
 // parex-plan check-trace replays the chain of runs as one execution.
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <filesystem>
+#include <memory>
 #include <map>
 
 #include "child_process.hpp"
@@ -113,23 +115,40 @@ TEST(Replan, WithoutReplanOrPastMaxReplansTheFailureEndsTheRun) {
   fs::remove(trace);
 }
 
-TEST(Replan, WhatAnotherRobotIsDoingFinishesAndIsNotDoneAgain) {
+// A replan adopts another robot's running move: r's road to the depot fails after 0.5 plan s
+// while s is on its 4 s way to the yard. The new plan holds s's move under way (not cancelled,
+// not started again: its agent's own tally says it ran one step), its END a happening of the new
+// run, and r goes through the yard meanwhile. The chained trace re-validates. Both vendors.
+class AdoptingReplan : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AdoptingReplan, AnotherRobotsRunningMoveIsAdoptedNotCancelledNorRunAgain) {
   const int d = test::domain::id();
-  // r's road to the depot fails after 1 plan s; s is on its 4 s way to the yard meanwhile.
-  auto zeta = courier(d, {"move r home depot"});
-  test::ChildProcess eta(kBin + "/parex-agent", {"--id", "eta", "--can", "move s * *", "--domain-id", std::to_string(d), "--time-scale",
-                                                 "0.05", "--durations", "fixed"});
-  const auto trace = temp_file("finishes.jsonl");
+  const std::string vendor = GetParam();
+  auto agent = [&](const char* id, const char* can, std::vector<std::string> extra) {
+    std::vector<std::string> a{"--id", id, "--can", can, "--dds", vendor, "--domain-id", std::to_string(d), "--time-scale", "0.05",
+                               "--durations", "fixed"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return std::make_unique<test::ChildProcess>(kBin + "/parex-agent", a);
+  };
+  auto zeta = agent("zeta", "move r * *", {"--fail-on", "move r home depot"});
+  auto eta = agent("eta", "move s * *", {});
+  const auto trace = temp_file("adopts-" + vendor + ".jsonl");
   test::ChildProcess exec(kBin + "/parex-executor",
                           {(kReplan / "pair-domain.pddl").string(), (kReplan / "pair-problem.pddl").string(), (kReplan / "pair.plan").string(),
-                           "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2", "--agent-timeout", "30",
-                           "--trace", trace.string(), "--replan"});
+                           "--dds", vendor, "--domain-id", std::to_string(d), "--time-scale", "0.05", "--wait-agents", "2",
+                           "--agent-timeout", "30", "--trace", trace.string(), "--replan"});
   const std::string out = exec.read_all(90s);
   ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("1 step(s) under way adopted"), std::string::npos) << out;
   std::vector<std::string> runs;
   std::map<std::string, std::map<std::string, int>> events;
   std::map<std::string, std::vector<std::string>> started, ended;
+  std::vector<std::pair<int, int>> adopted;
   for (const auto& r : bt::read_trace(trace.string())) {
+    if (r.event == "replan") {
+      adopted = r.adopted;
+      continue;
+    }
     if (runs.empty() || runs.back() != r.run) runs.push_back(r.run);
     ++events[r.run][r.event];
     std::string a = "(" + r.action;
@@ -137,17 +156,32 @@ TEST(Replan, WhatAnotherRobotIsDoingFinishesAndIsNotDoneAgain) {
     if (r.event == "start") started[r.run].push_back(a + ")");
     if (r.event == "end") ended[r.run].push_back(a + ")");
   }
-  ASSERT_GE(runs.size(), 2u) << out;
+  ASSERT_EQ(runs.size(), 2u) << out;
   const std::string first = runs.front(), second = runs.back();
   EXPECT_EQ(events[first]["fail"], 1);
-  EXPECT_EQ(events[first]["cancel"], 0) << "s's move was cancelled instead of finishing";
-  EXPECT_EQ(ended[first], (std::vector<std::string>{"(move s home yard)"}));
-  // The new plan starts where s really is: only r moves, through the yard.
+  EXPECT_EQ(events[first]["cancel"], 0) << "s's move was cancelled instead of adopted";
+  EXPECT_TRUE(ended[first].empty()) << "the first run waited for s's move";
+  ASSERT_EQ(adopted.size(), 1u);
+  EXPECT_EQ(adopted[0].first, 1);  // pair.plan's step 1, (move s home yard)
+  // The new run starts only r's moves; s's adopted move ends in it.
   EXPECT_EQ(started[second], (std::vector<std::string>{"(move r home yard)", "(move r yard depot)"}));
-  EXPECT_EQ(events[second]["end"], 2);
+  EXPECT_EQ(ended[second], (std::vector<std::string>{"(move s home yard)", "(move r home yard)", "(move r yard depot)"}));
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kReplan / "pair-domain.pddl").string(),
+                                                  (kReplan / "pair-problem.pddl").string(), trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find("OK: 3 steps of 2 runs"), std::string::npos) << verdict;
+  // The agents' own tallies: s's move ran once; r's failed move and its two others, three.
+  ::kill(eta->pid(), SIGTERM);
+  ::kill(zeta->pid(), SIGTERM);
+  const std::string eta_said = eta->read_all(20s), zeta_said = zeta->read_all(20s);
+  EXPECT_NE(eta_said.find("parex-agent eta: stopped after 1 step(s)"), std::string::npos) << eta_said;
+  EXPECT_NE(zeta_said.find("parex-agent zeta: stopped after 3 step(s)"), std::string::npos) << zeta_said;
   fs::remove(trace);
 }
 
+INSTANTIATE_TEST_SUITE_P(Vendors, AdoptingReplan, ::testing::Values("fastdds", "cyclonedds"),
+                         [](const auto& info) { return info.param; });
 
 // --sim replans with the same loop, in virtual time: --fail-on fails the simulated step.
 TEST(Replan, InVirtualTimeAFailedStepIsPlannedAroundAndTheChainChecks) {

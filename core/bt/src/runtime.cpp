@@ -102,7 +102,7 @@ bool Runtime::end_can_happen(int step) const {
   return true;
 }
 
-void Runtime::finish_running() {
+void Runtime::finish_running(bool wait) {
   for (;;) {
     apply_due_timed_literals();
     bool waiting = false;
@@ -132,7 +132,7 @@ void Runtime::finish_running() {
       }
       prune_underway();
     }
-    if (!waiting || aborted_) return;
+    if (!waiting || aborted_ || !wait) return;
     if (options_.on_progress) options_.on_progress(steps_, counts_, loop_.now());
     watch_overrun();
     auto e = loop_.wait();
@@ -404,6 +404,17 @@ void Runtime::resume() {
 RunResult Runtime::run(const RunOptions& options) {
   options_ = options;
   resume();
+  // A step that starts before 0 was under way when the plan began: only a run that takes it over
+  // (a replan adopting it, a resume) has it; any other run would start it a second time.
+  for (std::size_t s = 0; s < steps_.size(); ++s) {
+    const auto& step = plan_.steps[s];
+    if (step.start >= 0 || steps_[s].resumed) continue;
+    result_.failed_step = static_cast<int>(s);
+    result_.failure = "step " + std::to_string(s) + " " + step.text + " starts at " + fmt_time(step.start) +
+                      ": a step under way when the plan begins is taken over from the run this one replans, never started again";
+    result_.steps = steps_;
+    return result_;
+  }
   Tree tree;
   if (options.mode == Mode::bt) {
     tree = build_tree(options.builder, graph_, options.paper_budget);
@@ -461,8 +472,8 @@ RunResult Runtime::run(const RunOptions& options) {
     fail(-1, "the tree succeeded but some steps never ran");
     status = Status::failure;
   }
-  if (status == Status::failure && options.finish_running && !aborted_) finish_running();
-  if (status == Status::failure) cancel_running();
+  if (status == Status::failure && (options.finish_running || options.leave_running) && !aborted_) finish_running(!options.leave_running);
+  if (status == Status::failure && (aborted_ || !options.leave_running)) cancel_running();
   if (status == Status::success && !kb_.holds(task_.goal())) {
     fail(-1, "every step succeeded but the goal " + task_.describe(task_.goal()) + " does not hold");
     status = Status::failure;

@@ -67,6 +67,9 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       r.plan_start = j.value("plan_start", -1.0);
       r.plan_duration = j.value("plan_duration", -1.0);
       r.next = j.value("next", "");
+      if (const auto a = j.find("adopted"); a != j.end()) {
+        for (const auto& x : *a) r.adopted.emplace_back(x.at("step").get<int>(), x.at("as").get<int>());
+      }
       r.line = line;
       out.push_back(std::move(r));
     } catch (const std::exception& e) {
@@ -81,6 +84,8 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
   // The chain: the first run, then each run a replan line of the last one names, its clock
   // starting where the last one's ended.
   std::map<std::string, double> offset;  // run -> plan time of the chain at its t = 0
+  // (run, step) adopted by a later run -> the (run, step) it continues: its END is that step's.
+  std::map<std::pair<std::string, int>, std::pair<std::string, int>> continues;
   for (const auto& r : records) {
     if (out.runs.empty() && r.event != "replan") {
       out.runs.push_back(r.run);
@@ -89,6 +94,12 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
     if (r.event == "replan" && !out.runs.empty() && r.run == out.runs.back() && !r.next.empty() && !offset.count(r.next)) {
       offset[r.next] = offset[r.run] + r.t;
       out.runs.push_back(r.next);
+      for (const auto& [from, to] : r.adopted) {
+        // (followed back through earlier adoptions to the run that started it)
+        std::pair<std::string, int> origin{r.run, from};
+        if (const auto it = continues.find(origin); it != continues.end()) origin = it->second;
+        continues[{r.next, to}] = origin;
+      }
     }
   }
   if (!out.runs.empty()) out.run = out.runs.front();
@@ -98,6 +109,7 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
     const TraceRecord* start = nullptr;
     const TraceRecord* end = nullptr;
     int start_seq = -1, end_seq = -1;
+    std::size_t end_place = 0;  // the run of the chain its END happened in
   };
   std::map<std::pair<std::size_t, int>, Seen> steps;  // (place in the chain, step)
   int seq = 0;
@@ -109,7 +121,13 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
                              " (no replan line of the chain names it)");
       continue;
     }
-    Seen& s = steps[{at->second, r.step}];
+    std::size_t place = at->second;
+    int step = r.step;
+    if (const auto c = continues.find({r.run, r.step}); c != continues.end() && position.count(c->second.first)) {
+      place = position.at(c->second.first);  // an adopted step: it belongs to the run that started it
+      step = c->second.second;
+    }
+    Seen& s = steps[{place, step}];
     if (r.event == "start") {
       if (s.start) {
         out.problems.push_back(trace_name + ":" + std::to_string(r.line) + ": step " + std::to_string(r.step) + " started twice");
@@ -120,6 +138,7 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
     } else if (r.event == "end") {
       s.end = &r;
       s.end_seq = seq++;
+      s.end_place = at->second;
     }
   }
   pddl::GroundPlan plan;
@@ -142,7 +161,7 @@ TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records
     g.index = id;
     g.line = s.start->line;
     g.start = shift + s.start->t;
-    g.duration = s.end->t - s.start->t;
+    g.duration = offset.at(out.runs[s.end_place]) + s.end->t - g.start;
     g.text = task.describe_action(*action, args);
     g.action = task.ground(*action, args);
     g.loc = loc;

@@ -109,7 +109,6 @@ Plan parse_plan(const std::shared_ptr<const SourceFile>& file) {
     PlanFormat f;
     if (r.peek_number()) {
       step.start = r.number("the step's start time");
-      if (step.start < 0) r.fail("a step cannot start before time 0");
       r.skip_space();
       if (r.i < raw.size() && raw[r.i] == ':') {
         ++r.i;
@@ -117,6 +116,9 @@ Plan parse_plan(const std::shared_ptr<const SourceFile>& file) {
       } else {
         f = PlanFormat::plansys2;
       }
+      // A timed step may start before 0: it is under way when the plan begins (a replanned
+      // plan's steps adopted from the run it continues).
+      if (step.start < 0 && f != PlanFormat::timed) r.fail("a step cannot start before time 0");
     } else if (raw[r.i] == '(') {
       f = PlanFormat::sequential;
     } else {

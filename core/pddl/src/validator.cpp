@@ -170,7 +170,9 @@ class Checker {
         v.message = "step " + std::to_string(s.index) + " " + s.text + " (plan line " + std::to_string(s.line) + "): " + why;
         return v;
       }
-      if (!kb_.holds(s.action.at_start, s.duration)) {
+      // A step that starts before 0 was under way when the plan began: its START happened in an
+      // earlier run, whose state it was checked on; its effects are replayed, not its conditions.
+      if (s.start >= 0 && !kb_.holds(s.action.at_start, s.duration)) {
         Violation v = violation_at(h, Violation::Kind::at_start, &s.action.at_start, s.duration);
         v.message = "step " + std::to_string(s.index) + " " + s.text + " (plan line " + std::to_string(s.line) +
                     ") cannot start at " + fmt_time(h.time) + ": " + v.condition + " does not hold";

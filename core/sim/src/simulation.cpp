@@ -51,7 +51,24 @@ void SimulatedFleet::start(const bt::StepCall& call) {
   const double d = call.step < static_cast<int>(durations_.size()) ? durations_[static_cast<std::size_t>(call.step)] : call.expected_duration;
   e.time = now_ + (e.kind == bt::StepEvent::Kind::failed ? d / 2 : d);
   if (e.kind == bt::StepEvent::Kind::done) e.work = d;
+  due_[call.step] = e.time;
   queue_.push({e.time, seq_++, e});
+}
+
+void SimulatedFleet::adopt(int step, double remaining) {
+  bt::StepEvent e;
+  e.kind = bt::StepEvent::Kind::done;
+  e.step = step;
+  e.agent = agent_;
+  e.time = now_ + std::max(0.0, remaining);
+  due_[step] = e.time;
+  queue_.push({e.time, seq_++, e});
+}
+
+double SimulatedFleet::remaining(int step) const {
+  const auto it = due_.find(step);
+  if (it == due_.end() || cancelled_.count(step)) return -1.0;
+  return std::max(0.0, it->second - now_);
 }
 
 void SimulatedFleet::cancel(int step) { cancelled_.insert(step); }
@@ -90,6 +107,7 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   out.run_id = options.run_id.empty() ? bt::new_run_id() : options.run_id;
   SimulatedFleet fleet(options.durations);
   for (const auto& [step, message] : options.fail_steps) fleet.fail_step(step, message);
+  for (const auto& [step, remaining] : options.adopted) fleet.adopt(step, remaining);
   bt::Runtime runtime(task, plan, g, fleet, fleet);
   bt::RunOptions ro;
   ro.mode = options.mode;
@@ -97,6 +115,8 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   ro.paper_budget = options.paper_budget;
   ro.overrun = options.overrun;
   ro.finish_running = options.finish_running;
+  ro.leave_running = options.leave_running;
+  for (const auto& [step, remaining] : options.adopted) ro.resume_running.push_back(step);
   if (options.on_steps) {
     ro.on_progress = [&](const std::vector<bt::StepRecord>& steps, const bt::StepCounts&, double now) { options.on_steps(steps, now); };
   }
@@ -112,6 +132,10 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   out.metrics = bt::measure(g, out.result.steps);
   out.knowledge = runtime.knowledge();
   out.plan_time = fleet.now();
+  for (std::size_t s = 0; s < out.result.steps.size(); ++s) {
+    if (out.result.steps[s].state == bt::StepState::running || out.result.steps[s].state == bt::StepState::done)
+      out.remaining[static_cast<int>(s)] = std::max(0.0, fleet.remaining(static_cast<int>(s)));
+  }
   return out;
 }
 

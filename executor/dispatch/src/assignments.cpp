@@ -67,8 +67,19 @@ void DdsDispatcher::cancel(int step) {
   flush_calls();  // a run that ends may not wait again
 }
 
-void DdsDispatcher::on_status(const bus::ActionStatus& s) {
-  if (s.run_id != options_.run_id) return;
+void DdsDispatcher::on_status(const bus::ActionStatus& sample) {
+  const bus::ActionStatus* in = &sample;
+  bus::ActionStatus as_ours;
+  if (sample.run_id != options_.run_id) {
+    // A step this run took over from an earlier one: its agent reports it under the old ids.
+    const auto t = taken_over_.find({sample.run_id, sample.step_id});
+    if (t == taken_over_.end()) return;
+    as_ours = sample;
+    as_ours.run_id = options_.run_id;
+    as_ours.step_id = t->second;
+    in = &as_ours;
+  }
+  const bus::ActionStatus& s = *in;
   if (!s.agent_id.empty() && s.state >= bus::ActionState::assigned) {
     auto [r, inserted] = reports_.try_emplace(s.step_id, s);
     if (!inserted && static_cast<int>(s.state) > static_cast<int>(r->second.state)) r->second = s;

@@ -17,8 +17,8 @@ constexpr auto kRecountReaders = std::chrono::milliseconds(10);
 
 bus::Call DdsDispatcher::assignment_call(int step, const Assignment& a, bus::CallKind kind) const {
   bus::Call c;
-  c.run_id = options_.run_id;
-  c.step_id = step;
+  c.run_id = a.wire_run.empty() ? options_.run_id : a.wire_run;
+  c.step_id = a.wire_step >= 0 ? a.wire_step : step;
   c.call_id = a.call_id;
   c.kind = kind;
   c.action = a.call.action;

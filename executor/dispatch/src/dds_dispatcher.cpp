@@ -231,8 +231,25 @@ bool DdsDispatcher::reserved(int step) const {
   return it != assigned_.end() && it->second.reserved && it->second.acknowledged && !it->second.finished;
 }
 
-void DdsDispatcher::reset(DispatchOptions options) {
+void DdsDispatcher::reset(DispatchOptions options, const std::vector<std::pair<int, int>>& adopt) {
   drain();
+  // The steps the next run adopts, as their agents know them.
+  std::vector<Assignment> kept;
+  for (const auto& [from, to] : adopt) {
+    auto it = assigned_.find(from);
+    if (it == assigned_.end()) continue;  // (no agent had it: the runtime waits in vain, and says so)
+    Assignment a = it->second;
+    if (a.wire_run.empty()) {
+      a.wire_run = options_.run_id;
+      a.wire_step = from;
+    }
+    a.call.step = to;
+    a.reserved = false;
+    kept.push_back(std::move(a));
+    policy_.forget(from);
+    live_.erase(from);
+    assigned_.erase(it);
+  }
   cancel_reservations();  // under the last run's id
   for (auto& [id, d] : direct_) d.queued.clear();  // written by now; nothing of this run goes later
   batches_due_ = false;
@@ -256,6 +273,15 @@ void DdsDispatcher::reset(DispatchOptions options) {
   if (const int r = bus_.renewals(); r != renewals_) {
     renewals_ = r;
     for (auto& [id, d] : direct_) d.ask_again(options_.first_resend);
+  }
+  taken_over_.clear();
+  for (Assignment& a : kept) {
+    const int step = a.call.step;
+    taken_over_[{a.wire_run, a.wire_step}] = step;
+    a.last_heard = Clock::now();
+    const bool done = a.finished && a.last == bus::ActionState::succeeded;
+    if (done) emit({bt::StepEvent::Kind::done, step, 0.0, a.agent, 1.0, "", -1.0});
+    record(std::move(a));
   }
   soonest_ = Clock::now();
   std::lock_guard lock(inbox_mutex_);

@@ -12,7 +12,8 @@
 
 namespace parex::dispatch {
 
-std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message) {
+std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message,
+                              const std::vector<std::pair<int, int>>& adopted) {
   nlohmann::ordered_json j;
   j["event"] = "replan";
   j["run"] = run;
@@ -20,12 +21,16 @@ std::string replan_trace_line(const std::string& run, const std::string& next, i
   j["step"] = step;
   j["t"] = t;
   j["message"] = message;
+  if (!adopted.empty()) {
+    auto& a = j["adopted"] = nlohmann::ordered_json::array();
+    for (const auto& [from, to] : adopted) a.push_back({{"step", from}, {"as", to}});
+  }
   return j.dump();
 }
 
 planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& r, const pddl::KnowledgeBase& state, double now,
                                       const std::vector<std::string>& avoid, const ReplanPolicy& policy, const std::string& domain_path,
-                                      const std::string& domain_text, int attempt) {
+                                      const std::string& domain_text, int attempt, bool adopt) {
   planner::ReplanRequest q;
   q.domain_path = domain_path;
   q.domain_text = domain_text;
@@ -33,7 +38,18 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
   q.plan = &plan.ground;
   q.state = state;
   for (std::size_t s = 0; s < r.steps.size(); ++s) {
-    if (r.steps[s].start >= 0 && r.steps[s].end < 0 && !r.steps[s].resumed) q.interrupted.push_back(static_cast<int>(s));
+    const bt::StepRecord& rec = r.steps[s];
+    const bool left = rec.state == bt::StepState::running || rec.state == bt::StepState::done;
+    if (adopt && left) {
+      // Under way since its START (an adopted step's began before this run: its plan start).
+      const auto& step = plan.ground.steps[s];
+      const double began = rec.resumed && step.start < 0 ? step.start : rec.start;
+      double elapsed = now - began;
+      if (rec.state == bt::StepState::done) elapsed = std::max(elapsed, step.duration);  // its END is due
+      q.adopt.push_back({static_cast<int>(s), elapsed});
+    } else if (rec.start >= 0 && rec.end < 0 && !rec.resumed) {
+      q.interrupted.push_back(static_cast<int>(s));
+    }
   }
   q.avoid = avoid;
   q.now = now;
@@ -72,8 +88,12 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
   auto note = [&](const std::string& line) {
     if (hooks.on_note) hooks.on_note(line);
   };
-  // Replanning starts from what the robots did: steps under way on other robots finish.
-  rs.run.finish_running = rs.run.finish_running || policy.enabled();
+  // Replanning starts from what the robots do: the embedded planner plans with the steps under
+  // way on other robots still running, and the new run adopts them; for an external planner,
+  // they finish first.
+  const bool adopt = policy.enabled() && adopts_running(policy);
+  rs.run.finish_running = rs.run.finish_running || (policy.enabled() && !adopt);
+  rs.run.leave_running = adopt;
   ReplannedRun out;
   const pddl::LoadedPlan* current = &loaded;
   const graph::PlanGraph* current_graph = &graph;
@@ -89,19 +109,33 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     out.outcome.status = s;
     rs.plans->write(s);
   };
+  // A run that ends leaving steps running gives them back to their agents' hands: when no new
+  // run adopts them, they are cancelled.
+  std::vector<int> left;
+  auto cancel_left = [&]() {
+    for (int s : left) d.cancel(s);
+    left.clear();
+  };
   for (int attempt = 0;; ++attempt) {
     out.runs.push_back(rs.run_id);
     out.outcome = run_plan(d, *current, *current_graph, rs);
+    left.clear();
+    for (std::size_t s = 0; s < out.outcome.result.steps.size(); ++s) {
+      const auto st = out.outcome.result.steps[s].state;
+      if (st == bt::StepState::running || st == bt::StepState::done) left.push_back(static_cast<int>(s));
+    }
     if (hooks.on_run_end) hooks.on_run_end(out.outcome);
     const bt::RunResult& r = out.outcome.result;
     if (r.success || !policy.enabled()) return out;
     if (r.failed_step < 0 || (rs.cancel_requested && *rs.cancel_requested)) {
+      cancel_left();
       publish_failed("");
       return out;
     }
     if (attempt >= policy.max_replans) {
       const std::string why = fmt::format("not replanning again: --max-replans {} reached", policy.max_replans);
       note(why);
+      cancel_left();
       publish_failed(why);
       return out;
     }
@@ -116,7 +150,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     const std::string failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)].text;
     avoid.push_back(failed);
     planner::ReplanRequest q =
-        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt);
+        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt, adopt);
     // Only what a live agent can do: a robot that was lost takes no step of the new plan.
     std::vector<bus::Capability> caps;
     for (const auto& a : d.agents())
@@ -126,29 +160,38 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
         return std::any_of(caps.begin(), caps.end(), [&](const bus::Capability& c) { return bus::matches(c, action, args); });
       };
     }
-    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}) ...", out.outcome.plan_time, failed, policy.planner));
+    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}{}) ...", out.outcome.plan_time, failed, policy.planner,
+                     q.adopt.empty() ? "" : fmt::format(", {} step(s) under way adopted", q.adopt.size())));
     const planner::ReplanResult p = plan_again(q);
     if (!p.ok) {
       note("FAILED to replan: " + p.message);
+      cancel_left();
       publish_failed("replanning failed: " + p.message);
       return out;
     }
     if (rs.cancel_requested && *rs.cancel_requested) {  // cancelled while planning
+      cancel_left();
       publish_failed("cancelled while replanning");
       return out;
     }
     if (const std::string why = load_replanned(q, p, domain_path, domain_text, replanned, replanned_graph); !why.empty()) {
       note("FAILED to replan: the new plan does not load: " + why);
+      cancel_left();
       publish_failed("replanning failed: " + why);
       return out;
     }
+    std::vector<std::pair<int, int>> adopted;
+    for (std::size_t i = 0; i < q.adopt.size(); ++i) adopted.emplace_back(q.adopt[i].step, p.adopted_as[i]);
     current = &*replanned;
     current_graph = &*replanned_graph;
 
     DispatchOptions next = options;
     next.run_id = bt::new_run_id();
     const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed + " failed";
-    if (rs.trace) *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message) << std::endl;
+    if (rs.trace) {
+      *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message, adopted)
+                << std::endl;
+    }
     // The failed run's last status names its successor.
     bus::PlanStatus ended = out.outcome.status;
     ended.message += bus::kReplannedAs + next.run_id;
@@ -156,13 +199,15 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     rs.plans->write(ended);
     note(fmt::format("replanned: {} as run {}", p.message, next.run_id));
     if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current, *current_graph);
-    d.reset(next);
+    d.reset(next, adopted);
+    left.clear();
     rs.replans = rs.run_id;
     rs.run_id = next.run_id;
     rs.replan_reason = reason;
     rs.announce_steps = true;
     rs.run.resume_succeeded.clear();
     rs.run.resume_running.clear();
+    for (const auto& [from, to] : adopted) rs.run.resume_running.push_back(to);
   }
 }
 

@@ -32,8 +32,7 @@ bool Search::improve_pass(std::size_t max_nodes, std::size_t states, double weig
   reset();
   improving_ = true;
   improve_weight_ = weight;
-  State init;
-  init.kb = KnowledgeBase(task_);
+  State init = initial_state();
   const auto r0 = evaluate(init);
   add(std::move(init), -1, {}, r0, false, 0.0);
   auto last_report = Clock::now();

@@ -27,7 +27,7 @@ std::string plan_text(const pddl::Task& task, const std::vector<GroundAction>& a
   std::string out;
   for (const auto& s : steps) {
     const GroundAction& g = actions[static_cast<std::size_t>(s.action)];
-    out += fmt_time(std::max(0.0, s.start)) + ": " + task.describe_action(*g.schema, g.args) + " [" + fmt_time(s.duration) + "]\n";
+    out += fmt_time(s.under_way ? s.start : std::max(0.0, s.start)) + ": " + task.describe_action(*g.schema, g.args) + " [" + fmt_time(s.duration) + "]\n";
   }
   return out;
 }
@@ -53,10 +53,16 @@ std::vector<Search::Step> reschedule(const pddl::Task& task, const pddl::GroundP
   const int n = g.step_count();
   std::vector<double> x(static_cast<std::size_t>(2 * n), 0.0);
   auto dur = [&](int s) { return sorted[static_cast<std::size_t>(s)].duration; };
-  for (int s = 0; s < n; ++s) x[static_cast<std::size_t>(2 * s + 1)] = dur(s);
+  // A step under way when the plan begins keeps its start (it happened before the plan).
+  auto fixed = [&](int s) { return sorted[static_cast<std::size_t>(s)].under_way; };
+  for (int s = 0; s < n; ++s) {
+    if (fixed(s)) x[static_cast<std::size_t>(2 * s)] = sorted[static_cast<std::size_t>(s)].start;
+    x[static_cast<std::size_t>(2 * s + 1)] = x[static_cast<std::size_t>(2 * s)] + dur(s);
+  }
   for (int pass = 0; pass <= 2 * n + 1; ++pass) {
     bool changed = false;
     for (int v : g.topological_order()) {
+      if (fixed(graph::step_of(v))) continue;
       double lo = std::max(0.0, g.release(v) > 0 ? g.release(v) + eps : 0.0);
       for (int p : g.preds(v)) {
         if (graph::step_of(p) == graph::step_of(v)) continue;  // START -> END of one step: the duration

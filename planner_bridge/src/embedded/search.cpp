@@ -167,8 +167,7 @@ BuiltinOutcome Search::run() {
     const auto until = last ? t0_ + options_.timeout : t0_ + options_.timeout / 2;
     const std::size_t nodes = last ? max_nodes : max_nodes / 2;
     reset();
-    State init;
-    init.kb = KnowledgeBase(task_);
+    State init = initial_state();
     double b0 = 0.0;
     auto r0 = evaluate(init, &b0);
     lower_bound_ = std::isfinite(b0) ? b0 : 0.0;
@@ -218,6 +217,19 @@ BuiltinOutcome Search::run() {
                               std::chrono::duration<double>(options_.timeout).count(), expanded_, best_h_);
   }
   return out;
+}
+
+State Search::initial_state() const {
+  State init;
+  init.kb = KnowledgeBase(task_);
+  for (const Step& u : under_way_) {
+    init.kb.apply(actions_[static_cast<std::size_t>(u.action)].start_effects, u.duration);
+    const Running r{u.action, u.start, u.duration};
+    init.running.insert(std::upper_bound(init.running.begin(), init.running.end(), r,
+                                         [](const Running& x, const Running& y) { return x.end() < y.end(); }),
+                        r);
+  }
+  return init;
 }
 
 void Search::reset() {
@@ -430,7 +442,7 @@ void Search::extract(int goal, BuiltinOutcome& out) {
     if (nodes_[static_cast<std::size_t>(n)].how.kind == Happening::Kind::start) path.push_back(nodes_[static_cast<std::size_t>(n)].how);
   }
   std::reverse(path.begin(), path.end());
-  steps_.clear();
+  steps_ = under_way_;
   for (const auto& h : path) steps_.push_back({h.action, h.time, h.duration});
   double makespan = 0.0;
   for (const auto& st : steps_) makespan = std::max(makespan, st.start + st.duration);

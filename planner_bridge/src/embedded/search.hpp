@@ -59,16 +59,22 @@ class Search {
     int action;
     double start;
     double duration;
+    bool under_way = false;  // begun before the plan (BuiltinOptions::under_way): fixed
   };
 
   Search(pddl::Task& task, std::vector<GroundAction> actions, const BuiltinOptions& options);
 
   BuiltinOutcome run();
 
+  // The actions under way at the start (indices into actions(), their starts and durations).
+  std::vector<Step> under_way_;
+
  private:
   enum class End { found, exhausted, timeout, memory };
 
   void reset();
+  // The task's initial state with the actions under way started (their START effects applied).
+  State initial_state() const;
 
   // Greedy best-first until a goal (its node in `goal`), the open lists run dry, `until`, or
   // `max_nodes` states kept.

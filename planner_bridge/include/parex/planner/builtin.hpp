@@ -53,6 +53,16 @@ struct BuiltinOptions {
   Heuristic heuristic = Heuristic::temporal;
   std::function<void(const SearchProgress&)> progress;  // about once a second
   std::vector<std::string> avoid;  // ground actions left out, "(move r depot home)": what failed when a run replans
+  // Actions under way when the plan begins (a replan that adopts the steps a run left running):
+  // the task's initial state is the world before their STARTs; the search begins with their
+  // START effects applied and each running until start + duration, and the plan lists them at
+  // their start (before 0, so `parex-plan check` replays their effects, not their conditions).
+  struct UnderWay {
+    std::string action;  // "(move r a b)"
+    double start = 0.0;  // < 0: plan seconds before the new plan's zero
+    double duration = 0.0;
+  };
+  std::vector<UnderWay> under_way;
   // When set, ground actions it refuses are left out too: what no live agent can do.
   std::function<bool(const std::string& action, const std::vector<std::string>& args)> can_run;
 };

@@ -23,6 +23,15 @@ struct ReplanRequest {
   // Steps whose START happened and whose END did not (the failed one, those cancelled with it):
   // the world is taken to be as before they started, so their at-start effects are undone.
   std::vector<int> interrupted;
+  // Steps whose START happened and whose END did not, still running on their agents, for the new
+  // plan to adopt (the embedded planner only): their START is undone in the new problem too, and
+  // the new plan lists each at its start before 0 (`elapsed` plan seconds ago), so that a check
+  // replays its effects and the executor awaits its END instead of running it again.
+  struct Adopted {
+    int step = -1;
+    double elapsed = 0.0;
+  };
+  std::vector<Adopted> adopt;
   std::vector<std::string> avoid;  // ground actions not to plan again: "(move r depot home)"
   // When set: what some live agent can do. Other ground actions are not planned (builtin) or
   // make the new plan refused (external planners).
@@ -39,6 +48,8 @@ struct ReplanResult {
   std::string problem_text;
   std::string plan_text;
   std::string message;  // why not, or what was planned
+  // For each ReplanRequest::adopt entry, in order: its step's index in the new plan.
+  std::vector<int> adopted_as;
 };
 
 ReplanResult replan(const ReplanRequest& request);

@@ -83,6 +83,10 @@ struct RunOptions {
   // them finish (their ENDs are applied), so a replan starts from what the robots really did.
   // An interrupt (abort) still cancels them.
   bool finish_running = false;
+  // After a step fails: true ends the run at once, the steps running left to their agents (not
+  // cancelled, not awaited): a replan that adopts them takes them over. The ENDs of steps already
+  // done are applied where the plan's order allows. An interrupt still cancels them.
+  bool leave_running = false;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
   // A timed initial literal was applied at plan time t (the knowledge base changed without a
   // step's START or END); on_progress follows before the runtime waits again.
@@ -116,7 +120,9 @@ class Runtime {
   bool watch_overrun();
   void fail(int step, const std::string& why);
   void cancel_running();
-  void finish_running();  // after a failure, with RunOptions::finish_running
+  // After a failure, with RunOptions::finish_running (wait: true) or leave_running (false: only
+  // the ENDs that can happen now).
+  void finish_running(bool wait);
   bool end_can_happen(int step) const;
   void trace(const char* event, int step, const std::string& agent = "", const std::string& message = "", double work = -1);
   bool all_succeeded() const;

@@ -36,6 +36,7 @@ struct TraceRecord {
   double work = -1;  // done: the agent's own working time, plan seconds
   double plan_start = -1, plan_duration = -1;  // the step as planned
   std::string next;  // replan: the run that continues this one
+  std::vector<std::pair<int, int>> adopted;  // replan: (step of this run, its step in the next) taken over running
   int line = 0;
 };
 
@@ -47,8 +48,10 @@ std::vector<TraceRecord> read_trace(const std::string& path);
 // are listed; a step started twice is a violation too.
 // A chain of runs (a run replanned after a failure: the "replan" line names the next run) is
 // replayed as one execution: each run from where the last left the world, its times after the
-// plan time the last one ended at. The steps a replanned run started and never ended (the
-// failed one, those cancelled with it) are left out, as the replanner took them to be undone.
+// plan time the last one ended at. A step the next run adopted (the replan line's "adopted")
+// is one step, from its START in one run to its END in a later one. The steps a replanned run
+// started and never ended otherwise (the failed one, those cancelled with it) are left out, as
+// the replanner took them to be undone.
 struct TraceCheck {
   pddl::CheckResult result;
   std::vector<std::string> problems;  // located lines: never ended, started twice, mixed runs

@@ -43,6 +43,10 @@ class SimulatedFleet final : public bt::Dispatcher, public bt::EventLoop {
   std::optional<bt::StepEvent> wait() override;
 
   int started_count(int step) const;
+  // Takes over a step an agent of an earlier run is running: it reports done `remaining` from now.
+  void adopt(int step, double remaining);
+  // How long until a started step's agent reports it (0 once past); -1 when it is not under way.
+  double remaining(int step) const;
 
  private:
   struct Scheduled {
@@ -60,6 +64,7 @@ class SimulatedFleet final : public bt::Dispatcher, public bt::EventLoop {
   std::set<int> cancelled_;
   std::map<int, std::string> failures_;
   std::map<int, int> starts_;
+  std::map<int, double> due_;  // started steps: when their agents report them
 };
 
 }  // namespace parex::sim
@@ -81,6 +86,10 @@ struct SimRunOptions {
   std::map<int, std::string> fail_steps;
   double overrun = 0.0;
   bool finish_running = false;  // after a failure, let the running steps finish (bt::RunOptions)
+  bool leave_running = false;   // after a failure, end at once and leave them running (bt::RunOptions)
+  // A replan's steps under way, taken over from the run before (bt::RunOptions::resume_running):
+  // step -> virtual time until its agent reports it done.
+  std::map<int, double> adopted;
   // After each event, with every step's record (monitors: a .btlog), in virtual time.
   std::function<void(const std::vector<bt::StepRecord>&, double now)> on_steps;
 };
@@ -91,6 +100,7 @@ struct SimRun {
   bt::RunMetrics metrics;
   std::optional<pddl::KnowledgeBase> knowledge;  // the state the run left (a replan starts from it)
   double plan_time = 0.0;                        // virtual time when it ended
+  std::map<int, double> remaining;               // steps left running: time until their agents report them
 };
 
 // One in-process run in virtual time with zero dispatch latency.

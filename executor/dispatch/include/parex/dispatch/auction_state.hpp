@@ -47,6 +47,10 @@ struct Assignment {
   // Its calls go on the agent's channel (decided when it is made, so that they all travel on
   // one writer and arrive in the order written: a start never overtakes its reservation).
   bool direct = false;
+  // Taken over from an earlier run by a replan that adopted it: the run id and step its agent
+  // knows it by (its calls and reports carry them); empty / -1: this run's own.
+  std::string wire_run;
+  int wire_step = -1;
 };
 
 // The channel of calls to one agent, used once the agent answered a ping written on it: a

@@ -53,7 +53,11 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void begin(int steps, bool announce = true, std::vector<std::vector<int>> after = {}, std::vector<std::string> texts = {});
   // Readies the dispatcher for another run (a daemon keeps one per slot, so its endpoints
   // stay matched with the agents'): forgets the last run's calls, keeps the agents it knows.
-  void reset(DispatchOptions options);
+  // `adopt`: (step of the last run, step of the next) that the next run takes over from the last
+  // one (a replan adopting the steps under way): their agents go on with them under the last
+  // run's call, and their reports move the next run's step. A step whose agent already reported
+  // it done is reported done again at the next run's start.
+  void reset(DispatchOptions options, const std::vector<std::pair<int, int>>& adopt = {});
   // Handles what arrived (agents coming and going, bids: closed auctions are awarded) and
   // announces the steps not announced yet, without blocking; between runs, or to let an auction
   // ahead conclude outside a run.
@@ -95,6 +99,8 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
     std::string id;
   };
   using Item = std::variant<bus::Bid, bus::ActionStatus, AgentSeen, AgentLost>;
+  // Steps taken over from earlier runs: (their run id, their step id there) -> this run's step.
+  std::map<std::pair<std::string, int>, int> taken_over_;
 
   using BidWindow = detail::BidWindow;
   using Assignment = detail::Assignment;

@@ -37,15 +37,22 @@ struct ReplannedRun {
 
 // The trace line that links a failed run to the run that continues it:
 // {"event":"replan","run":OLD,"next":NEW,"step":FAILED,"t":PLAN_TIME,"message":...}.
-std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message);
+// With `adopted`: the steps of the failed run the new one took over, as (old step, new step).
+std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message,
+                              const std::vector<std::pair<int, int>>& adopted = {});
 
 // What the planner is asked after `result` failed in `plan`, the run having ended at plan time
 // `now` in `state`: the original goal from there, the steps it started and never ended undone,
 // the ground actions in `avoid` (the failed ones so far) kept out; `can_run`, when set, what a
-// live agent can do. `attempt`: 0 for the first replan of a chain.
+// live agent can do. `attempt`: 0 for the first replan of a chain. `adopt`: the run ended with
+// steps still running (bt::RunOptions::leave_running), which the new plan is to adopt.
 planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& result, const pddl::KnowledgeBase& state,
                                       double now, const std::vector<std::string>& avoid, const ReplanPolicy& policy,
-                                      const std::string& domain_path, const std::string& domain_text, int attempt);
+                                      const std::string& domain_path, const std::string& domain_text, int attempt, bool adopt = false);
+
+// Whether a replan with this planner can adopt the steps under way (the embedded planner's
+// states hold actions under way; an external planner's problem cannot say them).
+inline bool adopts_running(const ReplanPolicy& policy) { return policy.planner == "builtin"; }
 
 // Asks the planner; a planner that throws is a failed replan, its message the reason.
 planner::ReplanResult plan_again(const planner::ReplanRequest& q);
