@@ -8,6 +8,7 @@
 
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <map>
 
@@ -213,4 +214,44 @@ TEST(Replan, InVirtualTimeAFailedStepIsPlannedAroundAndTheChainChecks) {
                                                         (kReplan / "plan.plan").string(), "--fail-on", "move r home depot"});
   const std::string why = refused.read_all(30s);  // (the error goes to stderr)
   EXPECT_EQ(refused.wait_exit(10s).value_or(-1), 2) << why;
+}
+
+// In virtual time the same adoption: s's move, under way when r's road fails at 0.5, goes on in
+// the new run and ends at 4.0 of the chain (not 0.5 + 4.0); r reaches the depot at 5.5 instead of
+// 9.0 (waiting for s first). A plan with a step before 0 that nothing adopts is refused.
+TEST(Replan, InVirtualTimeTheStepsUnderWayAreAdopted) {
+  const auto trace = temp_file("sim-adopt.jsonl");
+  test::ChildProcess exec(kBin + "/parex-executor", {(kReplan / "pair-domain.pddl").string(), (kReplan / "pair-problem.pddl").string(),
+                                                     (kReplan / "pair.plan").string(), "--sim", "--durations", "fixed", "--fail-on",
+                                                     "move r home depot", "--replan", "--trace", trace.string()});
+  const std::string out = exec.read_all(60s);
+  ASSERT_EQ(exec.wait_exit(10s).value_or(-1), 0) << out;
+  EXPECT_NE(out.find("1 of them under way and adopted"), std::string::npos) << out;
+  EXPECT_NE(out.find("makespan 5.000"), std::string::npos) << out;  // the second run's
+  int s_starts = 0;
+  double s_end = -1, r_end = -1, offset = 0;
+  for (const auto& r : bt::read_trace(trace.string())) {
+    if (r.event == "replan") offset = r.t;
+    if (r.event == "start" && r.args.at(0) == "s") ++s_starts;
+    if (r.event == "end" && r.args.at(0) == "s") s_end = offset + r.t;
+    if (r.event == "end" && r.args == std::vector<std::string>{"r", "yard", "depot"}) r_end = offset + r.t;
+  }
+  EXPECT_EQ(s_starts, 1);
+  EXPECT_NEAR(s_end, 4.0, 1e-6);
+  EXPECT_NEAR(r_end, 5.5, 1e-6);
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kReplan / "pair-domain.pddl").string(),
+                                                  (kReplan / "pair-problem.pddl").string(), trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find("OK: 3 steps of 2 runs"), std::string::npos) << verdict;
+  fs::remove(trace);
+
+  const auto plan = temp_file("before-zero.plan");
+  std::ofstream(plan) << "-0.500: (move s home yard) [4.000]\n0.000: (move r home depot) [1.000]\n";
+  test::ChildProcess refused(kBin + "/parex-executor", {(kReplan / "pair-domain.pddl").string(), (kReplan / "pair-problem.pddl").string(),
+                                                        plan.string(), "--sim", "--durations", "fixed"});
+  const std::string why = refused.read_all(30s);
+  EXPECT_EQ(refused.wait_exit(10s).value_or(-1), 1) << why;
+  EXPECT_NE(why.find("under way when the plan begins"), std::string::npos) << why;
+  fs::remove(plan);
 }

@@ -259,3 +259,29 @@ TEST(BuiltinPlanner, AStateReachedEarlierThanWhenFirstSeenIsSearchedAgain) {
   expect_valid(dir / "domain.pddl", dir / "p02.pddl", o);
   EXPECT_LE(o.makespan, 12.005 + 1e-6);
 }
+
+// Planning with an action under way (a replan that adopts what another robot is doing): s left
+// home for the yard 0.5 s ago (the problem is the world before that START) and r's road to the
+// depot is closed. The plan keeps s's move where it is, before 0, never starts it again, and sends
+// r through the yard meanwhile; it checks.
+TEST(BuiltinPlanner, KeepsAnActionUnderWayAndPlansAroundIt) {
+  const fs::path data = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "replan";
+  pddl::Task task = load(data / "pair-domain.pddl", data / "pair-problem.pddl");
+  planner::BuiltinOptions o;
+  o.timeout = std::chrono::seconds(60);
+  o.improve_states = 20000;
+  o.avoid = {"(move r home depot)"};
+  o.under_way = {{"(move s home yard)", -0.5, 4.0}};
+  const auto out = planner::solve_builtin(task, o);
+  ASSERT_EQ(out.kind, planner::BuiltinOutcome::Kind::plan) << out.message;
+  EXPECT_NE(out.plan.find("-0.500: (move s home yard) [4.000]"), std::string::npos) << out.plan;
+  EXPECT_EQ(out.plan.find("(move s", out.plan.find("(move s") + 1), std::string::npos) << "s's move planned twice:\n" << out.plan;
+  EXPECT_NE(out.plan.find("(move r home yard)"), std::string::npos) << out.plan;
+  EXPECT_NE(out.plan.find("(move r yard depot)"), std::string::npos) << out.plan;
+  EXPECT_NEAR(out.makespan, 5.001, 1e-6) << out.plan;  // r: 4 to the yard, 1 on to the depot
+  const auto r = check(data / "pair-domain.pddl", data / "pair-problem.pddl", out.plan, false);
+  EXPECT_TRUE(r.valid) << (r.violation ? pddl::describe(*r.violation) : "") << "\n" << out.plan;
+  // An action the problem does not have cannot be under way.
+  o.under_way = {{"(move s yard home)", -0.5, 4.0}};
+  EXPECT_EQ(planner::solve_builtin(task, o).kind, planner::BuiltinOutcome::Kind::unsupported);
+}

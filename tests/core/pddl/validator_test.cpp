@@ -163,3 +163,19 @@ TEST(Checker, ExistsAndImplyInAtStartConditions) {
   ASSERT_FALSE(r.valid);
   EXPECT_EQ(r.violation->condition, "(or (not (includes o2 p1)) (started o2))");
 }
+
+// A step that starts before 0 was under way when the plan began (a replan's adopted step): its
+// START's effects are replayed, its at-start conditions are not (they held when it started, in
+// the run before), and its over-all and at-end conditions are checked as any step's.
+TEST(Checker, AStepUnderWayAtTheStartIsCheckedFromItsEffectsOn) {
+  // r2d2 is in the bedroom, as it was before it set off from the living room 2 s ago.
+  const CheckResult r = test::check_rooms("-2.000: (move r2d2 living kitchen) [5.000]\n");
+  EXPECT_TRUE(r.valid) << r.violation->message;
+  EXPECT_DOUBLE_EQ(r.makespan, 3.0);
+  const Violation v = violation_of("-2.000: (move r2d2 living kitchen) [5.000]\n1.000: (charge r2d2) [2.000]\n");
+  EXPECT_EQ(v.kind, Violation::Kind::over_all);
+  EXPECT_EQ(v.step, 0);
+  EXPECT_DOUBLE_EQ(v.time, 1.0);
+  // Only the timed format says when a step started.
+  EXPECT_THROW(parse_plan(make_source("x.plan", "-2.000 (move r2d2 living kitchen) 5\n")), ParseError);
+}
