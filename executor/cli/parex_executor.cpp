@@ -219,7 +219,8 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     avoid.push_back(failed);
     const auto q =
         dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt, adopt);
-    fmt::print("replanning from the state at {:.3f} plan s without {} ({}) ...\n", run.plan_time, failed, policy.planner);
+    fmt::print("replanning from the state at {:.3f} plan s without {} ({}{}) ...\n", run.plan_time, failed, policy.planner,
+               q.adopt.empty() ? "" : fmt::format(", {} step(s) under way adopted", q.adopt.size()));
     std::fflush(stdout);
     const planner::ReplanResult p = dispatch::plan_again(q);
     if (!p.ok) {
