@@ -218,7 +218,8 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     const std::string failed = current->ground.steps[static_cast<std::size_t>(run.result.failed_step)].text;
     avoid.push_back(failed);
     const auto q =
-        dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt, adopt);
+        dispatch::replan_request(*current, run.result, *run.knowledge, run.plan_time, avoid, policy, f.domain, domain_text, attempt, adopt,
+                                 [&run](int s) { return run.remaining.count(s) > 0; });
     fmt::print("replanning from the state at {:.3f} plan s without {} ({}{}) ...\n", run.plan_time, failed, policy.planner,
                q.adopt.empty() ? "" : fmt::format(", {} step(s) under way adopted", q.adopt.size()));
     std::fflush(stdout);

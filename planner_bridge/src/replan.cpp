@@ -56,8 +56,10 @@ ReplanResult replan(const ReplanRequest& r) {
     o.can_run = r.can_run;
     for (const auto& a : r.adopt) {
       const auto& st = r.plan->steps.at(static_cast<std::size_t>(a.step));
-      // At least one separation still to run: an overrunning step's END comes next.
-      o.under_way.push_back({st.text, -std::min(a.elapsed, st.duration - 0.001), st.duration});
+      // Begun at least one separation before 0 (a step started at the instant of the failure is
+      // still before the new plan), and at least one still to run (an overrunning step's END
+      // comes next).
+      o.under_way.push_back({st.text, -std::max(0.001, std::min(a.elapsed, st.duration - 0.001)), st.duration});
     }
     const BuiltinOutcome b = solve_builtin(task, o);
     if (b.kind != BuiltinOutcome::Kind::plan) {

@@ -409,7 +409,7 @@ RunResult Runtime::run(const RunOptions& options) {
   for (std::size_t s = 0; s < steps_.size(); ++s) {
     const auto& step = plan_.steps[s];
     if (step.start >= 0 || steps_[s].resumed) continue;
-    result_.failed_step = static_cast<int>(s);
+    result_.failed_step = -1;  // the plan's fault, not a step's: nothing to replan around
     result_.failure = "step " + std::to_string(s) + " " + step.text + " starts at " + fmt_time(step.start) +
                       ": a step under way when the plan begins is taken over from the run this one replans, never started again";
     result_.steps = steps_;

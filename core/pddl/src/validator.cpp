@@ -452,6 +452,12 @@ CheckResult check_plan(const Task& task, const GroundPlan& plan, const CheckOpti
                            " are ordered as the plan intends; VAL (--strict) rejects it: " + s.violation->message);
     }
   }
+  for (const auto& s : plan.steps) {
+    if (s.start < 0) {
+      r.warnings.push_back("step " + std::to_string(s.index) + " " + s.text + " (plan line " + std::to_string(s.line) + ") starts at " +
+                           fmt_time(s.start) + ": taken as under way when the plan begins (its at-start conditions are not checked)");
+    }
+  }
   return r;
 }
 

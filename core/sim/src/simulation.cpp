@@ -51,7 +51,7 @@ void SimulatedFleet::start(const bt::StepCall& call) {
   const double d = call.step < static_cast<int>(durations_.size()) ? durations_[static_cast<std::size_t>(call.step)] : call.expected_duration;
   e.time = now_ + (e.kind == bt::StepEvent::Kind::failed ? d / 2 : d);
   if (e.kind == bt::StepEvent::Kind::done) e.work = d;
-  due_[call.step] = e.time;
+  due_[call.step] = e.kind == bt::StepEvent::Kind::done ? e.time : -1.0;
   queue_.push({e.time, seq_++, e});
 }
 
@@ -67,7 +67,7 @@ void SimulatedFleet::adopt(int step, double remaining) {
 
 double SimulatedFleet::remaining(int step) const {
   const auto it = due_.find(step);
-  if (it == due_.end() || cancelled_.count(step)) return -1.0;
+  if (it == due_.end() || it->second < 0 || cancelled_.count(step)) return -1.0;
   return std::max(0.0, it->second - now_);
 }
 
@@ -133,8 +133,10 @@ SimRun simulate(const pddl::Task& task, const pddl::GroundPlan& plan, const grap
   out.knowledge = runtime.knowledge();
   out.plan_time = fleet.now();
   for (std::size_t s = 0; s < out.result.steps.size(); ++s) {
-    if (out.result.steps[s].state == bt::StepState::running || out.result.steps[s].state == bt::StepState::done)
-      out.remaining[static_cast<int>(s)] = std::max(0.0, fleet.remaining(static_cast<int>(s)));
+    const auto st = out.result.steps[s].state;
+    const double left = fleet.remaining(static_cast<int>(s));
+    if (st == bt::StepState::done) out.remaining[static_cast<int>(s)] = 0.0;
+    else if (st == bt::StepState::running && left >= 0) out.remaining[static_cast<int>(s)] = left;
   }
   return out;
 }

@@ -231,6 +231,13 @@ bool DdsDispatcher::reserved(int step) const {
   return it != assigned_.end() && it->second.reserved && it->second.acknowledged && !it->second.finished;
 }
 
+bool DdsDispatcher::can_hand_over(int step) const {
+  auto it = assigned_.find(step);
+  if (it == assigned_.end()) return false;
+  const Assignment& a = it->second;
+  return a.finished ? a.last == bus::ActionState::succeeded : a.started || !a.reserved;
+}
+
 void DdsDispatcher::reset(DispatchOptions options, const std::vector<std::pair<int, int>>& adopt) {
   drain();
   // The steps the next run adopts, as their agents know them.
@@ -279,8 +286,14 @@ void DdsDispatcher::reset(DispatchOptions options, const std::vector<std::pair<i
     const int step = a.call.step;
     taken_over_[{a.wire_run, a.wire_step}] = step;
     a.last_heard = Clock::now();
-    const bool done = a.finished && a.last == bus::ActionState::succeeded;
-    if (done) emit({bt::StepEvent::Kind::done, step, 0.0, a.agent, 1.0, "", -1.0});
+    // Ended while the replan was being made: said again, in the next run.
+    if (a.finished && a.last == bus::ActionState::succeeded) {
+      emit({bt::StepEvent::Kind::done, step, 0.0, a.agent, 1.0, "", -1.0});
+    } else if (a.finished) {
+      emit({bt::StepEvent::Kind::failed, step, 0.0, a.agent, 0.0,
+            a.last == bus::ActionState::failed ? "its agent reported it failed while the run was replanned"
+                                               : "its agent ended it or was lost while the run was replanned"});
+    }
     record(std::move(a));
   }
   soonest_ = Clock::now();

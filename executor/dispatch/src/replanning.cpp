@@ -30,7 +30,8 @@ std::string replan_trace_line(const std::string& run, const std::string& next, i
 
 planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& r, const pddl::KnowledgeBase& state, double now,
                                       const std::vector<std::string>& avoid, const ReplanPolicy& policy, const std::string& domain_path,
-                                      const std::string& domain_text, int attempt, bool adopt) {
+                                      const std::string& domain_text, int attempt, bool adopt,
+                                      const std::function<bool(int step)>& can_adopt) {
   planner::ReplanRequest q;
   q.domain_path = domain_path;
   q.domain_text = domain_text;
@@ -39,15 +40,17 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
   q.state = state;
   for (std::size_t s = 0; s < r.steps.size(); ++s) {
     const bt::StepRecord& rec = r.steps[s];
+    const auto& step = plan.ground.steps[s];
     const bool left = rec.state == bt::StepState::running || rec.state == bt::StepState::done;
-    if (adopt && left) {
+    if (adopt && left && (!can_adopt || can_adopt(static_cast<int>(s)))) {
       // Under way since its START (an adopted step's began before this run: its plan start).
-      const auto& step = plan.ground.steps[s];
       const double began = rec.resumed && step.start < 0 ? step.start : rec.start;
       double elapsed = now - began;
       if (rec.state == bt::StepState::done) elapsed = std::max(elapsed, step.duration);  // its END is due
       q.adopt.push_back({static_cast<int>(s), elapsed});
-    } else if (rec.start >= 0 && rec.end < 0 && !rec.resumed) {
+    } else if (rec.start >= 0 && rec.end < 0 && (!rec.resumed || step.start < 0)) {
+      // (a step a crashed run's resume took over stays as it is; one adopted from a replanned
+      // run, begun before this run's 0, is undone like any other)
       q.interrupted.push_back(static_cast<int>(s));
     }
   }
@@ -150,7 +153,8 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     const std::string failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)].text;
     avoid.push_back(failed);
     planner::ReplanRequest q =
-        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt, adopt);
+        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt, adopt,
+                       [&d](int s) { return d.can_hand_over(s); });
     // Only what a live agent can do: a robot that was lost takes no step of the new plan.
     std::vector<bus::Capability> caps;
     for (const auto& a : d.agents())

@@ -172,6 +172,8 @@ TEST(Checker, AStepUnderWayAtTheStartIsCheckedFromItsEffectsOn) {
   const CheckResult r = test::check_rooms("-2.000: (move r2d2 living kitchen) [5.000]\n");
   EXPECT_TRUE(r.valid) << r.violation->message;
   EXPECT_DOUBLE_EQ(r.makespan, 3.0);
+  ASSERT_EQ(r.warnings.size(), 1u);  // said, since a hand-written plan may mean something else
+  EXPECT_NE(r.warnings[0].find("taken as under way when the plan begins"), std::string::npos) << r.warnings[0];
   const Violation v = violation_of("-2.000: (move r2d2 living kitchen) [5.000]\n1.000: (charge r2d2) [2.000]\n");
   EXPECT_EQ(v.kind, Violation::Kind::over_all);
   EXPECT_EQ(v.step, 0);

@@ -45,7 +45,8 @@ class SimulatedFleet final : public bt::Dispatcher, public bt::EventLoop {
   int started_count(int step) const;
   // Takes over a step an agent of an earlier run is running: it reports done `remaining` from now.
   void adopt(int step, double remaining);
-  // How long until a started step's agent reports it (0 once past); -1 when it is not under way.
+  // How long until a started step's agent reports it done (0 once past); -1 when it is not under
+  // way or is to fail.
   double remaining(int step) const;
 
  private:
@@ -100,7 +101,7 @@ struct SimRun {
   bt::RunMetrics metrics;
   std::optional<pddl::KnowledgeBase> knowledge;  // the state the run left (a replan starts from it)
   double plan_time = 0.0;                        // virtual time when it ended
-  std::map<int, double> remaining;               // steps left running: time until their agents report them
+  std::map<int, double> remaining;               // steps left running: time until their agents report them done (not those due to fail)
 };
 
 // One in-process run in virtual time with zero dispatch latency.

@@ -64,6 +64,10 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   void drain();
   // The step is held by its agent, won ahead of its start (the agent acknowledged).
   bool reserved(int step) const;
+  // The step can be handed over to the next run (reset's `adopt`): an agent has it and goes on
+  // with it, or reported it done. Not a step still being auctioned, nor one whose agent failed
+  // it or was lost.
+  bool can_hand_over(int step) const;
   const std::string& run_id() const { return options_.run_id; }
   // The agents seen so far, by id (a copy: keep it in a variable before iterating).
   std::vector<AgentView> agents() const;

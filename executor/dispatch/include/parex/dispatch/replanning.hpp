@@ -45,10 +45,12 @@ std::string replan_trace_line(const std::string& run, const std::string& next, i
 // `now` in `state`: the original goal from there, the steps it started and never ended undone,
 // the ground actions in `avoid` (the failed ones so far) kept out; `can_run`, when set, what a
 // live agent can do. `attempt`: 0 for the first replan of a chain. `adopt`: the run ended with
-// steps still running (bt::RunOptions::leave_running), which the new plan is to adopt.
+// steps still running (bt::RunOptions::leave_running), which the new plan is to adopt; those
+// `can_adopt` refuses (no agent goes on with them) are taken as interrupted instead.
 planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::RunResult& result, const pddl::KnowledgeBase& state,
                                       double now, const std::vector<std::string>& avoid, const ReplanPolicy& policy,
-                                      const std::string& domain_path, const std::string& domain_text, int attempt, bool adopt = false);
+                                      const std::string& domain_path, const std::string& domain_text, int attempt, bool adopt = false,
+                                      const std::function<bool(int step)>& can_adopt = {});
 
 // Whether a replan with this planner can adopt the steps under way (the embedded planner's
 // states hold actions under way; an external planner's problem cannot say them).
