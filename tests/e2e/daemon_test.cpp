@@ -515,3 +515,75 @@ TEST(Daemon, WithReplanAFailedRunIsPlannedAgainAndTheClientFollowsIt) {
   EXPECT_TRUE(noted) << "the daemon's log does not say the run goes on as " << last;
 }
 
+
+// A fourth table's order arrives mid-run: `parex-ctl goal RUN '(and ... (paid table_d))'`. The
+// daemon plans from where the world is with the steps under way still running, and the new run
+// adopts them: nothing is cancelled and nothing runs twice (the agents' own tallies add up to the
+// steps the chain started), the new plan serves all four tables, and the chained trace
+// re-validates against the new goal. A goal that names an unknown object is rejected, located.
+class DaemonGoal : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DaemonGoal, AFourthTablesOrderMidRunIsPlannedForAndTheRobotsUnderWayGoOn) {
+  const int d = test::domain::id();
+  const std::string id = std::to_string(d), vendor = GetParam();
+  const fs::path traces = temp_dir("goal-" + vendor);
+  auto agents = test::sciroc_agents(vendor, d, 0.1, {"--durations", "fixed"});
+  DaemonProcess daemon(vendor, d, {"--time-scale", "0.1", "--trace-dir", traces.string(), "--wait-agents", "4"});
+  const fs::path problem = fs::path(PAREX_SOURCE_DIR) / "tests" / "data" / "goal" / "problem.pddl";
+  const CtlResult submitted = ctl({"--dds", vendor, "--domain-id", id, "submit", (kSciRoc / "domain.pddl").string(), problem.string(),
+                                   (kSciRoc / "plan-2.plan").string()});
+  ASSERT_EQ(submitted.code, 0) << submitted.out;
+  const std::string run = first_line(submitted.out);
+  ASSERT_EQ(run.size(), 36u) << submitted.out;
+  const fs::path trace = traces / (run + ".jsonl");
+  ASSERT_TRUE(test::wait_for_trace_event(trace, "end", 30s)) << "the run never ended a step";
+  const CtlResult bad = ctl({"--dds", vendor, "--domain-id", id, "goal", run, "(and (paid table_z))"});
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("goal:1:12: error"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.out.find("table_z"), std::string::npos) << bad.out;
+  const std::string goal = "(and (paid table_a) (paid table_b) (paid table_c) (paid table_d))";
+  const CtlResult changed = ctl({"--dds", vendor, "--domain-id", id, "goal", run, goal, "--wait"}, 120s);
+  ASSERT_EQ(changed.code, 0) << changed.out;
+  EXPECT_NE(changed.out.find("replanning run " + run + " for the new goal"), std::string::npos) << changed.out;
+  EXPECT_EQ(changed.out.find("run " + run + " SUCCEEDED"), std::string::npos) << "the first run did not hand over:\n" << changed.out;
+  EXPECT_NE(changed.out.find(" SUCCEEDED"), std::string::npos) << changed.out;
+
+  int starts = 0, cancels = 0;
+  std::vector<std::pair<int, int>> adopted;
+  std::string new_goal;
+  std::set<std::string> runs;
+  for (const auto& r : bt::read_trace(trace.string())) {
+    if (r.event == "replan") {
+      adopted = r.adopted;
+      new_goal = r.goal;
+      continue;
+    }
+    runs.insert(r.run);
+    starts += r.event == "start";
+    cancels += r.event == "cancel";
+  }
+  EXPECT_EQ(runs.size(), 2u);
+  EXPECT_EQ(new_goal, goal);
+  EXPECT_EQ(cancels, 0);
+  EXPECT_FALSE(adopted.empty()) << "nothing was under way when the goal came";
+  // The chain replays as one execution and reaches the new goal, table_d paid.
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kSciRoc / "domain.pddl").string(), problem.string(), trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find("the goal changed during the chain"), std::string::npos) << verdict;
+  EXPECT_NE(verdict.find("OK: "), std::string::npos) << verdict;
+  ASSERT_EQ(daemon.stop(), 0);
+  // The agents' own tallies: every step the chain started ran once, nothing more.
+  int tally = 0;
+  for (auto& a : agents) {
+    ::kill(a->pid(), SIGTERM);
+    const std::string said = a->read_all(20s);
+    const auto at = said.find("stopped after ");
+    ASSERT_NE(at, std::string::npos) << said;
+    tally += std::stoi(said.substr(at + 14));
+  }
+  EXPECT_EQ(tally, starts);
+  fs::remove_all(traces);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, DaemonGoal, ::testing::Values("fastdds", "cyclonedds"), [](const auto& info) { return info.param; });

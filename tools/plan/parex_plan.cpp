@@ -19,6 +19,7 @@
 #include "parex/bt/tree.hpp"
 #include "parex/graph/plan_graph.hpp"
 #include "parex/pddl/loader.hpp"
+#include "parex/pddl/state_problem.hpp"
 #include "parex/pddl/validator.hpp"
 #include "parex/planner/builtin.hpp"
 #include "parex/planner/external.hpp"
@@ -112,8 +113,19 @@ int run_report(const std::string& domain, const std::string& problem, const std:
 // Replays a run's trace: every condition that did not hold when it was required.
 int run_check_trace(const std::string& domain, const std::string& problem, const std::string& trace_path) {
   using namespace parex;
-  pddl::Task task = pddl::load_task(pddl::load_source(domain), pddl::load_source(problem));
-  const auto check = bt::check_trace(task, bt::read_trace(trace_path), trace_path);
+  const auto domain_source = pddl::load_source(domain);
+  pddl::Task first = pddl::load_task(domain_source, pddl::load_source(problem));
+  const auto records = bt::read_trace(trace_path);
+  // A goal change: the chain is checked against the goal it ended with, from the same start.
+  const std::string goal = bt::chain_goal(records);
+  std::optional<pddl::Task> changed;
+  if (!goal.empty()) {
+    changed.emplace(pddl::load_task(domain_source, pddl::make_source(problem + " (goal " + goal + ")",
+                                                                     pddl::state_problem(first, pddl::KnowledgeBase(first), "changed", 0.0, goal))));
+    fmt::print("{}: the goal changed during the chain: checked against {}\n", trace_path, goal);
+  }
+  pddl::Task& task = changed ? *changed : first;
+  const auto check = bt::check_trace(task, records, trace_path);
   for (const auto& p : check.problems) fmt::print("{}\n", p);
   for (const auto& v : check.result.violations) {
     if (v.kind == pddl::Violation::Kind::goal) {

@@ -330,6 +330,11 @@ void Runtime::handle(const StepEvent& e) {
     fail(-1, e.message.empty() ? "the run was interrupted" : e.message);
     return;
   }
+  if (e.kind == StepEvent::Kind::handover) {
+    if (!failed_) handed_over_ = true;
+    fail(-1, e.message.empty() ? "the run was handed over" : e.message);
+    return;
+  }
   if (e.kind == StepEvent::Kind::timer || e.step < 0 || e.step >= static_cast<int>(steps_.size())) return;
   auto& r = steps_[static_cast<std::size_t>(e.step)];
   if (!e.agent.empty()) r.agent = e.agent;
@@ -472,13 +477,21 @@ RunResult Runtime::run(const RunOptions& options) {
     fail(-1, "the tree succeeded but some steps never ran");
     status = Status::failure;
   }
-  if (status == Status::failure && (options.finish_running || options.leave_running) && !aborted_) finish_running(!options.leave_running);
-  if (status == Status::failure && (aborted_ || !options.leave_running)) cancel_running();
+  if (status == Status::failure && !aborted_) {
+    // After a failure as RunOptions says; after a handover, left or finished for the next run.
+    const bool leave = handed_over_ ? !options.handover_finishes : options.leave_running;
+    const bool finish = handed_over_ ? options.handover_finishes : options.finish_running && !options.leave_running;
+    if (leave || finish) finish_running(finish);
+    if (!leave || aborted_) cancel_running();
+  } else if (status == Status::failure) {
+    cancel_running();
+  }
   if (status == Status::success && !kb_.holds(task_.goal())) {
     fail(-1, "every step succeeded but the goal " + task_.describe(task_.goal()) + " does not hold");
     status = Status::failure;
   }
   result_.success = status == Status::success;
+  result_.handed_over = handed_over_;
   for (const auto& r : steps_) result_.makespan = std::max({result_.makespan, r.end, r.done});
   result_.steps = steps_;
   if (options.on_progress) options.on_progress(steps_, counts_, loop_.now());

@@ -70,6 +70,7 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
       if (const auto a = j.find("adopted"); a != j.end()) {
         for (const auto& x : *a) r.adopted.emplace_back(x.at("step").get<int>(), x.at("as").get<int>());
       }
+      r.goal = j.value("goal", "");
       r.line = line;
       out.push_back(std::move(r));
     } catch (const std::exception& e) {
@@ -77,6 +78,13 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
     }
   }
   return out;
+}
+
+std::string chain_goal(const std::vector<TraceRecord>& records) {
+  std::string goal;
+  for (const auto& r : records)
+    if (r.event == "replan" && !r.goal.empty()) goal = r.goal;
+  return goal;
 }
 
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name) {

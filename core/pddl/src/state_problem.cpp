@@ -52,7 +52,7 @@ const Decl* declared(const std::vector<Decl>& decls, const std::string& name) {
 
 }  // namespace
 
-std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::string& name, double now) {
+std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::string& name, double now, const std::string& goal) {
   const Problem& p = task.problem();
   std::ostringstream out;
   out << "; the state of a run at plan time " << number(now) << ", written by parex\n";
@@ -71,7 +71,7 @@ std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::
     out << "\n    (at " << number(t.time - now) << " " << (t.positive ? task.fact_name(t.fact) : "(not " + task.fact_name(t.fact) + ")") << ")";
   }
   out << ")\n";
-  out << "  (:goal " << task.describe(task.goal()) << ")\n";
+  out << "  (:goal " << (goal.empty() ? task.describe(task.goal()) : goal) << ")\n";
   if (!p.metric.empty()) out << "  (:metric " << p.metric << ")\n";
   out << ")\n";
   return out.str();

@@ -316,10 +316,11 @@ template <> struct Wire<RunControl> {
     put(w.daemon, s.daemon);
     put(w.run_id, s.run_id);
     w.command = static_cast<int32_t>(s.command);
+    w.text = borrow(s.text);
     f(&w);
   }
   static RunControl from(const parex_RunControl& w) {
-    return RunControl{get(w.request_id), get(w.daemon), get(w.run_id), static_cast<ControlCommand>(w.command)};
+    return RunControl{get(w.request_id), get(w.daemon), get(w.run_id), static_cast<ControlCommand>(w.command), w.text ? w.text : ""};
   }
 };
 

@@ -253,10 +253,11 @@ void to_wire(const RunControl& s, parex::RunControl& w) {
   w.daemon(fixed(s.daemon));
   w.run_id(fixed(s.run_id));
   w.command(static_cast<int32_t>(s.command));
+  w.text(s.text);
 }
 void from_wire(const parex::RunControl& w, RunControl& s) {
   s = RunControl{w.request_id().to_string(), w.daemon().to_string(), w.run_id().to_string(),
-                 static_cast<ControlCommand>(w.command())};
+                 static_cast<ControlCommand>(w.command()), w.text()};
 }
 
 void to_wire(const DaemonInfo& s, parex::DaemonInfo& w) {

@@ -207,6 +207,7 @@ void validate(const RunControl& s) {
   check_id("control.request_id", s.request_id);
   check_id("control.daemon", s.daemon);
   check_id("control.run_id", s.run_id);
+  check_text("control.text", s.text, kTextMax);
 }
 
 void validate(const DaemonInfo& s) {

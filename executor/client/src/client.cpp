@@ -213,6 +213,23 @@ class Client::Impl {
     return reply.message;
   }
 
+  std::string goal(const std::string& run_id, const std::string& goal) {
+    bus::RunControl c;
+    c.request_id = new_request_id();
+    c.daemon = resolve(run_id);
+    c.run_id = run_id;
+    c.command = bus::ControlCommand::goal;
+    c.text = goal;
+    try {
+      bus::validate(c);
+    } catch (const bus::BusError& e) {
+      throw ClientError(std::string("the goal is too large for the wire: ") + e.what());
+    }
+    const bus::RequestReply reply = exchange(c.request_id, c.daemon, [&] { controls_->write(c); });
+    if (!reply.accepted) throw Rejected(reply.message);
+    return reply.message;
+  }
+
   bus::PlanStatus wait(std::string run_id, const std::function<void(const Feedback&)>& feedback, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex_);
     watching_ = run_id;
@@ -486,6 +503,7 @@ Client::~Client() = default;
 std::vector<bus::DaemonInfo> Client::daemons(std::chrono::milliseconds settle) { return impl_->daemons(settle); }
 std::string Client::submit(const Submission& s) { return impl_->submit(s); }
 std::string Client::cancel(const std::string& run_id) { return impl_->cancel(run_id); }
+std::string Client::goal(const std::string& run_id, const std::string& goal) { return impl_->goal(run_id, goal); }
 bus::PlanStatus Client::wait(const std::string& run_id, const std::function<void(const Feedback&)>& feedback,
                              std::chrono::milliseconds timeout) {
   return impl_->wait(run_id, feedback, timeout);

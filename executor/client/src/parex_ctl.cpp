@@ -32,6 +32,8 @@ struct Flags {
   // cancel, status, facts, problem
   std::string run, out;
   bool json = false;
+  // goal
+  std::string goal;
 };
 
 client::ClientOptions options(const Flags& f) {
@@ -157,6 +159,18 @@ int cancel(const Flags& f) {
   const bus::PlanStatus end = c.wait(f.run, {}, std::chrono::milliseconds(static_cast<long>(f.timeout * 1000)));
   fmt::print("{}\n", summary(end));
   return end.state == bus::PlanState::cancelled ? 0 : 1;
+}
+
+// A new goal for a running run: the daemon plans for it from where the world is, adopting the
+// steps under way; with --wait, follows the run to its end (exit as submit --wait).
+int goal(const Flags& f) {
+  client::Client c(options(f));
+  const std::string answer = c.goal(f.run, f.goal);
+  fmt::print(stderr, "daemon {}: {}\n", c.daemon(), answer);
+  if (!f.wait) return 0;
+  const bus::PlanStatus end = c.wait(f.run, {}, std::chrono::milliseconds(0));
+  fmt::print("{}\n", summary(end));
+  return exit_code(end.state);
 }
 
 int status(const Flags& f) {
@@ -303,6 +317,11 @@ int main(int argc, char** argv) {
   can->add_option("RUN", f.run, "run id")->required();
   can->add_flag("--wait", f.wait, "wait until the run has ended");
 
+  auto* go = app.add_subcommand("goal", "give a running run a new goal: the daemon plans for it from where the world is, the steps under way adopted");
+  go->add_option("RUN", f.run, "run id")->required();
+  go->add_option("GOAL", f.goal, "the new goal, a PDDL goal formula: '(and (served t4) (at r1 home))'")->required();
+  go->add_flag("--wait", f.wait, "wait for the run's end (following it to the new plan's run); exit 0 if it succeeded, 1 if not");
+
   auto* st = app.add_subcommand("status", "the state of one run, or of every run published");
   st->add_option("RUN", f.run, "run id");
 
@@ -330,6 +349,7 @@ int main(int argc, char** argv) {
   try {
     if (sub->parsed()) return submit(f);
     if (can->parsed()) return cancel(f);
+    if (go->parsed()) return goal(f);
     if (st->parsed()) return status(f);
     if (fa->parsed()) return facts(f);
     if (pr->parsed()) return problem(f);

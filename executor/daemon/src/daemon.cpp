@@ -43,7 +43,7 @@ struct Checked {
 struct Finished {
   std::size_t slot;
 };
-// A slot's run failed and was planned again: the request goes on under a new run id.
+// A slot's run was planned again (a step failed, or a new goal came): the request goes on under a new run id.
 struct Continued {
   std::size_t slot;
   std::string run_id;
@@ -146,6 +146,9 @@ class Daemon::Impl {
     std::optional<Job> job;  // while a run occupies the slot
     std::atomic<bool> cancel{false};
     std::string cancel_reason;
+    // A new goal asked for (parex-ctl goal), taken by the run's thread when the run hands over.
+    std::mutex goal_mutex;
+    std::optional<dispatch::GoalChange> goal;
     dispatch::PlanRunOutcome outcome;
     std::string early_failure;  // the run never started (agents missing)
     double first_dispatch_ms = -1;
@@ -286,7 +289,7 @@ class Daemon::Impl {
     } else if (auto* c = std::get_if<Continued>(&item)) {
       Slot& s = *slots_[c->slot];
       if (!s.job) return;
-      log(fmt::format("run {} failed and was planned again: it goes on as run {}", s.job->current(), c->run_id));
+      log(fmt::format("run {} was planned again: it goes on as run {}", s.job->current(), c->run_id));
       finished_.try_emplace(s.job->current(), bus::PlanState::failed);
       s.job->replans.push_back(c->run_id);
       publish_info();
@@ -351,6 +354,10 @@ class Daemon::Impl {
       publish_info();
       return;
     }
+    if (c.command == bus::ControlCommand::goal) {
+      on_goal(c);
+      return;
+    }
     for (auto& s : slots_) {
       if (!s->job || !s->job->answers_to(c.run_id)) continue;
       cancel_running(*s, "cancelled by request " + c.request_id + ": running steps cancelled");
@@ -362,6 +369,43 @@ class Daemon::Impl {
     reply(c.request_id, false, c.run_id,
           done ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(*done))
                                   : fmt::format("daemon {} has no run {}", options_.name, c.run_id));
+  }
+
+  // A new goal for a running run: checked against its problem, then the run hands over to a
+  // new plan for it from where the world is, the steps under way adopted.
+  void on_goal(const bus::RunControl& c) {
+    for (auto& s : slots_) {
+      if (!s->job || !s->job->answers_to(c.run_id)) continue;
+      if (c.run_id != s->job->current()) {
+        reply(c.request_id, false, c.run_id, fmt::format("run {} was replanned: give the goal to run {}", c.run_id, s->job->current()));
+        return;
+      }
+      const auto& job = *s->job;
+      const std::string why =
+          dispatch::goal_error(*job.checked.loaded, job.request.domain_name.empty() ? "domain.pddl" : job.request.domain_name, job.request.domain, c.text);
+      if (!why.empty()) {
+        reply(c.request_id, false, c.run_id, why);
+        return;
+      }
+      {
+        std::lock_guard lock(s->goal_mutex);
+        s->goal = dispatch::GoalChange{c.text, "request " + c.request_id};
+      }
+      s->dispatcher->interrupt("a new goal from request " + c.request_id + ": replanning", true);
+      reply(c.request_id, true, c.run_id, "replanning run " + c.run_id + " for the new goal");
+      log(fmt::format("run {}: a new goal {} (request {})", c.run_id, c.text, c.request_id));
+      return;
+    }
+    for (const auto& j : queue_) {
+      if (j.run_id == c.run_id) {
+        reply(c.request_id, false, c.run_id, fmt::format("run {} has not started: cancel it and submit the new goal", c.run_id));
+        return;
+      }
+    }
+    const bus::PlanState* done = finished_.get(c.run_id);
+    reply(c.request_id, false, c.run_id,
+          done ? fmt::format("run {} already ended {}", c.run_id, bus::to_string(*done))
+               : fmt::format("daemon {} has no run {}", options_.name, c.run_id));
   }
 
   void cancel_running(Slot& s, const std::string& why) {
@@ -417,6 +461,10 @@ class Daemon::Impl {
     Slot& s = *slots_[index];
     s.job = std::move(job);
     s.cancel = false;
+    {
+      std::lock_guard lock(s.goal_mutex);
+      s.goal.reset();
+    }
     s.early_failure.clear();
     s.outcome = {};
     s.first_dispatch_ms = -1;
@@ -469,6 +517,16 @@ class Daemon::Impl {
     };
     dispatch::ReplanHooks hooks;
     hooks.on_note = [this, &job](const std::string& line) { log(fmt::format("request {}: {}", job.request.request_id, line)); };
+    hooks.take_goal = [&s]() -> std::optional<dispatch::GoalChange> {
+      std::lock_guard lock(s.goal_mutex);
+      std::optional<dispatch::GoalChange> g;
+      g.swap(s.goal);
+      return g;
+    };
+    hooks.goal_pending = [&s]() {
+      std::lock_guard lock(s.goal_mutex);
+      return s.goal.has_value();
+    };
     dispatch::DispatchOptions o = options_.dispatch;
     o.time_scale = job.request.time_scale > 0 ? job.request.time_scale : options_.time_scale;
     const int slot = static_cast<int>(index);

@@ -78,10 +78,12 @@ std::string DdsDispatcher::new_call_id() {
   return options_.run_id.substr(0, 8) + "-" + std::to_string(++call_counter_);
 }
 
-void DdsDispatcher::interrupt(const std::string& why) {
+void DdsDispatcher::interrupt(const std::string& why, bool hand_over) {
   {
     std::lock_guard lock(inbox_mutex_);
+    if (interrupted_ && !hand_over_) return;  // a stop already asked for stays one
     interrupted_ = why;
+    hand_over_ = hand_over;
   }
   inbox_cv_.notify_one();
 }
@@ -299,6 +301,7 @@ void DdsDispatcher::reset(DispatchOptions options, const std::vector<std::pair<i
   soonest_ = Clock::now();
   std::lock_guard lock(inbox_mutex_);
   interrupted_.reset();
+  hand_over_ = false;
 }
 
 void DdsDispatcher::write_status(int step, bus::ActionState state, const std::string& call_id, const std::string& agent,
@@ -375,7 +378,9 @@ std::optional<bt::StepEvent> DdsDispatcher::wait() {
       if (interrupted_) {
         std::string why = *interrupted_;
         interrupted_.reset();
-        return bt::StepEvent{bt::StepEvent::Kind::abort, -1, now(), "", 0, why};
+        const auto kind = hand_over_ ? bt::StepEvent::Kind::handover : bt::StepEvent::Kind::abort;
+        hand_over_ = false;
+        return bt::StepEvent{kind, -1, now(), "", 0, why};
       }
     }
     check_deadlines();

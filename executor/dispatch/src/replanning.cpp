@@ -8,12 +8,14 @@
 #include <nlohmann/json.hpp>
 
 #include "parex/bt/runtime.hpp"
+#include "parex/pddl/loader.hpp"
+#include "parex/pddl/state_problem.hpp"
 #include "parex/planner/replan.hpp"
 
 namespace parex::dispatch {
 
 std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message,
-                              const std::vector<std::pair<int, int>>& adopted) {
+                              const std::vector<std::pair<int, int>>& adopted, const std::string& goal) {
   nlohmann::ordered_json j;
   j["event"] = "replan";
   j["run"] = run;
@@ -21,6 +23,7 @@ std::string replan_trace_line(const std::string& run, const std::string& next, i
   j["step"] = step;
   j["t"] = t;
   j["message"] = message;
+  if (!goal.empty()) j["goal"] = goal;
   if (!adopted.empty()) {
     auto& a = j["adopted"] = nlohmann::ordered_json::array();
     for (const auto& [from, to] : adopted) a.push_back({{"step", from}, {"as", to}});
@@ -63,6 +66,24 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
   return q;
 }
 
+std::string goal_error(const pddl::LoadedPlan& plan, const std::string& domain_path, const std::string& domain_text, const std::string& goal) {
+  if (goal.find_first_not_of(" \t\r\n") == std::string::npos) return "goal:1:1: error: the goal is empty";
+  if (goal.find('\n') != std::string::npos) return "goal:1:1: error: give the goal on one line";
+  const std::string text = pddl::state_problem(plan.task, pddl::KnowledgeBase(plan.task), "goal", 0.0, goal);
+  // Where the goal begins in that problem: its line, and its column after "  (:goal ".
+  const auto at = text.rfind("  (:goal ");
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+  const int col0 = static_cast<int>(std::string("  (:goal ").size());
+  try {
+    pddl::load_task(pddl::make_source(domain_path, domain_text), pddl::make_source("goal.pddl", text));
+  } catch (const pddl::ParseError& e) {
+    if (e.loc().line == line && e.loc().col > col0 && e.loc().col <= col0 + static_cast<int>(goal.size()))
+      return fmt::format("goal:1:{}: error: {}", e.loc().col - col0, e.message());
+    return "goal: error: " + e.message();
+  }
+  return "";
+}
+
 planner::ReplanResult plan_again(const planner::ReplanRequest& q) {
   planner::ReplanResult p;
   try {
@@ -103,7 +124,12 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
   std::optional<pddl::LoadedPlan> replanned;
   std::optional<graph::PlanGraph> replanned_graph;
   std::vector<std::string> avoid;
-  rs.defer_failed_status = policy.enabled();
+  rs.defer_failed_status = policy.enabled() || static_cast<bool>(hooks.take_goal);
+  // A new goal is planned for by the policy's planner, or the embedded one when replanning is off.
+  ReplanPolicy goal_policy = policy;
+  if (!goal_policy.enabled()) goal_policy.planner = "builtin";
+  rs.run.handover_finishes = !adopts_running(goal_policy);
+  int failures = 0;  // replans after a failure (a new goal does not count)
   // The failed run's final status, published once replanning has decided (with what it decided).
   auto publish_failed = [&](const std::string& why_not) {
     if (!rs.defer_failed_status || out.outcome.status.state != bus::PlanState::failed) return;
@@ -129,32 +155,40 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     }
     if (hooks.on_run_end) hooks.on_run_end(out.outcome);
     const bt::RunResult& r = out.outcome.result;
-    if (r.success || !policy.enabled()) return out;
-    if (r.failed_step < 0 || (rs.cancel_requested && *rs.cancel_requested)) {
-      cancel_left();
-      publish_failed("");
-      return out;
+    const bool cancelled = rs.cancel_requested && *rs.cancel_requested;
+    // A new goal (asked while the run went on, or as it ended) is planned for from here.
+    const std::optional<GoalChange> change = cancelled || !hooks.take_goal ? std::nullopt : hooks.take_goal();
+    if (!change) {
+      if (r.success) return out;
+      if (!policy.enabled() || r.failed_step < 0 || cancelled) {
+        cancel_left();
+        publish_failed("");
+        return out;
+      }
+      if (failures >= policy.max_replans) {
+        const std::string why = fmt::format("not replanning again: --max-replans {} reached", policy.max_replans);
+        note(why);
+        cancel_left();
+        publish_failed(why);
+        return out;
+      }
+      ++failures;
     }
-    if (attempt >= policy.max_replans) {
-      const std::string why = fmt::format("not replanning again: --max-replans {} reached", policy.max_replans);
-      note(why);
-      cancel_left();
-      publish_failed(why);
-      return out;
-    }
+    const ReplanPolicy& use = change ? goal_policy : policy;
     {
       bus::PlanStatus s = out.outcome.status;  // meanwhile: the request is not over
       s.state = bus::PlanState::running;
-      s.message = "step " + std::to_string(r.failed_step) + " failed: replanning";
+      s.message = change ? "a new goal: replanning" : "step " + std::to_string(r.failed_step) + " failed: replanning";
       rs.plans->write(s);
     }
     // Plan from here: any step still interrupted undone, what failed avoided.
     // A copy: the plan it belongs to is replaced below.
-    const std::string failed = current->ground.steps[static_cast<std::size_t>(r.failed_step)].text;
-    avoid.push_back(failed);
+    const std::string failed = r.failed_step >= 0 ? current->ground.steps[static_cast<std::size_t>(r.failed_step)].text : "";
+    if (!failed.empty()) avoid.push_back(failed);
     planner::ReplanRequest q =
-        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, policy, domain_path, domain_text, attempt, adopt,
-                       [&d](int s) { return d.can_hand_over(s); });
+        replan_request(*current, r, out.outcome.knowledge, out.outcome.plan_time, avoid, use, domain_path, domain_text, attempt,
+                       !left.empty() && adopts_running(use), [&d](int s) { return d.can_hand_over(s); });
+    if (change) q.goal = change->goal;
     // Only what a live agent can do: a robot that was lost takes no step of the new plan.
     std::vector<bus::Capability> caps;
     for (const auto& a : d.agents())
@@ -164,8 +198,14 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
         return std::any_of(caps.begin(), caps.end(), [&](const bus::Capability& c) { return bus::matches(c, action, args); });
       };
     }
-    note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}{}) ...", out.outcome.plan_time, failed, policy.planner,
-                     q.adopt.empty() ? "" : fmt::format(", {} step(s) under way adopted", q.adopt.size())));
+    const std::string adopting = q.adopt.empty() ? "" : fmt::format(", {} step(s) under way adopted", q.adopt.size());
+    if (change) {
+      note(fmt::format("replanning from the state at {:.3f} plan s for the new goal {} ({}{}) ...", out.outcome.plan_time, change->goal,
+                       use.planner, adopting));
+    } else {
+      note(fmt::format("replanning from the state at {:.3f} plan s without {} ({}{}) ...", out.outcome.plan_time, failed, use.planner,
+                       adopting));
+    }
     const planner::ReplanResult p = plan_again(q);
     if (!p.ok) {
       note("FAILED to replan: " + p.message);
@@ -191,9 +231,11 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
 
     DispatchOptions next = options;
     next.run_id = bt::new_run_id();
-    const std::string reason = "step " + std::to_string(r.failed_step) + " " + failed + " failed";
+    const std::string reason = change ? "a new goal " + change->goal + (change->why.empty() ? "" : " (" + change->why + ")")
+                                      : "step " + std::to_string(r.failed_step) + " " + failed + " failed";
     if (rs.trace) {
-      *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message, adopted)
+      *rs.trace << replan_trace_line(rs.run_id, next.run_id, r.failed_step, out.outcome.plan_time, reason + "; " + p.message, adopted,
+                                     change ? change->goal : "")
                 << std::endl;
     }
     // The failed run's last status names its successor.
@@ -204,6 +246,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     note(fmt::format("replanned: {} as run {}", p.message, next.run_id));
     if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current, *current_graph);
     d.reset(next, adopted);
+    if (hooks.goal_pending && hooks.goal_pending()) d.interrupt("a new goal: replanning", true);
     left.clear();
     rs.replans = rs.run_id;
     rs.run_id = next.run_id;

@@ -40,7 +40,9 @@ std::vector<bus::RequestReply> replies() {
 }
 
 std::vector<bus::RunControl> controls() {
-  return {{"ctl-1", "daemon-a", kRunId, bus::ControlCommand::cancel}, {bound_id('q'), bound_id('d'), bound_id('r'), bus::ControlCommand::cancel}};
+  return {{"ctl-1", "daemon-a", kRunId, bus::ControlCommand::cancel, ""},
+          {bound_id('q'), bound_id('d'), bound_id('r'), bus::ControlCommand::cancel, ""},
+          {"ctl-2", "daemon-a", kRunId, bus::ControlCommand::goal, "(and (paid table_a) (paid table_d)) " + kUtf8}};
 }
 
 std::vector<bus::DaemonInfo> daemons() {

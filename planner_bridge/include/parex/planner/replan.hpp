@@ -37,6 +37,7 @@ struct ReplanRequest {
   // make the new plan refused (external planners).
   std::function<bool(const std::string& action, const std::vector<std::string>& args)> can_run;
   double now = 0.0;                // plan time of the state (timed literals move by it)
+  std::string goal;                // when set, the new goal (a goal formula) instead of the task's
   std::string name = "replan";     // the new problem's name
   std::string planner = "builtin";
   std::string planner_path;

@@ -17,7 +17,9 @@ struct StepCall {
 };
 
 struct StepEvent {
-  enum class Kind { started, progress, done, failed, cancelled, timer, abort };  // abort: stop the run (signal)
+  // abort: stop the run (a signal); handover: end the run and leave the steps under way to the
+  // run that replaces it (a new goal)
+  enum class Kind { started, progress, done, failed, cancelled, timer, abort, handover };
   Kind kind = Kind::timer;
   int step = -1;
   double time = 0.0;  // plan seconds since the run began

@@ -87,6 +87,10 @@ struct RunOptions {
   // cancelled, not awaited): a replan that adopts them takes them over. The ENDs of steps already
   // done are applied where the plan's order allows. An interrupt still cancels them.
   bool leave_running = false;
+  // A handover event (a new goal) ends the run too, not as a step's failure: the steps running
+  // are left to their agents for the next run to adopt, or with this set (a planner that cannot
+  // adopt them) they finish first.
+  bool handover_finishes = false;
   std::function<void(const TraceEvent&)> on_trace;  // every event, in order
   // A timed initial literal was applied at plan time t (the knowledge base changed without a
   // step's START or END); on_progress follows before the runtime waits again.
@@ -99,6 +103,7 @@ struct RunResult {
   std::string failure;  // names the step, the condition and the time
   int failed_step = -1;
   double makespan = 0.0;
+  bool handed_over = false;  // ended by a handover event (a new goal), not by a failure
   std::vector<StepRecord> steps;
   std::size_t tree_nodes = 0;
 };
@@ -152,6 +157,7 @@ class Runtime {
   bool changed_ = false;
   bool failed_ = false;
   bool aborted_ = false;  // an interrupt: nothing may finish any more
+  bool handed_over_ = false;  // a handover: the run ends, what runs goes on
   RunResult result_;
 };
 

@@ -37,6 +37,7 @@ struct TraceRecord {
   double plan_start = -1, plan_duration = -1;  // the step as planned
   std::string next;  // replan: the run that continues this one
   std::vector<std::pair<int, int>> adopted;  // replan: (step of this run, its step in the next) taken over running
+  std::string goal;  // replan: the new goal the next run plans for (a goal change); empty: the same goal
   int line = 0;
 };
 
@@ -62,6 +63,9 @@ struct TraceCheck {
   bool ok() const { return result.violations.empty() && problems.empty(); }
 };
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name);
+// The goal a chain ends with when a goal change replaced the problem's (the last replan line's
+// "goal"); empty when none did. check_trace checks the task's goal: give it a task with this one.
+std::string chain_goal(const std::vector<TraceRecord>& records);
 
 // What a run did: realised durations (the agents' own working times; START to done only where
 // an agent did not say), the critical-path bound for them — so makespan - bound is the

@@ -14,7 +14,9 @@ namespace parex::pddl {
 
 // `now`: the plan time of the state; timed literals at or before it are taken as applied (the
 // knowledge base has them), later ones come at (time - now).
-std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::string& name, double now = 0.0);
+// `goal`, when not empty: a goal formula written instead of the task's ("(and (at r depot))").
+std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::string& name, double now = 0.0,
+                          const std::string& goal = "");
 
 // A knowledge base from text, as parex/facts carries it: ground atoms "(at r1 kitchen)" and
 // fluents "(fuel r1)" with values. Throws std::invalid_argument naming the first atom that is

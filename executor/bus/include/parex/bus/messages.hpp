@@ -179,7 +179,9 @@ struct RequestReply {
   bool operator==(const RequestReply&) const = default;
 };
 
-enum class ControlCommand : std::int32_t { cancel = 0 };
+// cancel: stop the run; goal: plan the run again for a new goal (`text`), the steps under way
+// adopted by the new plan.
+enum class ControlCommand : std::int32_t { cancel = 0, goal = 1 };
 
 // parex/control: a client's command for one run.
 struct RunControl {
@@ -187,6 +189,7 @@ struct RunControl {
   std::string daemon;
   std::string run_id;
   ControlCommand command = ControlCommand::cancel;
+  std::string text;  // goal: the new goal, "(and (served t4) ...)"
 
   bool operator==(const RunControl&) const = default;
 };

@@ -90,6 +90,12 @@ class Client {
   std::string submit(const Submission& submission);
   // Asks the daemon running (or queueing) the run to cancel it; returns its answer.
   std::string cancel(const std::string& run_id);
+  // Gives the running run a new goal (a PDDL goal formula, "(and (served t4) (at r1 home))"): the
+  // daemon plans from where the world is, with the steps under way still running, and goes on
+  // under a new run that adopts them (wait() follows it). Returns the daemon's answer; Rejected
+  // when the goal is not of the run's problem (the error located in the goal text) or the run
+  // is not running.
+  std::string goal(const std::string& run_id, const std::string& goal);
   // Blocks until the run ends (its final status), calling `feedback` on this thread. A zero
   // timeout waits as long as the run takes; the daemon's loss ends the wait (ClientError). A
   // run that failed and was planned again is followed to the run that continues it: the status

@@ -83,7 +83,9 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   // Takes over a step an agent is running (or has queued) for this run: its reports count.
   void adopt(const bt::StepCall& call, const std::string& call_id, const std::string& agent);
   // Thread-safe: makes wait() return an abort event (a signal handler thread calls this).
-  void interrupt(const std::string& why);
+  // With `hand_over`, the event is a handover instead (a new goal: the run ends, the steps
+  // under way go on for the next run to adopt).
+  void interrupt(const std::string& why, bool hand_over = false);
 
   void start(const bt::StepCall& call) override;
   void cancel(int step) override;
@@ -194,6 +196,7 @@ class DdsDispatcher final : public bt::Dispatcher, public bt::EventLoop {
   std::condition_variable inbox_cv_;
   std::deque<Item> inbox_;
   std::optional<std::string> interrupted_;
+  bool hand_over_ = false;  // the interruption is a handover
   // After the inbox their callbacks fill: destroyed first, also if the constructor throws.
   std::unique_ptr<bus::Reader<bus::Bid>> bid_reader_;
   std::unique_ptr<bus::Reader<bus::BidBatch>> bid_batch_reader_;

@@ -23,11 +23,24 @@ struct ReplanPolicy {
   bool enabled() const { return !planner.empty(); }
 };
 
+// A new goal for the run under way (parex-ctl goal): a goal formula, and why (for the trace).
+struct GoalChange {
+  std::string goal;
+  std::string why;
+};
+
 struct ReplanHooks {
   std::function<void(const PlanRunOutcome&)> on_run_end;  // after each run, before deciding on a replan
   std::function<void(const std::string&)> on_note;        // "replanning from ...", "replanned: ...", why not
   // Before the new run starts: its id, the one it continues, its plan and the plan's graph.
   std::function<void(const std::string& next, const std::string& previous, const pddl::LoadedPlan&, const graph::PlanGraph&)> on_new_run;
+  // After each run: a new goal asked for meanwhile (the run ended by a handover, see
+  // DdsDispatcher::interrupt), planned for from where the run left the world, the steps under way
+  // adopted; nullopt: none. Called on the run's thread.
+  std::function<std::optional<GoalChange>()> take_goal;
+  // Whether a new goal waits (asked while the last run was being replanned: the next run then
+  // hands over at once).
+  std::function<bool()> goal_pending;
 };
 
 struct ReplannedRun {
@@ -38,8 +51,13 @@ struct ReplannedRun {
 // The trace line that links a failed run to the run that continues it:
 // {"event":"replan","run":OLD,"next":NEW,"step":FAILED,"t":PLAN_TIME,"message":...}.
 // With `adopted`: the steps of the failed run the new one took over, as (old step, new step).
+// `goal`: the new goal the next run plans for (a goal change), empty for a replan after a failure.
 std::string replan_trace_line(const std::string& run, const std::string& next, int step, double t, const std::string& message,
-                              const std::vector<std::pair<int, int>>& adopted = {});
+                              const std::vector<std::pair<int, int>>& adopted = {}, const std::string& goal = "");
+
+// Whether `goal` is a goal formula of `plan`'s problem: empty, or the error located in the goal
+// text ("goal:1:COL: error: ...").
+std::string goal_error(const pddl::LoadedPlan& plan, const std::string& domain_path, const std::string& domain_text, const std::string& goal);
 
 // What the planner is asked after `result` failed in `plan`, the run having ended at plan time
 // `now` in `state`: the original goal from there, the steps it started and never ended undone,
