@@ -541,6 +541,10 @@ TEST_P(DaemonGoal, AFourthTablesOrderMidRunIsPlannedForAndTheRobotsUnderWayGoOn)
   EXPECT_EQ(bad.code, 2) << bad.out;
   EXPECT_NE(bad.out.find("goal:1:12: error"), std::string::npos) << bad.out;
   EXPECT_NE(bad.out.find("table_z"), std::string::npos) << bad.out;
+  // A ")" that would close the goal and add a section of its own is not one formula.
+  const CtlResult injected = ctl({"--dds", vendor, "--domain-id", id, "goal", run, "(paid table_a)) (:metric minimize (total-time)"});
+  EXPECT_EQ(injected.code, 2) << injected.out;
+  EXPECT_NE(injected.out.find("goal:1:"), std::string::npos) << injected.out;
   const std::string goal = "(and (paid table_a) (paid table_b) (paid table_c) (paid table_d))";
   const CtlResult changed = ctl({"--dds", vendor, "--domain-id", id, "goal", run, goal, "--wait"}, 120s);
   ASSERT_EQ(changed.code, 0) << changed.out;

@@ -67,7 +67,8 @@ std::string state_problem(const Task& task, const KnowledgeBase& kb, const std::
     if (!task.is_derived(f)) out << "\n    " << task.fact_name(f);
   for (const auto& [f, v] : kb.fluent_values()) out << "\n    (= " << task.fluent_name(f) << " " << number(v) << ")";
   for (const auto& t : task.timed_facts()) {
-    if (t.time <= now) continue;
+    // (At 0 the state may be a task's initial one, which has not applied its literals at 0 yet.)
+    if (t.time < now || (now > 0 && t.time <= now)) continue;
     out << "\n    (at " << number(t.time - now) << " " << (t.positive ? task.fact_name(t.fact) : "(not " + task.fact_name(t.fact) + ")") << ")";
   }
   out << ")\n";

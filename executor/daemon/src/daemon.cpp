@@ -149,6 +149,8 @@ class Daemon::Impl {
     // A new goal asked for (parex-ctl goal), taken by the run's thread when the run hands over.
     std::mutex goal_mutex;
     std::optional<dispatch::GoalChange> goal;
+    bool goals_closed = false;            // the request is ending: a goal now is refused
+    std::atomic<bool> dispatching{false};  // its agents answered and its first step went out
     dispatch::PlanRunOutcome outcome;
     std::string early_failure;  // the run never started (agents missing)
     double first_dispatch_ms = -1;
@@ -387,9 +389,21 @@ class Daemon::Impl {
         reply(c.request_id, false, c.run_id, why);
         return;
       }
+      if (s->cancel) {
+        reply(c.request_id, false, c.run_id, fmt::format("run {} is being cancelled", c.run_id));
+        return;
+      }
+      if (!s->dispatching) {
+        reply(c.request_id, false, c.run_id, fmt::format("run {} is still waiting for its agents: give the goal once it runs", c.run_id));
+        return;
+      }
       {
         std::lock_guard lock(s->goal_mutex);
-        s->goal = dispatch::GoalChange{c.text, "request " + c.request_id};
+        if (s->goals_closed) {
+          reply(c.request_id, false, c.run_id, fmt::format("run {} is ending: submit the new goal as a new request", c.run_id));
+          return;
+        }
+        s->goal = dispatch::GoalChange{c.text, "request " + c.request_id};  // (a later goal replaces one not yet taken)
       }
       s->dispatcher->interrupt("a new goal from request " + c.request_id + ": replanning", true);
       reply(c.request_id, true, c.run_id, "replanning run " + c.run_id + " for the new goal");
@@ -464,7 +478,9 @@ class Daemon::Impl {
     {
       std::lock_guard lock(s.goal_mutex);
       s.goal.reset();
+      s.goals_closed = false;
     }
+    s.dispatching = false;
     s.early_failure.clear();
     s.outcome = {};
     s.first_dispatch_ms = -1;
@@ -514,13 +530,15 @@ class Daemon::Impl {
     const Clock::time_point received = job.received;
     rs.on_first_dispatch = [&s, received] {
       s.first_dispatch_ms = std::chrono::duration<double, std::milli>(Clock::now() - received).count();
+      s.dispatching = true;
     };
     dispatch::ReplanHooks hooks;
     hooks.on_note = [this, &job](const std::string& line) { log(fmt::format("request {}: {}", job.request.request_id, line)); };
-    hooks.take_goal = [&s]() -> std::optional<dispatch::GoalChange> {
+    hooks.take_goal = [&s](bool close) -> std::optional<dispatch::GoalChange> {
       std::lock_guard lock(s.goal_mutex);
       std::optional<dispatch::GoalChange> g;
       g.swap(s.goal);
+      if (!g && close) s.goals_closed = true;
       return g;
     };
     hooks.goal_pending = [&s]() {

@@ -9,6 +9,7 @@
 
 #include "parex/bt/runtime.hpp"
 #include "parex/pddl/loader.hpp"
+#include "parex/pddl/sexpr.hpp"
 #include "parex/pddl/state_problem.hpp"
 #include "parex/planner/replan.hpp"
 
@@ -69,6 +70,13 @@ planner::ReplanRequest replan_request(const pddl::LoadedPlan& plan, const bt::Ru
 std::string goal_error(const pddl::LoadedPlan& plan, const std::string& domain_path, const std::string& domain_text, const std::string& goal) {
   if (goal.find_first_not_of(" \t\r\n") == std::string::npos) return "goal:1:1: error: the goal is empty";
   if (goal.find('\n') != std::string::npos) return "goal:1:1: error: give the goal on one line";
+  // One formula and nothing after it (a ")" that closed the goal early would add sections).
+  try {
+    const auto forms = pddl::parse_sexprs(pddl::make_source("goal", goal));
+    if (forms.size() != 1) return "goal:1:1: error: the goal must be one formula, \"(and ...)\"; this is " + std::to_string(forms.size());
+  } catch (const pddl::ParseError& e) {
+    return e.formatted();
+  }
   const std::string text = pddl::state_problem(plan.task, pddl::KnowledgeBase(plan.task), "goal", 0.0, goal);
   // Where the goal begins in that problem: its line, and its column after "  (:goal ".
   const auto at = text.rfind("  (:goal ");
@@ -156,8 +164,15 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     if (hooks.on_run_end) hooks.on_run_end(out.outcome);
     const bt::RunResult& r = out.outcome.result;
     const bool cancelled = rs.cancel_requested && *rs.cancel_requested;
-    // A new goal (asked while the run went on, or as it ended) is planned for from here.
-    const std::optional<GoalChange> change = cancelled || !hooks.take_goal ? std::nullopt : hooks.take_goal();
+    // A new goal (asked while the run went on, or as it ended) is planned for from here. When the
+    // run ends here without one (it succeeded, or it failed with nothing to replan), goals are
+    // closed in the same step: one asked later is refused, not accepted and dropped.
+    const bool ends = cancelled || r.success || !policy.enabled() || r.failed_step < 0 || failures >= policy.max_replans;
+    const std::optional<GoalChange> change = cancelled || !hooks.take_goal ? std::nullopt : hooks.take_goal(ends);
+    if (change && r.success) {
+      // (its SUCCEEDED is out: a goal that came as it succeeded is not planned for)
+      return out;
+    }
     if (!change) {
       if (r.success) return out;
       if (!policy.enabled() || r.failed_step < 0 || cancelled) {
@@ -214,6 +229,7 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
       return out;
     }
     if (rs.cancel_requested && *rs.cancel_requested) {  // cancelled while planning
+      if (hooks.take_goal) hooks.take_goal(true);
       cancel_left();
       publish_failed("cancelled while replanning");
       return out;
@@ -247,6 +263,8 @@ ReplannedRun run_with_replanning(DdsDispatcher& d, const pddl::LoadedPlan& loade
     if (hooks.on_new_run) hooks.on_new_run(next.run_id, rs.run_id, *current, *current_graph);
     d.reset(next, adopted);
     if (hooks.goal_pending && hooks.goal_pending()) d.interrupt("a new goal: replanning", true);
+    // (reset() forgot an interruption asked for while planning: a cancel is asked for again)
+    if (rs.cancel_requested && *rs.cancel_requested) d.interrupt("cancelled while replanning: running steps cancelled");
     left.clear();
     rs.replans = rs.run_id;
     rs.run_id = next.run_id;

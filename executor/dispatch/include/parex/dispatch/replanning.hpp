@@ -36,8 +36,9 @@ struct ReplanHooks {
   std::function<void(const std::string& next, const std::string& previous, const pddl::LoadedPlan&, const graph::PlanGraph&)> on_new_run;
   // After each run: a new goal asked for meanwhile (the run ended by a handover, see
   // DdsDispatcher::interrupt), planned for from where the run left the world, the steps under way
-  // adopted; nullopt: none. Called on the run's thread.
-  std::function<std::optional<GoalChange>()> take_goal;
+  // adopted; nullopt: none. `close`: when there is none, the request ends here: no goal may be
+  // accepted any more (atomically with the answer). Called on the run's thread.
+  std::function<std::optional<GoalChange>(bool close)> take_goal;
   // Whether a new goal waits (asked while the last run was being replanned: the next run then
   // hands over at once).
   std::function<bool()> goal_pending;
