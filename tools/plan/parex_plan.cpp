@@ -97,12 +97,13 @@ int run_tree(const std::string& domain, const std::string& problem, const std::s
 
 // A run's trace as one HTML page: Gantt chart, concurrency, causal graph, summary.
 int run_report(const std::string& domain, const std::string& problem, const std::string& trace_path, const std::string& run,
-               const std::string& out_path) {
+               bool chain, const std::string& out_path) {
   using namespace parex;
   const auto d = pddl::load_source(domain);
   const auto p = pddl::load_source(problem);
-  const auto view = report::view_of(domain, d->text, problem, p->text, bt::read_trace(trace_path), run);
-  const std::string page = report::html(view, "parex run " + view.run);
+  const auto records = bt::read_trace(trace_path);
+  const auto view = chain ? report::chain_view_of(records) : report::view_of(domain, d->text, problem, p->text, records, run);
+  const std::string page = report::html(view, (chain ? "parex runs " : "parex run ") + view.run);
   std::ofstream out(out_path);
   if (!out || !(out << page)) throw std::invalid_argument("cannot write " + out_path);
   fmt::print("{}: {} steps, {} agents{}\n", out_path, view.steps.size(), view.agents.size(),
@@ -313,7 +314,9 @@ int main(int argc, char** argv) {
   report_cmd->add_option("PROBLEM", problem, "problem file")->required()->check(CLI::ExistingFile);
   report_cmd->add_option("TRACE", trace_file, "the JSON Lines trace of parex-executor --trace")->required()->check(CLI::ExistingFile);
   report_cmd->add_option("-o,--out", report_out, "the HTML file")->capture_default_str();
+  bool report_chain = false;
   report_cmd->add_option("--run", report_run, "which run of the trace (default: the last one)");
+  report_cmd->add_flag("--chain", report_chain, "the whole chain of a replanned run on one clock (adopted steps drawn once); no graph")->excludes("--run");
 
   std::string planner_spec = "builtin", planner_path, out_path;
   double timeout_s = 60.0;
@@ -354,7 +357,7 @@ int main(int argc, char** argv) {
     if (*graph_cmd) return run_graph(domain, problem, plan, format, no_reduce);
     if (*tree_cmd) return run_tree(domain, problem, plan, builder, tree_format, budget);
     if (*trace_cmd) return run_check_trace(domain, problem, trace_file);
-    if (*report_cmd) return run_report(domain, problem, trace_file, report_run, report_out);
+    if (*report_cmd) return run_report(domain, problem, trace_file, report_run, report_chain, report_out);
     if (*solve_cmd) return run_solve(domain, problem, planner_spec, planner_path, timeout_s, improve_states, improve_weights, polish, out_path);
   } catch (const parex::pddl::ParseError& e) {
     fmt::print(stderr, "{}\n", e.formatted());

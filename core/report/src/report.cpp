@@ -41,47 +41,10 @@ std::string plan_text(const std::vector<StepView>& steps) {
 
 }  // namespace
 
-RunView view_of(const std::string& domain_path, const std::string& domain_text, const std::string& problem_path,
-                const std::string& problem_text, const std::vector<bt::TraceRecord>& trace, const std::string& run) {
-  RunView v;
-  std::vector<std::string> runs;
-  for (const auto& r : trace)
-    if (std::find(runs.begin(), runs.end(), r.run) == runs.end()) runs.push_back(r.run);
-  if (runs.empty()) throw std::runtime_error("the trace has no events");
-  v.run = run.empty() ? runs.back() : run;
-  if (std::find(runs.begin(), runs.end(), v.run) == runs.end()) throw std::runtime_error("the trace has no run " + v.run);
-  for (const auto& r : runs)
-    if (r != v.run) v.other_runs.push_back(r);
+namespace {
 
-  std::map<int, StepView> steps;
-  for (const auto& r : trace) {
-    if (r.run != v.run || r.step < 0) continue;
-    StepView& s = steps[r.step];
-    if (s.step < 0) {
-      s.step = r.step;
-      s.text = "(" + r.action;
-      for (const auto& a : r.args) s.text += " " + a;
-      s.text += ")";
-      s.plan_start = std::max(0.0, r.plan_start);
-      s.plan_duration = std::max(0.0, r.plan_duration);
-    }
-    if (!r.agent.empty() && r.event != "bid") s.agent = r.agent;
-    if (r.event == "call" && s.call < 0) s.call = r.t;
-    if (r.event == "assign") s.assign = r.t;
-    if (r.event == "start") s.start = r.t;
-    if (r.event == "done") {
-      s.done = r.t;
-      s.work = r.work;
-      if (!r.message.empty()) s.message = r.message;  // the performer's last message
-    }
-    if (r.event == "end") s.end = r.t;
-    if (r.event == "fail") {
-      s.failed = r.t;
-      s.message = r.message;
-    }
-    if (r.event == "cancel") s.cancelled = r.t;
-  }
-  for (auto& [id, s] : steps) v.steps.push_back(s);
+// Lanes (the agents, or the robots when one agent did everything) and rows within them.
+void lay_out(RunView& v) {
   // Lanes: the agents, or the robots (first arguments) when one agent did everything.
   std::set<std::string> distinct;
   for (const auto& s : v.steps) distinct.insert(s.agent);
@@ -127,6 +90,53 @@ RunView view_of(const std::string& domain_path, const std::string& domain_text, 
     v.rows[static_cast<std::size_t>(s.lane)] = std::max(v.rows[static_cast<std::size_t>(s.lane)], static_cast<int>(r) + 1);
   }
 
+}
+
+}  // namespace
+
+RunView view_of(const std::string& domain_path, const std::string& domain_text, const std::string& problem_path,
+                const std::string& problem_text, const std::vector<bt::TraceRecord>& trace, const std::string& run) {
+  RunView v;
+  std::vector<std::string> runs;
+  for (const auto& r : trace)
+    if (std::find(runs.begin(), runs.end(), r.run) == runs.end()) runs.push_back(r.run);
+  if (runs.empty()) throw std::runtime_error("the trace has no events");
+  v.run = run.empty() ? runs.back() : run;
+  if (std::find(runs.begin(), runs.end(), v.run) == runs.end()) throw std::runtime_error("the trace has no run " + v.run);
+  for (const auto& r : runs)
+    if (r != v.run) v.other_runs.push_back(r);
+
+  std::map<int, StepView> steps;
+  for (const auto& r : trace) {
+    if (r.run != v.run || r.step < 0) continue;
+    StepView& s = steps[r.step];
+    if (s.step < 0) {
+      s.step = r.step;
+      s.text = "(" + r.action;
+      for (const auto& a : r.args) s.text += " " + a;
+      s.text += ")";
+      s.plan_start = std::max(0.0, r.plan_start);
+      s.plan_duration = std::max(0.0, r.plan_duration);
+    }
+    if (!r.agent.empty() && r.event != "bid") s.agent = r.agent;
+    if (r.event == "call" && s.call < 0) s.call = r.t;
+    if (r.event == "assign") s.assign = r.t;
+    if (r.event == "start") s.start = r.t;
+    if (r.event == "done") {
+      s.done = r.t;
+      s.work = r.work;
+      if (!r.message.empty()) s.message = r.message;  // the performer's last message
+    }
+    if (r.event == "end") s.end = r.t;
+    if (r.event == "fail") {
+      s.failed = r.t;
+      s.message = r.message;
+    }
+    if (r.event == "cancel") s.cancelled = r.t;
+  }
+  for (auto& [id, s] : steps) v.steps.push_back(s);
+  lay_out(v);
+
   const bool whole = !v.steps.empty() && v.steps.back().step == static_cast<int>(v.steps.size()) - 1;
   if (!whole) {
     v.graph_note = "the trace does not hold every step of the plan (a run that ended early): no graph, no bound";
@@ -159,6 +169,72 @@ RunView view_of(const std::string& domain_path, const std::string& domain_text, 
   } catch (const std::exception& e) {
     v.graph_note = std::string("the trace's steps are not a valid plan of this problem (a replanned run starts elsewhere): ") + e.what();
   }
+  return v;
+}
+
+RunView chain_view_of(const std::vector<bt::TraceRecord>& trace) {
+  RunView v;
+  // The chain as check-trace follows it: each run's clock after the plan time the last one
+  // ended at; a step a later run adopted is one step, started in one run and ended in another.
+  std::vector<std::string> runs;
+  std::map<std::string, double> offset;
+  std::map<std::pair<std::string, int>, std::pair<std::string, int>> continues;
+  for (const auto& r : trace) {
+    if (runs.empty() && r.event != "replan") {
+      runs.push_back(r.run);
+      offset[r.run] = 0.0;
+    }
+    if (r.event == "replan" && !runs.empty() && r.run == runs.back() && !r.next.empty() && !offset.count(r.next)) {
+      offset[r.next] = offset[r.run] + r.t;
+      runs.push_back(r.next);
+      for (const auto& [from, to] : r.adopted) {
+        std::pair<std::string, int> origin{r.run, from};
+        if (const auto it = continues.find(origin); it != continues.end()) origin = it->second;
+        continues[{r.next, to}] = origin;
+      }
+    }
+  }
+  if (runs.empty()) throw std::runtime_error("the trace has no events");
+  for (const auto& r : runs) v.run += (v.run.empty() ? "" : " -> ") + r;
+  std::map<std::pair<std::string, int>, int> index;  // (run, step) -> the chain's step
+  for (const auto& r : trace) {
+    if (r.event == "replan" || r.step < 0 || !offset.count(r.run)) continue;
+    std::pair<std::string, int> key{r.run, r.step};
+    if (const auto c = continues.find(key); c != continues.end()) key = c->second;
+    auto [it, fresh] = index.try_emplace(key, static_cast<int>(v.steps.size()));
+    if (fresh) {
+      StepView s;
+      s.step = it->second;
+      s.text = "(" + r.action;
+      for (const auto& a : r.args) s.text += " " + a;
+      s.text += ")";
+      s.plan_start = std::max(0.0, offset.at(key.first) + r.plan_start);
+      s.plan_duration = std::max(0.0, r.plan_duration);
+      v.steps.push_back(s);
+    }
+    StepView& s = v.steps[static_cast<std::size_t>(it->second)];
+    const double t = offset.at(r.run) + r.t;
+    if (!r.agent.empty() && r.event != "bid") s.agent = r.agent;
+    if (r.event == "call" && s.call < 0) s.call = t;
+    if (r.event == "assign") s.assign = t;
+    if (r.event == "start") s.start = t;
+    if (r.event == "done") {
+      s.done = t;
+      s.work = r.work;
+      if (!r.message.empty()) s.message = r.message;
+    }
+    if (r.event == "end") s.end = t;
+    if (r.event == "fail") {
+      s.failed = t;
+      s.message = r.message;
+    }
+    if (r.event == "cancel") s.cancelled = t;
+  }
+  lay_out(v);
+  v.graph_note = runs.size() > 1 ? fmt::format("a chain of {} runs, drawn on one clock (steps taken over by a later run drawn once): no one "
+                                               "plan graph, no bound; parex-plan check-trace replays it as one execution",
+                                               runs.size())
+                                 : "one run: parex-plan report without --chain draws its graph and bound";
   return v;
 }
 

@@ -107,3 +107,48 @@ TEST(ReportInChromium, LoadsWithoutAScriptErrorAndIsKeptAsAScreenshot) {
   fs::remove(page);
   fs::remove(trace);
 }
+
+// --chain draws a replanned trace's runs on one clock: r's move fails at 0.5 in run A while s's
+// move goes on, adopted by run B (which ends it at 3.5 of B's clock, 4.0 of the chain's); B's
+// own steps start at 0.5 of the chain. The adopted step is one step, drawn once.
+TEST(Report, AChainOfRunsIsDrawnOnOneClockWithAnAdoptedStepOnce) {
+  auto rec = [](std::string run, std::string event, int step, std::vector<std::string> args, double t) {
+    bt::TraceRecord r;
+    r.run = std::move(run);
+    r.event = std::move(event);
+    r.step = step;
+    r.action = "move";
+    r.args = std::move(args);
+    r.agent = "sim";
+    r.t = t;
+    return r;
+  };
+  std::vector<bt::TraceRecord> trace{
+      rec("A", "start", 0, {"r", "home", "depot"}, 0.0), rec("A", "start", 1, {"s", "home", "yard"}, 0.0),
+      rec("A", "fail", 0, {"r", "home", "depot"}, 0.5)};
+  bt::TraceRecord replan;
+  replan.run = "A";
+  replan.event = "replan";
+  replan.next = "B";
+  replan.t = 0.5;
+  replan.adopted = {{1, 0}};
+  trace.push_back(replan);
+  for (auto r : {rec("B", "start", 1, {"r", "home", "yard"}, 0.0), rec("B", "end", 0, {"s", "home", "yard"}, 3.5),
+                 rec("B", "end", 1, {"r", "home", "yard"}, 4.0), rec("B", "start", 2, {"r", "yard", "depot"}, 4.0),
+                 rec("B", "end", 2, {"r", "yard", "depot"}, 5.0)})
+    trace.push_back(r);
+  const report::RunView v = report::chain_view_of(trace);
+  EXPECT_EQ(v.run, "A -> B");
+  ASSERT_EQ(v.steps.size(), 4u);  // r's failed move, s's adopted move once, r's two moves of B
+  EXPECT_EQ(v.steps[0].text, "(move r home depot)");
+  EXPECT_DOUBLE_EQ(v.steps[0].failed, 0.5);
+  EXPECT_EQ(v.steps[1].text, "(move s home yard)");
+  EXPECT_DOUBLE_EQ(v.steps[1].start, 0.0);
+  EXPECT_DOUBLE_EQ(v.steps[1].end, 4.0);
+  EXPECT_DOUBLE_EQ(v.steps[2].start, 0.5);
+  EXPECT_DOUBLE_EQ(v.steps[3].end, 5.5);
+  EXPECT_FALSE(v.has_metrics);
+  EXPECT_NE(v.graph_note.find("a chain of 2 runs"), std::string::npos) << v.graph_note;
+  const std::string page = report::html(v, "parex runs " + v.run);
+  EXPECT_NE(page.find("(move s home yard)"), std::string::npos);
+}

@@ -44,6 +44,12 @@ struct RunView {
 RunView view_of(const std::string& domain_path, const std::string& domain_text, const std::string& problem_path,
                 const std::string& problem_text, const std::vector<bt::TraceRecord>& trace, const std::string& run = "");
 
+// The whole chain of a replanned trace (the runs its replan lines link, as check-trace follows
+// them) on one clock: the steps of every run, each run's times after the plan time the last one
+// ended at, and a step adopted by a later run drawn once, from its START to its END. Step ids are
+// the chain's, in order of first appearance; there is no graph and no bound.
+RunView chain_view_of(const std::vector<bt::TraceRecord>& trace);
+
 std::string html(const RunView& view, const std::string& title);
 
 }  // namespace parex::report
