@@ -48,6 +48,15 @@ std::vector<std::string> executor_args(int domain, const fs::path& trace, std::v
   return a;
 }
 
+// parex-plan check-trace on a chain: it passes (exit 0) and says `expected`; its verdict.
+std::string expect_chain_checks(const fs::path& domain, const fs::path& problem, const fs::path& trace, const std::string& expected) {
+  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", domain.string(), problem.string(), trace.string()});
+  const std::string verdict = check.read_all(30s);
+  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
+  EXPECT_NE(verdict.find(expected), std::string::npos) << verdict;
+  return verdict;
+}
+
 }  // namespace
 
 TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
@@ -85,11 +94,8 @@ TEST(Replan, AFailedStepIsPlannedAroundAndTheGoalIsReached) {
   EXPECT_EQ(events[second]["fail"], 0);
   EXPECT_NE(out.find("replanned: 2 step(s)"), std::string::npos) << out;
   // The chain re-validates as one execution: the failed move left out, the goal reached.
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
-                                                  trace.string()});
-  const std::string verdict = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
-  EXPECT_NE(verdict.find("OK: 2 steps of 2 runs replanned in a chain"), std::string::npos) << verdict;
+  const std::string verdict = expect_chain_checks(kBidding / "domain.pddl", kReplan / "problem.pddl", trace,
+                                                     "OK: 2 steps of 2 runs replanned in a chain");
   EXPECT_NE(verdict.find("step 0 (move) of run " + first + " never ended and was replanned"), std::string::npos) << verdict;
   fs::remove(trace);
 }
@@ -167,11 +173,7 @@ TEST_P(AdoptingReplan, AnotherRobotsRunningMoveIsAdoptedNotCancelledNorRunAgain)
   // The new run starts only r's moves; s's adopted move ends in it.
   EXPECT_EQ(started[second], (std::vector<std::string>{"(move r home yard)", "(move r yard depot)"}));
   EXPECT_EQ(ended[second], (std::vector<std::string>{"(move s home yard)", "(move r home yard)", "(move r yard depot)"}));
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kReplan / "pair-domain.pddl").string(),
-                                                  (kReplan / "pair-problem.pddl").string(), trace.string()});
-  const std::string verdict = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
-  EXPECT_NE(verdict.find("OK: 3 steps of 2 runs"), std::string::npos) << verdict;
+  expect_chain_checks(kReplan / "pair-domain.pddl", kReplan / "pair-problem.pddl", trace, "OK: 3 steps of 2 runs");
   // The agents' own tallies: s's move ran once; r's failed move and its two others, three.
   ::kill(eta->pid(), SIGTERM);
   ::kill(zeta->pid(), SIGTERM);
@@ -198,11 +200,7 @@ TEST(Replan, InVirtualTimeAFailedStepIsPlannedAroundAndTheChainChecks) {
   for (const auto& r : bt::read_trace(trace.string()))
     if (r.event != "replan" && (runs.empty() || runs.back() != r.run)) runs.push_back(r.run);
   EXPECT_EQ(runs.size(), 2u);
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
-                                                  trace.string()});
-  const std::string verdict = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
-  EXPECT_NE(verdict.find("OK: 2 steps of 2 runs replanned in a chain"), std::string::npos) << verdict;
+  expect_chain_checks(kBidding / "domain.pddl", kReplan / "problem.pddl", trace, "OK: 2 steps of 2 runs replanned in a chain");
   fs::remove(trace);
   // Without --replan the failure ends the run; --fail-on is refused over DDS (the agent has its own).
   test::ChildProcess plain(kBin + "/parex-executor", {(kBidding / "domain.pddl").string(), (kReplan / "problem.pddl").string(),
@@ -239,11 +237,7 @@ TEST(Replan, InVirtualTimeTheStepsUnderWayAreAdopted) {
   EXPECT_EQ(s_starts, 1);
   EXPECT_NEAR(s_end, 4.0, 1e-6);
   EXPECT_NEAR(r_end, 5.5, 1e-6);
-  test::ChildProcess check(kBin + "/parex-plan", {"check-trace", (kReplan / "pair-domain.pddl").string(),
-                                                  (kReplan / "pair-problem.pddl").string(), trace.string()});
-  const std::string verdict = check.read_all(30s);
-  EXPECT_EQ(check.wait_exit(10s).value_or(-1), 0) << verdict;
-  EXPECT_NE(verdict.find("OK: 3 steps of 2 runs"), std::string::npos) << verdict;
+  expect_chain_checks(kReplan / "pair-domain.pddl", kReplan / "pair-problem.pddl", trace, "OK: 3 steps of 2 runs");
   fs::remove(trace);
 
   const auto plan = temp_file("before-zero.plan");

@@ -118,7 +118,7 @@ int run_check_trace(const std::string& domain, const std::string& problem, const
   pddl::Task first = pddl::load_task(domain_source, pddl::load_source(problem));
   const auto records = bt::read_trace(trace_path);
   // A goal change: the chain is checked against the goal it ended with, from the same start.
-  const std::string goal = bt::chain_goal(records);
+  const std::string goal = bt::follow_chain(records).goal;
   std::optional<pddl::Task> changed;
   if (!goal.empty()) {
     changed.emplace(pddl::load_task(domain_source, pddl::make_source(problem + " (goal " + goal + ")",

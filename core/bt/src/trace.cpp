@@ -80,36 +80,34 @@ std::vector<TraceRecord> read_trace(const std::string& path) {
   return out;
 }
 
-std::string chain_goal(const std::vector<TraceRecord>& records) {
-  std::string goal;
-  for (const auto& r : records)
-    if (r.event == "replan" && !r.goal.empty()) goal = r.goal;
-  return goal;
+Chain follow_chain(const std::vector<TraceRecord>& records) {
+  Chain c;
+  for (const auto& r : records) {
+    if (c.runs.empty() && r.event != "replan") {
+      c.runs.push_back(r.run);
+      c.offset[r.run] = 0.0;
+    }
+    if (r.event != "replan") continue;
+    if (!r.goal.empty()) c.goal = r.goal;
+    if (c.runs.empty() || r.run != c.runs.back() || r.next.empty() || c.offset.count(r.next)) continue;
+    c.offset[r.next] = c.offset[r.run] + r.t;
+    c.runs.push_back(r.next);
+    for (const auto& [from, to] : r.adopted) {
+      // (followed back through earlier adoptions to the run that started it)
+      std::pair<std::string, int> origin{r.run, from};
+      if (const auto it = c.continues.find(origin); it != c.continues.end()) origin = it->second;
+      c.continues[{r.next, to}] = origin;
+    }
+  }
+  return c;
 }
 
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name) {
   TraceCheck out;
-  // The chain: the first run, then each run a replan line of the last one names, its clock
-  // starting where the last one's ended.
-  std::map<std::string, double> offset;  // run -> plan time of the chain at its t = 0
-  // (run, step) adopted by a later run -> the (run, step) it continues: its END is that step's.
-  std::map<std::pair<std::string, int>, std::pair<std::string, int>> continues;
-  for (const auto& r : records) {
-    if (out.runs.empty() && r.event != "replan") {
-      out.runs.push_back(r.run);
-      offset[r.run] = 0.0;
-    }
-    if (r.event == "replan" && !out.runs.empty() && r.run == out.runs.back() && !r.next.empty() && !offset.count(r.next)) {
-      offset[r.next] = offset[r.run] + r.t;
-      out.runs.push_back(r.next);
-      for (const auto& [from, to] : r.adopted) {
-        // (followed back through earlier adoptions to the run that started it)
-        std::pair<std::string, int> origin{r.run, from};
-        if (const auto it = continues.find(origin); it != continues.end()) origin = it->second;
-        continues[{r.next, to}] = origin;
-      }
-    }
-  }
+  const Chain chain = follow_chain(records);
+  out.runs = chain.runs;
+  const auto& offset = chain.offset;
+  const auto& continues = chain.continues;
   if (!out.runs.empty()) out.run = out.runs.front();
   std::map<std::string, std::size_t> position;
   for (std::size_t k = 0; k < out.runs.size(); ++k) position[out.runs[k]] = k;

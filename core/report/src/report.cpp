@@ -174,26 +174,11 @@ RunView view_of(const std::string& domain_path, const std::string& domain_text, 
 
 RunView chain_view_of(const std::vector<bt::TraceRecord>& trace) {
   RunView v;
-  // The chain as check-trace follows it: each run's clock after the plan time the last one
-  // ended at; a step a later run adopted is one step, started in one run and ended in another.
-  std::vector<std::string> runs;
-  std::map<std::string, double> offset;
-  std::map<std::pair<std::string, int>, std::pair<std::string, int>> continues;
-  for (const auto& r : trace) {
-    if (runs.empty() && r.event != "replan") {
-      runs.push_back(r.run);
-      offset[r.run] = 0.0;
-    }
-    if (r.event == "replan" && !runs.empty() && r.run == runs.back() && !r.next.empty() && !offset.count(r.next)) {
-      offset[r.next] = offset[r.run] + r.t;
-      runs.push_back(r.next);
-      for (const auto& [from, to] : r.adopted) {
-        std::pair<std::string, int> origin{r.run, from};
-        if (const auto it = continues.find(origin); it != continues.end()) origin = it->second;
-        continues[{r.next, to}] = origin;
-      }
-    }
-  }
+  // The chain as check-trace follows it (bt::follow_chain).
+  const bt::Chain chain = bt::follow_chain(trace);
+  const auto& runs = chain.runs;
+  const auto& offset = chain.offset;
+  const auto& continues = chain.continues;
   if (runs.empty()) throw std::runtime_error("the trace has no events");
   for (const auto& r : runs) v.run += (v.run.empty() ? "" : " -> ") + r;
   std::map<std::pair<std::string, int>, int> index;  // (run, step) -> the chain's step

@@ -7,6 +7,7 @@
 // `t` is plan seconds since the run began; `step` the step's index in the plan file.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -63,9 +64,19 @@ struct TraceCheck {
   bool ok() const { return result.violations.empty() && problems.empty(); }
 };
 TraceCheck check_trace(pddl::Task& task, const std::vector<TraceRecord>& records, const std::string& trace_name);
-// The goal a chain ends with when a goal change replaced the problem's (the last replan line's
-// "goal"); empty when none did. check_trace checks the task's goal: give it a task with this one.
-std::string chain_goal(const std::vector<TraceRecord>& records);
+// The chain of runs a trace holds: the first run, then each run a replan line of the last one
+// names, its clock starting at the plan time the last one ended at.
+struct Chain {
+  std::vector<std::string> runs;         // the first run first
+  std::map<std::string, double> offset;  // run -> plan time of the chain at its t = 0
+  // (run, step) adopted by a later run -> the (run, step) that started it: its END is that step's.
+  std::map<std::pair<std::string, int>, std::pair<std::string, int>> continues;
+  // The goal the chain ends with when a goal change replaced the problem's (the last replan
+  // line's "goal"); empty when none did. check_trace checks the task's goal: give it a task with
+  // this one.
+  std::string goal;
+};
+Chain follow_chain(const std::vector<TraceRecord>& records);
 
 // What a run did: realised durations (the agents' own working times; START to done only where
 // an agent did not say), the critical-path bound for them — so makespan - bound is the
