@@ -239,7 +239,7 @@ int run_sim(const Flags& f, pddl::LoadedPlan& loaded, const graph::PlanGraph& g,
     o.adopted.clear();
     for (std::size_t i = 0; i < q.adopt.size(); ++i) {
       adopted.emplace_back(q.adopt[i].step, p.adopted_as[i]);
-      o.adopted[p.adopted_as[i]] = run.remaining.count(q.adopt[i].step) ? run.remaining.at(q.adopt[i].step) : 0.0;
+      o.adopted[p.adopted_as[i]] = run.remaining.at(q.adopt[i].step);  // (only steps with a time left are adopted)
     }
     const std::string next = bt::new_run_id();
     if (trace) {
